@@ -1,0 +1,56 @@
+#pragma once
+// Float images with named channels, and image files through OpenImageIO.
+//
+// Pixels are stored interleaved, row by row from the top. The first three channels of a
+// rendered image are linear R, G, B; further channels are AOVs (see docs/outputs.md).
+//
+// File formats follow the extension: .exr keeps every channel in linear float (integer IDs as
+// uint32 channels); .hdr and .pfm keep linear RGB; .png, .jpg and .tif get RGB with intensities
+// clipped to [0, 1] and sRGB encoded (8 bits; 16 for .tif). A file is written to a temporary
+// name in the same folder and renamed into place, so a failed or interrupted write never
+// leaves a partial file.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace hcrt {
+
+struct Image {
+    int width = 0;
+    int height = 0;
+    std::vector<std::string> channels;
+    std::vector<float> pixels;
+
+    int channel_count() const { return static_cast<int>(channels.size()); }
+    int channel_index(const std::string& name) const;  // -1 if absent
+    float* at(int x, int y) {
+        return &pixels[(static_cast<size_t>(y) * width + x) * channels.size()];
+    }
+    const float* at(int x, int y) const {
+        return &pixels[(static_cast<size_t>(y) * width + x) * channels.size()];
+    }
+};
+
+Image make_image(int width, int height, std::vector<std::string> channels);
+
+enum class ImageFormat { exr, hdr, pfm, png, jpg, tif };
+
+// The format for a file name, or an InputError naming the supported extensions.
+ImageFormat image_format_for(const std::filesystem::path& path);
+bool is_display_format(ImageFormat format);  // clipped and sRGB encoded
+
+// Checks up front that `path` can be written (known extension, existing writable folder), so a
+// long render never fails at its end for a typo. Throws InputError.
+void check_output_path(const std::filesystem::path& path);
+
+// Writes the image atomically; throws std::runtime_error when writing fails.
+void write_image(const std::filesystem::path& path, const Image& image);
+
+// Reads every channel as float; throws InputError when the file is missing or unreadable.
+Image read_image(const std::filesystem::path& path);
+
+// The sRGB transfer function of a linear value clipped to [0, 1].
+float srgb_encode(float linear);
+
+}  // namespace hcrt

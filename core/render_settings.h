@@ -1,0 +1,36 @@
+#pragma once
+// Every integrator setting of a render: the scene file's `render` block, each key overridable
+// from the command line (`--set render.KEY=VALUE`). docs/scene-format.md documents each.
+
+#include <cstdint>
+#include <string>
+
+namespace hcrt {
+
+enum class FormFactorRule {
+    exact,   // each pixel's delta form factor integrated exactly over its square (default)
+    centre,  // the classic pixel-centre formula of Cohen & Greenberg 1985
+};
+
+enum class IntegratorKind {
+    hemicube,  // the paper's method, eq. (4) and (5)
+    exact,     // analytic direct light from polygonal emitters (the reference)
+};
+
+struct RenderSettings {
+    IntegratorKind integrator = IntegratorKind::hemicube;
+    int hemicube = 32;  // n: top face n x n, side faces n x n/2; even, 8 to 512
+    FormFactorRule form_factors = FormFactorRule::exact;
+    bool xy_jitter = false;           // primary rays jittered within their (sub)pixel
+    bool orientation_jitter = false;  // each hemi-cube turned at random about its normal
+    int adaptive_depth = 0;           // adaptive supersampling: maximum subdivisions, 0 = off
+    double adaptive_threshold = 0.1;  // subdivide where corner intensities differ by more
+    int grid = 1;                     // m x m jittered (when xy_jitter) grid per pixel
+    int reflection_depth = 2;         // reflection frusta nested at most this deep
+    double clip = 0.0;                // intensity clipping: clamp each sample to this, 0 = off
+    uint64_t seed = 1;
+    int box = 64;          // item-buffer box size in image pixels
+    double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal
+};
+
+}  // namespace hcrt

@@ -1,0 +1,660 @@
+#include "core/scene_loader.h"
+
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <tiny_obj_loader.h>
+
+#include "core/check.h"
+#include "core/json_reader.h"
+#include "core/polygon.h"
+
+namespace hcrt {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kTopKeys[] = {"description", "camera", "render", "materials", "objects"};
+constexpr std::string_view kCameraKeys[] = {"eye", "look_at", "up", "fov", "resolution"};
+constexpr std::string_view kRenderKeys[] = {"integrator",
+                                            "hemicube",
+                                            "form_factors",
+                                            "xy_jitter",
+                                            "orientation_jitter",
+                                            "adaptive_depth",
+                                            "adaptive_threshold",
+                                            "grid",
+                                            "reflection_depth",
+                                            "clip",
+                                            "seed",
+                                            "box",
+                                            "offset"};
+constexpr std::string_view kMaterialKeys[] = {"diffuse", "specular", "gloss",
+                                              "frustum", "emission", "two_sided"};
+constexpr std::string_view kObjectTypes[] = {"polygon", "polyhedron", "box",
+                                             "sphere",  "cylinder",   "mesh"};
+
+// The lobe falls to this fraction of its peak at the frustum's edge when one of the frustum's
+// angle and the lobe exponent is derived from the other.
+constexpr double kLobeEdgeWeight = 0.01;
+constexpr int kDefaultFrustumResolution = 5;
+
+std::string read_text_file(const std::filesystem::path& path, const std::string& what) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) {
+        throw InputError(path.string(), "", "the " + what + " does not exist");
+    }
+    if (std::filesystem::is_directory(path, ec)) {
+        throw InputError(path.string(), "", "the " + what + " is a folder, not a file");
+    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path.string(), "", "the " + what + " cannot be read");
+    std::ostringstream s;
+    s << in.rdbuf();
+    if (in.bad()) throw InputError(path.string(), "", "the " + what + " cannot be read");
+    return s.str();
+}
+
+Mat4 parse_transform_step(const JsonReader& step) {
+    step.expect_object();
+    step.expect_keys({"translate", "rotate", "scale", "matrix"});
+    if (step.keys().size() != 1) {
+        step.fail("a transform step has exactly one of 'translate', 'rotate', 'scale', 'matrix'");
+    }
+    Mat4 m(1.0);
+    if (step.has("translate")) {
+        const Vec3 t = step.at("translate").vec3();
+        m[3] = Vec4(t, 1.0);
+    } else if (step.has("rotate")) {
+        const JsonReader r = step.at("rotate");
+        r.expect_keys({"axis", "angle"});
+        const Vec3 axis = r.at("axis").vec3();
+        const double len = glm::length(axis);
+        if (!(len > 0.0)) r.at("axis").fail("the rotation axis has zero length");
+        const Vec3 a = axis / len;
+        const double angle = radians(r.at("angle").number());
+        const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
+        // Rodrigues' rotation matrix, column-major as GLM stores it.
+        Mat3 rot;
+        rot[0] = Vec3(t * a.x * a.x + c, t * a.x * a.y + s * a.z, t * a.x * a.z - s * a.y);
+        rot[1] = Vec3(t * a.x * a.y - s * a.z, t * a.y * a.y + c, t * a.y * a.z + s * a.x);
+        rot[2] = Vec3(t * a.x * a.z + s * a.y, t * a.y * a.z - s * a.x, t * a.z * a.z + c);
+        m = Mat4(rot);
+    } else if (step.has("scale")) {
+        const JsonReader s = step.at("scale");
+        const Vec3 k = s.is_number() ? Vec3(s.number()) : s.vec3();
+        if (k.x == 0.0 || k.y == 0.0 || k.z == 0.0)
+            s.fail("a scale factor of 0 flattens the object");
+        m[0][0] = k.x;
+        m[1][1] = k.y;
+        m[2][2] = k.z;
+    } else {
+        const JsonReader rows = step.at("matrix");
+        if (rows.size() != 4) rows.fail("expected 4 rows of 4 numbers");
+        for (int r = 0; r < 4; ++r) {
+            const JsonReader row = rows[r];
+            if (row.size() != 4) row.fail("expected 4 numbers");
+            for (int c = 0; c < 4; ++c)
+                m[c][r] = row[c].number();
+        }
+        if (m[0][3] != 0.0 || m[1][3] != 0.0 || m[2][3] != 0.0 || m[3][3] != 1.0) {
+            rows[3].fail("the matrix must be affine: its last row must be [0, 0, 0, 1]");
+        }
+    }
+    return m;
+}
+
+Mat4 parse_transform(const JsonReader& obj) {
+    if (!obj.has("transform")) return Mat4(1.0);
+    const JsonReader t = obj.at("transform");
+    Mat4 m(1.0);
+    if (t.is_array()) {
+        for (size_t i = 0; i < t.size(); ++i)
+            m = parse_transform_step(t[i]) * m;
+    } else {
+        m = parse_transform_step(t);
+    }
+    const double det = glm::determinant(Mat3(m));
+    if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) t.fail("the transform is singular");
+    return m;
+}
+
+class Loader {
+  public:
+    Loader(std::string file, std::filesystem::path base)
+        : m_file(std::move(file)), m_base(std::move(base)) {
+        m_scene.file = m_file;
+    }
+
+    Scene load(const json& root) {
+        const JsonReader top(root, m_file);
+        top.expect_object();
+        top.expect_keys(kTopKeys);
+        if (top.has("description")) top.at("description").string();
+        read_camera(top.at("camera"));
+        if (top.has("render")) read_render(top.at("render"));
+        read_materials(top.at("materials"));
+        const JsonReader objects = top.at("objects");
+        const size_t n = objects.size();
+        if (n == 0) objects.fail("the scene has no objects");
+        for (size_t i = 0; i < n; ++i)
+            read_object(objects[i]);
+        finish_scene(m_scene);
+        if (m_scene.triangles.empty()) objects.fail("the scene has no polygons");
+        return std::move(m_scene);
+    }
+
+  private:
+    void read_camera(const JsonReader& c) {
+        c.expect_object();
+        c.expect_keys(kCameraKeys);
+        Camera& cam = m_scene.camera;
+        cam.eye = c.at("eye").vec3();
+        cam.look_at = c.at("look_at").vec3();
+        if (c.has("up")) cam.up = c.at("up").vec3();
+        cam.fov_deg = c.at("fov").number();
+        if (!(cam.fov_deg > 0.0 && cam.fov_deg < 180.0)) {
+            c.at("fov").fail("the field of view must be between 0 and 180 degrees (exclusive)");
+        }
+        if (c.has("resolution")) {
+            const JsonReader r = c.at("resolution");
+            if (r.size() != 2) r.fail("expected [width, height]");
+            cam.width = static_cast<int>(r[0].integer(1, kMaxImageSide));
+            cam.height = static_cast<int>(r[1].integer(1, kMaxImageSide));
+        }
+        const Vec3 view = cam.look_at - cam.eye;
+        if (!(glm::length(view) > 0.0)) c.at("look_at").fail("look_at is the same point as eye");
+        if (!(glm::length(cam.up) > 0.0)) c.at("up").fail("the up vector has zero length");
+        const double s = glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up)));
+        if (!(s > 1e-6)) {
+            (c.has("up") ? c.at("up") : c).fail("the up vector is parallel to the view direction");
+        }
+    }
+
+    void read_render(const JsonReader& r) {
+        r.expect_object();
+        r.expect_keys(kRenderKeys);
+        RenderSettings& s = m_scene.render;
+        if (r.has("integrator")) {
+            s.integrator = r.at("integrator").choice({"hemicube", "exact"}) == "exact"
+                               ? IntegratorKind::exact
+                               : IntegratorKind::hemicube;
+        }
+        if (r.has("hemicube")) {
+            const JsonReader h = r.at("hemicube");
+            s.hemicube = static_cast<int>(h.integer(8, kMaxHemicube));
+            if (s.hemicube % 2 != 0) h.fail("the hemi-cube resolution must be even");
+        }
+        if (r.has("form_factors")) {
+            s.form_factors = r.at("form_factors").choice({"exact", "centre"}) == "centre"
+                                 ? FormFactorRule::centre
+                                 : FormFactorRule::exact;
+        }
+        s.xy_jitter = r.boolean_or("xy_jitter", s.xy_jitter);
+        s.orientation_jitter = r.boolean_or("orientation_jitter", s.orientation_jitter);
+        s.adaptive_depth = static_cast<int>(r.integer_or("adaptive_depth", s.adaptive_depth, 0, 4));
+        s.adaptive_threshold = r.number_or("adaptive_threshold", s.adaptive_threshold, 0.0, 1e30);
+        s.grid = static_cast<int>(r.integer_or("grid", s.grid, 1, 16));
+        s.reflection_depth =
+            static_cast<int>(r.integer_or("reflection_depth", s.reflection_depth, 0, 16));
+        s.clip = r.number_or("clip", s.clip, 0.0, 1e30);
+        s.seed = static_cast<uint64_t>(
+            r.integer_or("seed", static_cast<int64_t>(s.seed), 0, (int64_t{1} << 53)));
+        s.box = static_cast<int>(r.integer_or("box", s.box, 4, 1024));
+        s.offset = r.number_or("offset", s.offset, 0.0, 1e-2);
+    }
+
+    void read_materials(const JsonReader& m) {
+        m.expect_object();
+        for (const std::string& name : m.keys()) {
+            const JsonReader mat = m.at(name);
+            mat.expect_object();
+            mat.expect_keys(kMaterialKeys);
+            Material out;
+            out.name = name;
+            if (mat.has("diffuse")) out.diffuse = mat.at("diffuse").unit_interval_rgb();
+            if (mat.has("specular")) out.specular = mat.at("specular").unit_interval_rgb();
+            if (mat.has("emission")) out.emission = mat.at("emission").non_negative_rgb();
+            out.two_sided = mat.boolean_or("two_sided", false);
+            const bool has_gloss = mat.has("gloss");
+            const bool has_frustum = mat.has("frustum");
+            if ((has_gloss || has_frustum) && !out.is_specular()) {
+                mat.fail("'gloss' and 'frustum' need a non-zero 'specular' reflectance");
+            }
+            if (has_gloss) out.lobe_exponent = mat.at("gloss").number(1.0, 1e7);
+            if (has_frustum) {
+                const JsonReader f = mat.at("frustum");
+                f.expect_keys({"angle", "resolution"});
+                out.frustum_angle = radians(f.at("angle").number(1e-3, 90.0));
+                out.frustum_resolution =
+                    static_cast<int>(f.integer_or("resolution", kDefaultFrustumResolution, 1, 64));
+                if (!has_gloss) {
+                    out.lobe_exponent =
+                        std::log(kLobeEdgeWeight) / std::log(std::cos(0.5 * out.frustum_angle));
+                }
+            } else if (has_gloss) {
+                const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / out.lobe_exponent));
+                out.frustum_angle = std::min(2.0 * half, radians(90.0));
+                out.frustum_resolution = kDefaultFrustumResolution;
+            }
+            m_material_index[name] = static_cast<int>(m_scene.materials.size());
+            m_scene.materials.push_back(out);
+        }
+    }
+
+    int material_named(const JsonReader& where) {
+        const std::string name = where.string();
+        auto it = m_material_index.find(name);
+        if (it != m_material_index.end()) return it->second;
+        std::vector<std::string> names;
+        for (const auto& [k, v] : m_material_index)
+            names.push_back(k);
+        const std::string hint = closest_match(name, names);
+        where.fail("unknown material '" + name + "'" +
+                   (hint.empty() ? std::string(" (the scene defines no such material)")
+                                 : " (did you mean '" + hint + "'?)"));
+    }
+
+    int begin_object(const JsonReader& o, ShapeKind shape, const Mat4& to_world) {
+        Object obj;
+        obj.name = o.has("name") ? o.at("name").string() : o.path();
+        obj.shape = shape;
+        obj.object_to_world = to_world;
+        obj.world_to_object = glm::inverse(to_world);
+        obj.normal_to_world = glm::transpose(glm::inverse(Mat3(to_world)));
+        obj.first_polygon = static_cast<int>(m_scene.polygons.size());
+        m_scene.objects.push_back(obj);
+        return static_cast<int>(m_scene.objects.size()) - 1;
+    }
+    void end_object(int object) {
+        Object& obj = m_scene.objects[object];
+        obj.polygon_count = static_cast<int>(m_scene.polygons.size()) - obj.first_polygon;
+    }
+
+    // Transforms, validates and adds one polygon. `where` names it in messages.
+    void add_checked_polygon(int object, int material, SurfacePart part, std::vector<Vec3> vertices,
+                             const Mat4& to_world,
+                             const std::function<void(const std::string&)>& fail) {
+        for (Vec3& v : vertices)
+            v = Vec3(to_world * Vec4(v, 1.0));
+        // A mirroring transform would turn fronts inward: keep them outward.
+        if (glm::determinant(Mat3(to_world)) < 0.0) std::reverse(vertices.begin(), vertices.end());
+        if (auto problem = validate_polygon(vertices)) fail(*problem);
+        add_polygon(m_scene, object, material, part, vertices);
+    }
+
+    std::vector<Vec3> read_points(const JsonReader& list, size_t min_count) {
+        const size_t n = list.size();
+        if (n < min_count) {
+            list.fail("expected at least " + std::to_string(min_count) + " vertices, got " +
+                      std::to_string(n));
+        }
+        std::vector<Vec3> points(n);
+        for (size_t i = 0; i < n; ++i)
+            points[i] = list[i].vec3();
+        return points;
+    }
+
+    void read_object(const JsonReader& o) {
+        o.expect_object();
+        const std::string type = o.at("type").choice(kObjectTypes);
+        if (type == "polygon") {
+            o.expect_keys({"type", "name", "material", "transform", "vertices"});
+        } else if (type == "polyhedron") {
+            o.expect_keys({"type", "name", "material", "transform", "vertices", "faces"});
+        } else if (type == "box") {
+            o.expect_keys({"type", "name", "material", "transform", "min", "max"});
+        } else if (type == "sphere") {
+            o.expect_keys(
+                {"type", "name", "material", "transform", "center", "radius", "tessellation"});
+        } else if (type == "cylinder") {
+            o.expect_keys({"type", "name", "material", "transform", "base", "top", "radius",
+                           "tessellation", "caps"});
+        } else {
+            o.expect_keys({"type", "name", "material", "transform", "file"});
+        }
+        if (o.has("name")) o.at("name").string();
+        const Mat4 transform = parse_transform(o);
+        if (type == "mesh") {
+            read_mesh(o, transform);
+            return;
+        }
+        const int material = material_named(o.at("material"));
+        if (type == "polygon") {
+            const JsonReader verts = o.at("vertices");
+            const int obj = begin_object(o, ShapeKind::flat, transform);
+            add_checked_polygon(obj, material, SurfacePart::plane, read_points(verts, 3), transform,
+                                [&](const std::string& what) { verts.fail(what); });
+            end_object(obj);
+        } else if (type == "polyhedron") {
+            read_polyhedron(o, material, transform);
+        } else if (type == "box") {
+            read_box(o, material, transform);
+        } else if (type == "sphere") {
+            read_sphere(o, material, transform);
+        } else {
+            read_cylinder(o, material, transform);
+        }
+    }
+
+    void read_polyhedron(const JsonReader& o, int material, const Mat4& transform) {
+        const JsonReader verts = o.at("vertices");
+        const std::vector<Vec3> points = read_points(verts, 4);
+        const JsonReader faces = o.at("faces");
+        if (faces.size() == 0) faces.fail("a polyhedron needs faces");
+        const int obj = begin_object(o, ShapeKind::flat, transform);
+        for (size_t f = 0; f < faces.size(); ++f) {
+            const JsonReader face = faces[f];
+            const size_t n = face.size();
+            if (n < 3)
+                face.fail("a face needs at least 3 vertices, this one has " + std::to_string(n));
+            std::vector<Vec3> polygon(n);
+            for (size_t k = 0; k < n; ++k) {
+                const int64_t index = face[k].integer(0, static_cast<int64_t>(points.size()) - 1);
+                polygon[k] = points[static_cast<size_t>(index)];
+            }
+            add_checked_polygon(obj, material, SurfacePart::plane, polygon, transform,
+                                [&](const std::string& what) { face.fail(what); });
+        }
+        end_object(obj);
+    }
+
+    void read_box(const JsonReader& o, int material, const Mat4& transform) {
+        const Vec3 lo = o.at("min").vec3(), hi = o.at("max").vec3();
+        if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) {
+            o.at("max").fail("each coordinate of 'max' must exceed that of 'min'");
+        }
+        const int obj = begin_object(o, ShapeKind::flat, transform);
+        auto corner = [&](int i) {
+            return Vec3((i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z);
+        };
+        // Faces wound counter-clockwise seen from outside.
+        const int faces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                                 {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+        for (const auto& f : faces) {
+            add_checked_polygon(obj, material, SurfacePart::plane,
+                                {corner(f[0]), corner(f[1]), corner(f[2]), corner(f[3])}, transform,
+                                [&](const std::string& what) { o.fail(what); });
+        }
+        end_object(obj);
+    }
+
+    void read_sphere(const JsonReader& o, int material, const Mat4& transform) {
+        const Vec3 centre = o.at("center").vec3();
+        const double radius = o.at("radius").number(1e-300, 1e300);
+        const int segments = static_cast<int>(o.integer_or("tessellation", 24, 4, 1024));
+        const int rings = std::max(2, segments / 2);
+        Mat4 place(radius);
+        place[3] = Vec4(centre, 1.0);
+        const Mat4 to_world = transform * place;
+        const int obj = begin_object(o, ShapeKind::sphere, to_world);
+        auto point = [&](int ring, int seg) {
+            const double theta = kPi * ring / rings;
+            const double phi = 2.0 * kPi * (seg % segments) / segments;
+            return Vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                        std::cos(theta));
+        };
+        auto fail = [&](const std::string& what) { o.fail("tessellation: " + what); };
+        for (int r = 0; r < rings; ++r) {
+            for (int s = 0; s < segments; ++s) {
+                // Outward: counter-clockwise seen from outside.
+                std::vector<Vec3> quad;
+                if (r == 0) {
+                    quad = {point(0, 0), point(1, s), point(1, s + 1)};
+                } else if (r == rings - 1) {
+                    quad = {point(r, s), point(rings, 0), point(r, s + 1)};
+                } else {
+                    quad = {point(r, s), point(r + 1, s), point(r + 1, s + 1), point(r, s + 1)};
+                }
+                add_checked_polygon(obj, material, SurfacePart::curved, quad, to_world, fail);
+            }
+        }
+        end_object(obj);
+    }
+
+    void read_cylinder(const JsonReader& o, int material, const Mat4& transform) {
+        const Vec3 base = o.at("base").vec3(), top = o.at("top").vec3();
+        const double radius = o.at("radius").number(1e-300, 1e300);
+        const int segments = static_cast<int>(o.integer_or("tessellation", 24, 3, 1024));
+        const bool caps = o.boolean_or("caps", true);
+        const Vec3 axis = top - base;
+        if (!(glm::length(axis) > 0.0)) o.at("top").fail("'top' is the same point as 'base'");
+        const Frame f = make_frame(glm::normalize(axis));
+        Mat4 place(1.0);
+        place[0] = Vec4(radius * f.t, 0.0);
+        place[1] = Vec4(radius * f.b, 0.0);
+        place[2] = Vec4(axis, 0.0);
+        place[3] = Vec4(base, 1.0);
+        const Mat4 to_world = transform * place;
+        const int obj = begin_object(o, ShapeKind::cylinder, to_world);
+        auto point = [&](int s, double z) {
+            const double phi = 2.0 * kPi * (s % segments) / segments;
+            return Vec3(std::cos(phi), std::sin(phi), z);
+        };
+        auto fail = [&](const std::string& what) { o.fail("tessellation: " + what); };
+        for (int s = 0; s < segments; ++s) {
+            add_checked_polygon(obj, material, SurfacePart::curved,
+                                {point(s, 0), point(s + 1, 0), point(s + 1, 1), point(s, 1)},
+                                to_world, fail);
+        }
+        if (caps) {
+            std::vector<Vec3> bottom, lid;
+            for (int s = 0; s < segments; ++s) {
+                bottom.push_back(point(segments - s, 0));
+                lid.push_back(point(s, 1));
+            }
+            add_checked_polygon(obj, material, SurfacePart::bottom_cap, bottom, to_world, fail);
+            add_checked_polygon(obj, material, SurfacePart::top_cap, lid, to_world, fail);
+        }
+        end_object(obj);
+    }
+
+    void read_mesh(const JsonReader& o, const Mat4& transform);
+
+    std::string m_file;
+    std::filesystem::path m_base;
+    Scene m_scene;
+    std::map<std::string, int> m_material_index;
+};
+
+// Line numbers of the face ("f") statements of an OBJ file, in order.
+std::vector<int> face_lines(const std::string& text) {
+    std::vector<int> lines;
+    std::istringstream in(text);
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+        ++number;
+        size_t i = line.find_first_not_of(" \t");
+        if (i != std::string::npos && line[i] == 'f' && i + 1 < line.size() &&
+            (line[i + 1] == ' ' || line[i + 1] == '\t')) {
+            lines.push_back(number);
+        }
+    }
+    return lines;
+}
+
+void Loader::read_mesh(const JsonReader& o, const Mat4& transform) {
+    const JsonReader file_key = o.at("file");
+    const std::filesystem::path path = m_base / file_key.string();
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+        file_key.fail("the mesh file '" + path.string() + "' does not exist");
+    const std::string text = read_text_file(path, "mesh file");
+    const int override_material = o.has("material") ? material_named(o.at("material")) : -1;
+
+    tinyobj::ObjReaderConfig config;
+    config.triangulate = false;
+    config.vertex_color = false;
+    config.mtl_search_path = path.parent_path().string();
+    tinyobj::ObjReader reader;
+    if (!reader.ParseFromFile(path.string(), config)) {
+        std::string message = reader.Error();
+        while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
+            message.pop_back();
+        throw InputError(path.string(), "", "cannot parse the OBJ file: " + message);
+    }
+    if (!reader.Warning().empty() && reader.Warning().find("not found") != std::string::npos &&
+        override_material < 0) {
+        std::string message = reader.Warning();
+        while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
+            message.pop_back();
+        throw InputError(path.string(), "", message);
+    }
+    const auto& attrib = reader.GetAttrib();
+    const auto& shapes = reader.GetShapes();
+    const auto& materials = reader.GetMaterials();
+
+    // MTL materials: Kd diffuse, Ks specular with Ns as the lobe exponent, Ke emission.
+    std::vector<int> mtl_to_scene(materials.size(), -1);
+    if (override_material < 0) {
+        for (size_t i = 0; i < materials.size(); ++i) {
+            const tinyobj::material_t& mt = materials[i];
+            Material m;
+            m.name = path.filename().string() + ":" + mt.name;
+            auto rgb = [](const tinyobj::real_t* c) { return Rgb(c[0], c[1], c[2]); };
+            m.diffuse = glm::clamp(rgb(mt.diffuse), 0.0, 1.0);
+            m.specular = glm::clamp(rgb(mt.specular), 0.0, 1.0);
+            m.emission = glm::max(rgb(mt.emission), 0.0);
+            if (!is_finite(m.diffuse) || !is_finite(m.specular) || !is_finite(m.emission)) {
+                throw InputError(path.string(), "material '" + mt.name + "'",
+                                 "a colour is not finite");
+            }
+            if (m.is_specular() && mt.shininess > 1.0f && mt.shininess < 1e4f) {
+                m.lobe_exponent = mt.shininess;
+                const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / m.lobe_exponent));
+                m.frustum_angle = std::min(2.0 * half, radians(90.0));
+                m.frustum_resolution = kDefaultFrustumResolution;
+            }
+            mtl_to_scene[i] = static_cast<int>(m_scene.materials.size());
+            m_scene.materials.push_back(m);
+        }
+    }
+
+    const std::vector<int> lines = face_lines(text);
+    const size_t vertex_count = attrib.vertices.size() / 3;
+    for (size_t i = 0; i < vertex_count; ++i) {
+        for (int c = 0; c < 3; ++c) {
+            if (!std::isfinite(attrib.vertices[3 * i + c])) {
+                throw InputError(path.string(), "vertex " + std::to_string(i + 1),
+                                 "a coordinate is not finite");
+            }
+        }
+    }
+    const int obj = begin_object(o, ShapeKind::flat, transform);
+    size_t face_number = 0;
+    for (const auto& shape : shapes) {
+        size_t index_offset = 0;
+        for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f, ++face_number) {
+            const size_t n = shape.mesh.num_face_vertices[f];
+            const std::string where = face_number < lines.size()
+                                          ? "line " + std::to_string(lines[face_number])
+                                          : "face " + std::to_string(face_number + 1);
+            std::vector<Vec3> polygon;
+            for (size_t k = 0; k < n; ++k) {
+                const int vi = shape.mesh.indices[index_offset + k].vertex_index;
+                if (vi < 0 || static_cast<size_t>(vi) >= vertex_count) {
+                    throw InputError(path.string(), where,
+                                     "the face refers to a vertex that does not exist");
+                }
+                polygon.emplace_back(attrib.vertices[3 * vi], attrib.vertices[3 * vi + 1],
+                                     attrib.vertices[3 * vi + 2]);
+            }
+            index_offset += n;
+            int material = override_material;
+            if (material < 0) {
+                const int mi = shape.mesh.material_ids.empty() ? -1 : shape.mesh.material_ids[f];
+                if (mi < 0 || static_cast<size_t>(mi) >= mtl_to_scene.size()) {
+                    throw InputError(
+                        path.string(), where,
+                        "the face has no material; give the mesh object a 'material' (" + o.path() +
+                            ") or the OBJ file a 'usemtl'");
+                }
+                material = mtl_to_scene[mi];
+            }
+            add_checked_polygon(
+                obj, material, SurfacePart::plane, polygon, transform,
+                [&](const std::string& what) { throw InputError(path.string(), where, what); });
+        }
+    }
+    end_object(obj);
+    if (m_scene.objects[obj].polygon_count == 0)
+        throw InputError(path.string(), "", "the mesh has no faces");
+}
+
+// Sets `key` (a dotted path) in `root` to `value`, checking the key against the schema.
+void apply_override(json& root, const SceneOverride& o) {
+    const std::string where = "--set " + o.key + "=" + o.value;
+    const size_t dot = o.key.find('.');
+    const std::string section = o.key.substr(0, dot);
+    if (dot == std::string::npos || (section != "render" && section != "camera")) {
+        throw InputError("", where, "only render.KEY and camera.KEY can be set");
+    }
+    const std::string key = o.key.substr(dot + 1);
+    const std::span<const std::string_view> allowed =
+        section == "render" ? std::span<const std::string_view>(kRenderKeys)
+                            : std::span<const std::string_view>(kCameraKeys);
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+        const std::string hint =
+            closest_match(key, std::vector<std::string>(allowed.begin(), allowed.end()));
+        throw InputError("", where,
+                         "unknown key '" + key + "'" +
+                             (hint.empty() ? std::string() : " (did you mean '" + hint + "'?)"));
+    }
+    json value;
+    try {
+        value = json::parse(o.value);
+    } catch (const json::parse_error&) {
+        value = o.value;  // a bare word is a string
+    }
+    if (!root.is_object()) return;  // reported by the loader
+    if (!root.contains(section)) root[section] = json::object();
+    if (!root[section].is_object()) return;
+    root[section][key] = value;
+}
+
+Scene load_with_overrides(const std::string& text, const std::string& file_name,
+                          const std::filesystem::path& base,
+                          std::span<const SceneOverride> overrides) {
+    json root = parse_json_text(text, file_name);
+    for (const SceneOverride& o : overrides)
+        apply_override(root, o);
+    try {
+        return Loader(file_name, base).load(root);
+    } catch (const InputError& e) {
+        // A complaint about a value that came from --set names the option, not the file.
+        for (const SceneOverride& o : overrides) {
+            if (e.file() == file_name && e.where().rfind(o.key, 0) == 0) {
+                throw InputError("", "--set " + o.key + "=" + o.value, e.what_wrong());
+            }
+        }
+        throw;
+    }
+}
+
+}  // namespace
+
+SceneOverride parse_override(const std::string& text) {
+    const size_t eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) {
+        throw InputError("", "--set " + text, "expected KEY=VALUE, e.g. render.hemicube=64");
+    }
+    return SceneOverride{text.substr(0, eq), text.substr(eq + 1)};
+}
+
+Scene load_scene(const std::filesystem::path& file, std::span<const SceneOverride> overrides) {
+    const std::string text = read_text_file(file, "scene file");
+    return load_with_overrides(text, file.string(), file.parent_path(), overrides);
+}
+
+Scene load_scene_from_text(const std::string& text, const std::string& file_name,
+                           const std::filesystem::path& base_folder,
+                           std::span<const SceneOverride> overrides) {
+    return load_with_overrides(text, file_name, base_folder, overrides);
+}
+
+}  // namespace hcrt

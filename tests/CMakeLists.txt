@@ -1,0 +1,22 @@
+include(doctest)
+
+# One test program per layer; each doctest case is its own CTest test.
+function(hcrt_add_test_program name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} main.cpp ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE doctest::doctest ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    HCRT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  doctest_discover_tests(${name} TEST_PREFIX "${name}: ")
+endfunction()
+
+hcrt_add_test_program(test_core
+  SOURCES
+    core/test_bvh.cpp
+    core/test_image.cpp
+    core/test_polygon.cpp
+    core/test_random.cpp
+    core/test_scene_loader.cpp
+    core/test_surface.cpp
+  LIBS hcrt_core)

@@ -1,0 +1,91 @@
+#include <doctest/doctest.h>
+
+#include <set>
+
+#include "core/random.h"
+#include "core/ray_caster.h"
+#include "core/scene.h"
+
+using namespace hcrt;
+
+namespace {
+
+Scene random_triangle_soup(int count, uint64_t seed) {
+    Scene scene;
+    scene.materials.push_back(Material{.name = "m", .diffuse = Rgb(0.5)});
+    scene.objects.push_back(Object{});
+    Rng rng(seed);
+    for (int i = 0; i < count; ++i) {
+        const Vec3 c(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
+        std::vector<Vec3> tri;
+        for (int k = 0; k < 3; ++k)
+            tri.push_back(c + Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)));
+        add_polygon(scene, 0, 0, SurfacePart::plane, tri);
+    }
+    finish_scene(scene);
+    return scene;
+}
+
+}  // namespace
+
+TEST_CASE("BVH leaves hold every primitive once and respect the leaf size") {
+    Rng rng(3);
+    std::vector<Aabb> boxes(1000);
+    for (auto& b : boxes) {
+        const Vec3 c(rng.uniform(), rng.uniform(), rng.uniform());
+        b.extend(c);
+        b.extend(c + Vec3(0.01));
+    }
+    const Bvh bvh = build_bvh(boxes, BvhBuildParams{.max_leaf_size = 8});
+    std::multiset<uint32_t> seen;
+    for (const BvhNode& n : bvh.nodes) {
+        if (!n.is_leaf()) continue;
+        CHECK(n.count <= 8u);
+        for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+            seen.insert(bvh.order[i]);
+            CHECK(n.bounds.lo.x <= boxes[bvh.order[i]].lo.x);
+            CHECK(n.bounds.hi.y >= boxes[bvh.order[i]].hi.y);
+        }
+    }
+    CHECK(seen.size() == boxes.size());
+    CHECK(std::set<uint32_t>(seen.begin(), seen.end()).size() == boxes.size());
+}
+
+TEST_CASE("BVH leaves stay bounded when all centroids coincide") {
+    std::vector<Aabb> boxes(100);
+    for (auto& b : boxes) {
+        b.extend(Vec3(0));
+        b.extend(Vec3(1));
+    }
+    const Bvh bvh = build_bvh(boxes, BvhBuildParams{.max_leaf_size = 4});
+    size_t total = 0;
+    for (const BvhNode& n : bvh.nodes) {
+        if (n.is_leaf()) {
+            CHECK(n.count <= 4u);
+            total += n.count;
+        }
+    }
+    CHECK(total == 100);
+}
+
+TEST_CASE("ray caster agrees with brute force on a random soup") {
+    const Scene scene = random_triangle_soup(500, 11);
+    const RayCaster caster(scene);
+    Rng rng(5);
+    int hits = 0;
+    for (int i = 0; i < 2000; ++i) {
+        Ray ray{Vec3(rng.uniform(-8, 8), rng.uniform(-8, 8), -12.0),
+                glm::normalize(Vec3(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0))};
+        const auto a = caster.closest_hit(ray, 0.0, kInfinity);
+        const auto b = brute_force_closest_hit(scene, ray, 0.0, kInfinity);
+        REQUIRE(a.has_value() == b.has_value());
+        if (a) {
+            ++hits;
+            CHECK(a->t == b->t);
+            CHECK(a->polygon == b->polygon);
+            CHECK(caster.any_hit(ray, 0.0, a->t * 1.000001));
+            CHECK_FALSE(caster.any_hit(ray, 0.0, a->t * 0.999999));
+        }
+    }
+    CHECK(hits > 200);
+}

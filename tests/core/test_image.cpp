@@ -1,0 +1,93 @@
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/image.h"
+
+using namespace hcrt;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_folder() {
+    fs::path p = fs::temp_directory_path() / "hcrt_test_image";
+    fs::create_directories(p);
+    return p;
+}
+
+Image gradient() {
+    Image img = make_image(8, 4, {"R", "G", "B", "polygonID", "Z"});
+    for (int y = 0; y < 4; ++y) {
+        for (int x = 0; x < 8; ++x) {
+            float* p = img.at(x, y);
+            p[0] = x / 7.0f;
+            p[1] = y / 3.0f;
+            p[2] = 2.5f;
+            p[3] = static_cast<float>(x * 100000 + y);
+            p[4] = 1.0f + x;
+        }
+    }
+    return img;
+}
+
+}  // namespace
+
+TEST_CASE("EXR keeps every channel exactly, IDs included") {
+    const fs::path path = temp_folder() / "roundtrip.exr";
+    const Image img = gradient();
+    write_image(path, img);
+    const Image back = read_image(path);
+    REQUIRE(back.width == 8);
+    REQUIRE(back.channel_count() == img.channel_count());
+    // OpenEXR stores channels by name; compare each by name.
+    for (int c = 0; c < img.channel_count(); ++c) {
+        const int b = back.channel_index(img.channels[c]);
+        REQUIRE(b >= 0);
+        for (int y = 0; y < 4; ++y) {
+            for (int x = 0; x < 8; ++x)
+                CHECK(back.at(x, y)[b] == img.at(x, y)[c]);
+        }
+    }
+}
+
+TEST_CASE("PNG is clipped and sRGB encoded") {
+    const fs::path path = temp_folder() / "roundtrip.png";
+    write_image(path, gradient());
+    const Image back = read_image(path);
+    REQUIRE(back.channel_count() == 3);
+    CHECK(back.at(7, 0)[0] == doctest::Approx(1.0));
+    CHECK(back.at(0, 0)[2] == doctest::Approx(1.0));  // 2.5 clipped
+    // 0.5 linear encodes to about 0.735 in sRGB.
+    CHECK(srgb_encode(0.5f) == doctest::Approx(0.7354).epsilon(1e-3));
+    CHECK(srgb_encode(-1.0f) == 0.0f);
+}
+
+TEST_CASE("other formats write and leave no temporary files") {
+    const fs::path dir = temp_folder() / "formats";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    for (const char* name : {"a.hdr", "a.pfm", "a.jpg", "a.tif"}) {
+        write_image(dir / name, gradient());
+        CHECK(fs::exists(dir / name));
+    }
+    const Image pfm = read_image(dir / "a.pfm");
+    CHECK(pfm.at(3, 1)[0] == gradient().at(3, 1)[0]);
+    CHECK(pfm.at(3, 1)[1] == gradient().at(3, 1)[1]);
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        ++files;
+        CHECK(e.path().filename().string()[0] != '.');
+    }
+    CHECK(files == 4);
+}
+
+TEST_CASE("output paths are checked before rendering") {
+    CHECK_THROWS_WITH_AS(check_output_path("out.bmp"),
+                         doctest::Contains("unknown image extension '.bmp'"), InputError);
+    CHECK_THROWS_WITH_AS(check_output_path("/nonexistent/folder/out.png"),
+                         doctest::Contains("does not exist"), InputError);
+    CHECK_NOTHROW(check_output_path(temp_folder() / "x.exr"));
+    CHECK_THROWS_WITH_AS(read_image("/nonexistent.exr"), doctest::Contains("does not exist"),
+                         InputError);
+}
