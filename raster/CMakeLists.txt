@@ -1,0 +1,11 @@
+add_library(hcrt_raster STATIC
+  embree_vsp.cpp
+  raster_scene.cpp
+  rasterizer.cpp
+  target.cpp
+  view.cpp
+)
+target_link_libraries(hcrt_raster PUBLIC hcrt_core PRIVATE embree)
+# Identical arithmetic on every code path: a vertex shared by two triangles must snap to the
+# same fixed-point position however its triangles were processed.
+target_compile_options(hcrt_raster PRIVATE -ffp-contract=off)

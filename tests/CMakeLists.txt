@@ -20,3 +20,9 @@ hcrt_add_test_program(test_core
     core/test_scene_loader.cpp
     core/test_surface.cpp
   LIBS hcrt_core)
+
+hcrt_add_test_program(test_raster
+  SOURCES
+    raster/test_hemicube_raster.cpp
+    raster/test_rasterizer.cpp
+  LIBS hcrt_raster TBB::tbb)

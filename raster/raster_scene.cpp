@@ -1,0 +1,128 @@
+#include "raster/raster_scene.h"
+
+#include <cmath>
+#include <unordered_map>
+
+#include "core/bvh.h"
+#include "core/check.h"
+
+namespace hcrt {
+namespace {
+
+// Rounds a bound outward so that the float box contains the double one.
+Vec3f round_down(const Vec3& v) {
+    Vec3f f(v);
+    for (int a = 0; a < 3; ++a) {
+        if (static_cast<double>(f[a]) > v[a]) f[a] = std::nextafter(f[a], -INFINITY);
+    }
+    return f;
+}
+Vec3f round_up(const Vec3& v) {
+    Vec3f f(v);
+    for (int a = 0; a < 3; ++a) {
+        if (static_cast<double>(f[a]) < v[a]) f[a] = std::nextafter(f[a], INFINITY);
+    }
+    return f;
+}
+
+}  // namespace
+
+RasterScene make_raster_scene(std::span<const Vec3> positions,
+                              std::span<const std::array<uint32_t, 3>> triangles,
+                              std::span<const uint32_t> ids) {
+    HCRT_CHECK_EQ(triangles.size(), ids.size());
+    RasterScene rs;
+    Aabb all;
+    for (const Vec3& p : positions)
+        all.extend(p);
+    rs.centre = all.empty() ? Vec3(0.0) : all.centre();
+
+    std::vector<Aabb> bounds(triangles.size());
+    for (size_t t = 0; t < triangles.size(); ++t) {
+        for (uint32_t v : triangles[t])
+            bounds[t].extend(positions[v] - rs.centre);
+    }
+    const Bvh bvh = build_bvh(bounds, BvhBuildParams{.max_leaf_size = kMaxClusterTriangles,
+                                                     .min_leaf_size = 16,
+                                                     .traversal_cost = 8.0});
+    // Leaves become clusters, in BVH order.
+    std::vector<int> cluster_of_node(bvh.nodes.size(), -1);
+    // Vertices are shared by position: the scene model keeps a copy per polygon.
+    struct PositionHash {
+        size_t operator()(const Vec3& p) const {
+            return std::hash<double>()(p.x) ^ (std::hash<double>()(p.y) * 31) ^
+                   (std::hash<double>()(p.z) * 1000003);
+        }
+    };
+    std::unordered_map<Vec3, uint8_t, PositionHash> local;
+    for (size_t n = 0; n < bvh.nodes.size(); ++n) {
+        const BvhNode& node = bvh.nodes[n];
+        if (!node.is_leaf()) continue;
+        RasterCluster c;
+        c.first_vertex = static_cast<uint32_t>(rs.vx.size());
+        c.first_triangle = static_cast<uint32_t>(rs.id.size());
+        local.clear();
+        Aabb box;
+        for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const uint32_t t = bvh.order[k];
+            uint8_t idx[3];
+            for (int j = 0; j < 3; ++j) {
+                const Vec3& world = positions[triangles[t][j]];
+                auto it = local.find(world);
+                if (it == local.end()) {
+                    HCRT_CHECK_LT(local.size(), 256u);
+                    it = local.emplace(world, static_cast<uint8_t>(local.size())).first;
+                    const Vec3 p = world - rs.centre;
+                    rs.vx.push_back(static_cast<float>(p.x));
+                    rs.vy.push_back(static_cast<float>(p.y));
+                    rs.vz.push_back(static_cast<float>(p.z));
+                    box.extend(Vec3(Vec3f(p)));
+                }
+                idx[j] = it->second;
+            }
+            rs.i0.push_back(idx[0]);
+            rs.i1.push_back(idx[1]);
+            rs.i2.push_back(idx[2]);
+            rs.id.push_back(ids[t]);
+        }
+        c.vertex_count = static_cast<uint32_t>(rs.vx.size()) - c.first_vertex;
+        c.triangle_count = node.count;
+        // Pad the vertex run to a multiple of 16 so vertex loops need no tail.
+        while ((rs.vx.size() - c.first_vertex) % 16 != 0) {
+            rs.vx.push_back(rs.vx.back());
+            rs.vy.push_back(rs.vy.back());
+            rs.vz.push_back(rs.vz.back());
+        }
+        c.lo = round_down(box.lo);
+        c.hi = round_up(box.hi);
+        cluster_of_node[n] = static_cast<int>(rs.clusters.size());
+        rs.clusters.push_back(c);
+    }
+    rs.nodes.resize(bvh.nodes.size());
+    for (size_t n = 0; n < bvh.nodes.size(); ++n) {
+        const BvhNode& node = bvh.nodes[n];
+        RasterNode& out = rs.nodes[n];
+        if (node.bounds.empty()) {
+            out.lo = out.hi = Vec3f(0.0f);
+        } else {
+            out.lo = round_down(node.bounds.lo);
+            out.hi = round_up(node.bounds.hi);
+        }
+        out.leaf = node.is_leaf();
+        out.first = out.leaf ? static_cast<uint32_t>(cluster_of_node[n]) : node.first;
+    }
+    if (triangles.empty()) rs.nodes.clear();
+    return rs;
+}
+
+RasterScene make_raster_scene(const Scene& scene) {
+    std::vector<std::array<uint32_t, 3>> tris(scene.triangles.size());
+    std::vector<uint32_t> ids(scene.triangles.size());
+    for (size_t t = 0; t < scene.triangles.size(); ++t) {
+        tris[t] = scene.triangles[t].v;
+        ids[t] = scene.triangles[t].polygon;
+    }
+    return make_raster_scene(scene.positions, tris, ids);
+}
+
+}  // namespace hcrt

@@ -1,0 +1,58 @@
+#pragma once
+// The rasterizer's copy of the scene: triangles in clusters, float, structure of arrays.
+//
+// Triangles are grouped into clusters of at most 64 that sit close together (the leaves of a
+// SAH BVH); each cluster has its own de-duplicated vertex run, so a hemi-cube transforms each
+// vertex once and reads a cluster's data contiguously. The BVH over the clusters lets a view
+// cull whole clusters (hierarchical culling).
+//
+// Coordinates are float, relative to `centre` (the scene's bounding-box centre) so that float
+// precision follows the scene's size, not its distance from the world origin. Each triangle
+// carries the ID an item buffer stores for it (the polygon index).
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/math.h"
+#include "core/scene.h"
+
+namespace hcrt {
+
+inline constexpr uint32_t kMaxClusterTriangles = 64;
+
+struct RasterCluster {
+    Vec3f lo{0.0f}, hi{0.0f};   // bounds, relative to the scene centre
+    uint32_t first_vertex = 0;  // into vx/vy/vz; runs are padded to a multiple of 16
+    uint32_t vertex_count = 0;
+    uint32_t first_triangle = 0;  // into i0/i1/i2/id
+    uint32_t triangle_count = 0;
+};
+
+struct RasterNode {
+    Vec3f lo{0.0f}, hi{0.0f};
+    uint32_t first = 0;  // inner: children first, first + 1; leaf: the cluster index
+    bool leaf = false;
+};
+
+struct RasterScene {
+    Vec3 centre{0.0};
+    std::vector<float> vx, vy, vz;
+    std::vector<uint8_t> i0, i1, i2;  // cluster-local vertex indices
+    std::vector<uint32_t> id;         // per triangle
+    std::vector<RasterCluster> clusters;
+    std::vector<RasterNode> nodes;  // BVH over clusters, nodes[0] the root
+    size_t triangle_count() const { return id.size(); }
+    size_t vertex_count() const { return vx.size(); }
+};
+
+// From a loaded scene: every triangle, with its polygon index as ID.
+RasterScene make_raster_scene(const Scene& scene);
+
+// From raw triangles (tests, benchmarks).
+RasterScene make_raster_scene(std::span<const Vec3> positions,
+                              std::span<const std::array<uint32_t, 3>> triangles,
+                              std::span<const uint32_t> ids);
+
+}  // namespace hcrt

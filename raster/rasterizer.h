@@ -1,0 +1,50 @@
+#pragma once
+// The tile rasterizer: hcrt's visible-surface processor.
+//
+// For every face of a view it writes, per pixel, the stored ID (see raster/target.h) and depth
+// of the nearest triangle whose interior covers the pixel's centre. Coverage is exact: vertices
+// are snapped to 1/256 pixel, edge functions are evaluated in integers, and a top-left style
+// rule gives a pixel centre on an edge shared by two triangles to exactly one of them, so
+// meshes are watertight. Triangles crossing the near plane or leaving a +-16384-pixel guard
+// band are clipped in homogeneous space. Depth ties go to the smaller stored ID.
+//
+// Pipeline per view: cull cluster-BVH nodes against the faces; transform each vertex of a
+// visible cluster into the view's local frame once; classify triangles against all faces with
+// one set of outcodes; per accepted face set up the triangle (clip, snap, edges, depth plane)
+// and rasterize it over 8 x 8 tiles, SIMD over pixels.
+
+#include <span>
+#include <vector>
+
+#include "raster/raster_scene.h"
+#include "raster/stats.h"
+#include "raster/target.h"
+#include "raster/view.h"
+
+namespace hcrt {
+
+// Reusable per-thread memory, so that a view allocates nothing once warm.
+struct RasterScratch {
+    std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices
+    std::vector<uint64_t> outcode;  // per vertex
+    std::vector<uint32_t> node_stack;
+    std::vector<uint32_t> visible_clusters;
+};
+
+inline constexpr int kSubpixelBits = 8;
+inline constexpr float kGuardBand = 16384.0f;  // pixels beyond the face's centre
+
+// Rasterizes `scene` into targets[0 .. view.face_count), which are resized and cleared.
+void rasterize(const RasterScene& scene, const MultiView& view, std::span<RasterTarget> targets,
+               RasterScratch& scratch, RasterStats& stats);
+
+// Rasterizes triangles given directly in one face's homogeneous coordinates (X, Y, W) into an
+// already sized target, without clearing it: the rasterizer's core, for tests and benchmarks.
+struct HomogeneousTriangle {
+    Vec3f v[3];  // (X, Y, W) each
+    uint32_t id = 0;
+};
+void rasterize_triangles(std::span<const HomogeneousTriangle> triangles, const FaceView& face,
+                         float near, CullMode cull, RasterTarget& target, RasterStats& stats);
+
+}  // namespace hcrt

@@ -1,0 +1,46 @@
+#pragma once
+// Per-stage counters of the rasterizer. Each thread keeps its own and they are summed once at
+// the end (never a shared atomic in the hot loop).
+
+#include <cstdint>
+
+namespace hcrt {
+
+struct RasterStats {
+    uint64_t views = 0;  // calls (a hemi-cube is one view of five faces)
+    uint64_t faces = 0;
+    uint64_t nodes_visited = 0;    // cluster-BVH nodes tested against the view
+    uint64_t clusters_culled = 0;  // whole clusters (or subtrees' clusters) rejected
+    uint64_t clusters_drawn = 0;
+    uint64_t vertices_transformed = 0;
+    uint64_t triangles_submitted = 0;  // triangles of drawn clusters
+    uint64_t triangles_culled = 0;     // rejected by outcodes for every face
+    uint64_t triangle_faces = 0;       // (triangle, face) pairs that passed the outcodes
+    uint64_t triangles_clipped = 0;    // needed near-plane or guard-band clipping
+    uint64_t triangles_facing_culled = 0;
+    uint64_t triangles_empty = 0;  // degenerate, or covering no pixel centre
+    uint64_t triangles_setup = 0;  // set up and rasterized
+    uint64_t tiles_touched = 0;
+    uint64_t pixels_written = 0;
+
+    RasterStats& operator+=(const RasterStats& o) {
+        views += o.views;
+        faces += o.faces;
+        nodes_visited += o.nodes_visited;
+        clusters_culled += o.clusters_culled;
+        clusters_drawn += o.clusters_drawn;
+        vertices_transformed += o.vertices_transformed;
+        triangles_submitted += o.triangles_submitted;
+        triangles_culled += o.triangles_culled;
+        triangle_faces += o.triangle_faces;
+        triangles_clipped += o.triangles_clipped;
+        triangles_facing_culled += o.triangles_facing_culled;
+        triangles_empty += o.triangles_empty;
+        triangles_setup += o.triangles_setup;
+        tiles_touched += o.tiles_touched;
+        pixels_written += o.pixels_written;
+        return *this;
+    }
+};
+
+}  // namespace hcrt

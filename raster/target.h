@@ -1,0 +1,55 @@
+#pragma once
+// ID and depth buffers, in 8 x 8 tiles.
+//
+// A target holds, per pixel, the ID of the nearest triangle and its depth. The stored ID is
+// `(id << 1) | back`, where `back` is 1 when the triangle was seen from its back face;
+// kNoId marks a pixel that sees nothing. Depth is 1/w, w the distance along the view axis
+// (0 = nothing, larger = nearer), so a float keeps the same relative precision at every
+// distance.
+//
+// Memory is tile-major: tile (tx, ty) is 64 consecutive pixels, row by row; a target is padded
+// to whole tiles and the padding is never written.
+//
+// Depth ties: nearer wins; at exactly equal depth the smaller stored ID wins, so results never
+// depend on the order in which triangles arrive.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace hcrt {
+
+inline constexpr uint32_t kNoId = 0xFFFFFFFFu;
+inline constexpr int kTileSize = 8;
+
+inline uint32_t encode_id(uint32_t id, bool back) {
+    return (id << 1) | (back ? 1u : 0u);
+}
+inline uint32_t decoded_id(uint32_t stored) {
+    return stored >> 1;
+}
+inline bool seen_from_back(uint32_t stored) {
+    return (stored & 1u) != 0;
+}
+
+struct RasterTarget {
+    int width = 0;
+    int height = 0;
+    int tiles_x = 0;
+    int tiles_y = 0;
+    std::vector<float> depth;
+    std::vector<uint32_t> id;
+
+    static size_t index(int tiles_x, int x, int y) {
+        return (static_cast<size_t>(y >> 3) * tiles_x + (x >> 3)) * 64 + ((y & 7) << 3) + (x & 7);
+    }
+    size_t index(int x, int y) const { return index(tiles_x, x, y); }
+    uint32_t id_at(int x, int y) const { return id[index(x, y)]; }
+    float depth_at(int x, int y) const { return depth[index(x, y)]; }
+};
+
+// Sizes the target (keeping its memory when it is large enough) and clears it.
+void resize_target(RasterTarget& target, int width, int height);
+void clear_target(RasterTarget& target);
+
+}  // namespace hcrt

@@ -1,0 +1,201 @@
+#include <doctest/doctest.h>
+
+#include <numeric>
+
+#include <tbb/parallel_for.h>
+
+#include "raster/visible_surface_processor.h"
+#include "raster_test_util.h"
+
+using namespace hcrt;
+using namespace hcrt::test;
+
+namespace {
+
+Frame random_frame(Rng& rng) {
+    Vec3 n;
+    do {
+        n = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    } while (glm::length(n) < 0.1 || glm::length(n) > 1.0);
+    return rotate_about_normal(make_frame(glm::normalize(n)), rng.uniform(0, 2 * kPi));
+}
+
+}  // namespace
+
+TEST_CASE("hemi-cube pixel directions: every one inside its own face, none on a seam") {
+    for (int n : {8, 16, 32, 64}) {
+        for (int f = 0; f < 5; ++f) {
+            const int h = f == 0 ? n : n / 2;
+            for (int j = 0; j < h; ++j) {
+                for (int i = 0; i < n; ++i) {
+                    const Vec3 d = hemicube_pixel_direction(f, n, i, j);
+                    const Vec3 a = glm::abs(d);
+                    CHECK(d.z > 0.0);
+                    // The dominant axis decides the face; ties would be seams.
+                    if (f == 0) {
+                        CHECK(a.z > a.x);
+                        CHECK(a.z > a.y);
+                    } else if (f <= 2) {
+                        CHECK(a.x > a.y);
+                        CHECK(a.x > a.z);
+                        CHECK((d.x > 0) == (f == 1));
+                    } else {
+                        CHECK(a.y > a.x);
+                        CHECK(a.y > a.z);
+                        CHECK((d.y > 0) == (f == 3));
+                    }
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("a closed room seen from inside covers every pixel of every hemi-cube face") {
+    const TriangleSoup room = closed_room(10.0, 7);
+    const RasterScene rs = room.raster_scene();
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    Rng rng(1);
+    for (int trial = 0; trial < 200; ++trial) {
+        const Vec3 p(rng.uniform(0.001, 9.999), rng.uniform(0.001, 9.999),
+                     rng.uniform(0.001, 9.999));
+        const int n = (trial % 3 == 0) ? 16 : (trial % 3 == 1 ? 32 : 64);
+        rasterize(rs, make_hemicube_view(p, random_frame(rng), n, 1e-7), targets, scratch, stats);
+        for (int f = 0; f < 5; ++f) {
+            for (int y = 0; y < targets[f].height; ++y) {
+                for (int x = 0; x < targets[f].width; ++x)
+                    REQUIRE(targets[f].id_at(x, y) != kNoId);
+            }
+        }
+    }
+    // From a point 1e-6 off a wall (near plane 1e-9), geometry at the eye still works.
+    for (int trial = 0; trial < 50; ++trial) {
+        const Vec3 p(rng.uniform(0.1, 9.9), 1e-6, rng.uniform(0.1, 9.9));
+        Frame up = rotate_about_normal(make_frame(Vec3(0, 1, 0)), rng.uniform(0, 2 * kPi));
+        rasterize(rs, make_hemicube_view(p, up, 32, 1e-9), targets, scratch, stats);
+        for (int f = 0; f < 5; ++f) {
+            for (int y = 0; y < targets[f].height; ++y) {
+                for (int x = 0; x < targets[f].width; ++x) {
+                    const uint32_t id = targets[f].id_at(x, y);
+                    REQUIRE(id != kNoId);
+                    CHECK(decoded_id(id) != 0);  // the floor lies below the horizon
+                }
+            }
+        }
+    }
+    CHECK(stats.triangles_clipped > 0);
+}
+
+TEST_CASE("rasterizer agrees with the Embree oracle on random scenes and placements") {
+    Rng rng(2024);
+    TriangleSoup soup = closed_room(10.0, 6);
+    add_random_triangles(soup, 300, Vec3(1.0), Vec3(9.0), 1.2, 100, rng);
+    const RasterScene rs = soup.raster_scene();
+    const auto embree = make_embree_vsp(rs);
+    const TileRasterizerVsp raster(rs);
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget a[5], b[5];
+    size_t pixels = 0, disagree = 0, unexplained = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        const MultiView view = make_hemicube_view(p, random_frame(rng), trial % 2 ? 32 : 64, 1e-6);
+        raster.render(view, a, scratch, stats);
+        embree->render(view, b, scratch, stats);
+        for (int f = 0; f < 5; ++f) {
+            for (int y = 0; y < a[f].height; ++y) {
+                for (int x = 0; x < a[f].width; ++x) {
+                    ++pixels;
+                    const uint32_t ia = a[f].id_at(x, y), ib = b[f].id_at(x, y);
+                    if (ia == ib) continue;
+                    ++disagree;
+                    // Allowed: a depth tie, or a centre within snapping distance of an edge of
+                    // one of the two triangles: then the two pixel neighbours disagree too.
+                    const float za = a[f].depth_at(x, y), zb = b[f].depth_at(x, y);
+                    const bool tie = std::abs(za - zb) <= 1e-4f * std::max(za, zb);
+                    bool edge = false;
+                    for (int dy = -1; dy <= 1 && !edge; ++dy) {
+                        for (int dx = -1; dx <= 1 && !edge; ++dx) {
+                            const int xx = x + dx, yy = y + dy;
+                            if (xx < 0 || yy < 0 || xx >= a[f].width || yy >= a[f].height) continue;
+                            const uint32_t n = a[f].id_at(xx, yy);
+                            edge |= n != ia || b[f].id_at(xx, yy) != ib;
+                        }
+                    }
+                    if (!tie && !edge) ++unexplained;
+                }
+            }
+        }
+    }
+    MESSAGE("pixels ", pixels, ", disagreements ", disagree);
+    CHECK(double(disagree) / double(pixels) <= 1e-3);
+    CHECK(unexplained == 0);
+}
+
+TEST_CASE("same buffers whatever the cluster batching or the thread count") {
+    Rng rng(9);
+    TriangleSoup soup = closed_room(10.0, 5);
+    add_random_triangles(soup, 400, Vec3(1.0), Vec3(9.0), 1.0, 100, rng);
+    // The same triangles in another order make other clusters.
+    TriangleSoup shuffled = soup;
+    std::vector<size_t> perm(soup.triangles.size());
+    std::iota(perm.begin(), perm.end(), 0);
+    for (size_t i = perm.size() - 1; i > 0; --i)
+        std::swap(perm[i], perm[rng.next_u64() % (i + 1)]);
+    for (size_t i = 0; i < perm.size(); ++i) {
+        shuffled.triangles[i] = soup.triangles[perm[i]];
+        shuffled.ids[i] = soup.ids[perm[i]];
+    }
+    const RasterScene ra = soup.raster_scene();
+    const RasterScene rb = shuffled.raster_scene();
+    CHECK(ra.clusters.size() > 4);
+    std::vector<MultiView> views;
+    for (int i = 0; i < 64; ++i) {
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        views.push_back(make_hemicube_view(p, random_frame(rng), 32, 1e-6));
+    }
+    auto render_all = [&](const RasterScene& rs, bool parallel) {
+        std::vector<std::array<RasterTarget, 5>> out(views.size());
+        auto one = [&](size_t i) {
+            RasterScratch scratch;
+            RasterStats stats;
+            rasterize(rs, views[i], out[i], scratch, stats);
+        };
+        if (parallel) {
+            tbb::parallel_for(size_t(0), views.size(), one);
+        } else {
+            for (size_t i = 0; i < views.size(); ++i)
+                one(i);
+        }
+        return out;
+    };
+    const auto serial = render_all(ra, false);
+    const auto threaded = render_all(ra, true);
+    const auto reclustered = render_all(rb, true);
+    for (size_t i = 0; i < views.size(); ++i) {
+        for (int f = 0; f < 5; ++f) {
+            REQUIRE(serial[i][f].id == threaded[i][f].id);
+            REQUIRE(serial[i][f].depth == threaded[i][f].depth);
+            REQUIRE(serial[i][f].id == reclustered[i][f].id);
+            REQUIRE(serial[i][f].depth == reclustered[i][f].depth);
+        }
+    }
+}
+
+TEST_CASE("hierarchical culling skips clusters outside the hemi-cube") {
+    // A point on the floor looking up: the clusters under the floor are never drawn.
+    TriangleSoup soup = closed_room(10.0, 20);
+    Rng rng(4);
+    add_random_triangles(soup, 2000, Vec3(1, -20, 1), Vec3(9, -11, 9), 0.3, 100, rng);
+    const RasterScene rs = soup.raster_scene();
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    rasterize(rs, make_hemicube_view(Vec3(5, 1e-3, 5), make_frame(Vec3(0, 1, 0)), 32, 1e-6),
+              targets, scratch, stats);
+    // 2000 triangles under the floor and the floor's 800 lie below the horizon: only the
+    // walls and ceiling (4000), give or take a shared cluster, are submitted.
+    CHECK(stats.clusters_culled > 0);
+    CHECK(stats.triangles_submitted < 4200);
+}
