@@ -6,6 +6,7 @@ add_library(hcrt_core STATIC
   image.cpp
   json_reader.cpp
   polygon.cpp
+  procedural.cpp
   ray_caster.cpp
   scene.cpp
   scene_loader.cpp

@@ -9,3 +9,5 @@ target_link_libraries(hcrt_raster PUBLIC hcrt_core PRIVATE embree)
 # Identical arithmetic on every code path: a vertex shared by two triangles must snap to the
 # same fixed-point position however its triangles were processed.
 target_compile_options(hcrt_raster PRIVATE -ffp-contract=off)
+# Vectors are passed by value only between inline functions of one build.
+target_compile_options(hcrt_raster PRIVATE -Wno-psabi)

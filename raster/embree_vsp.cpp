@@ -83,8 +83,9 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
             const int y1 = std::clamp(face.scissor.y1, y0, face.height);
             for (int y = y0; y < y1; ++y) {
                 for (int xs = x0; xs < x1; xs += 16) {
-                    RTCRayHit16 rh;
-                    int valid[16];
+                    // Embree requires 64-byte alignment for 16-wide packets.
+                    alignas(64) RTCRayHit16 rh;
+                    alignas(64) int valid[16];
                     Vec3 dirs[16];
                     for (int l = 0; l < 16; ++l) {
                         const int x = xs + l;

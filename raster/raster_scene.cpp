@@ -1,5 +1,6 @@
 #include "raster/raster_scene.h"
 
+#include <climits>
 #include <cmath>
 #include <unordered_map>
 
@@ -42,9 +43,53 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         for (uint32_t v : triangles[t])
             bounds[t].extend(positions[v] - rs.centre);
     }
-    const Bvh bvh = build_bvh(bounds, BvhBuildParams{.max_leaf_size = kMaxClusterTriangles,
-                                                     .min_leaf_size = 16,
-                                                     .traversal_cost = 8.0});
+    // A fine SAH hierarchy, cut where subtrees first hold at most kMaxClusterTriangles: the
+    // cut's subtrees are the clusters (mostly 32 to 64 triangles, all close together) and the
+    // part above the cut is the cluster hierarchy.
+    const Bvh fine = build_bvh(bounds, BvhBuildParams{.max_leaf_size = 4});
+    std::vector<uint32_t> subtree_count(fine.nodes.size(), 0);
+    for (size_t n = fine.nodes.size(); n-- > 0;) {
+        const BvhNode& node = fine.nodes[n];
+        subtree_count[n] =
+            node.is_leaf() ? node.count : subtree_count[node.first] + subtree_count[node.first + 1];
+    }
+    Bvh bvh;
+    bvh.order = fine.order;
+    // Children are always stored after their parent, so one pass in order rebuilds the top.
+    std::vector<std::pair<uint32_t, uint32_t>> stack{{0u, 0u}};  // (fine node, new node)
+    bvh.nodes.push_back(BvhNode{});
+    while (!stack.empty()) {
+        const auto [fn, nn] = stack.back();
+        stack.pop_back();
+        const BvhNode& node = fine.nodes[fn];
+        bvh.nodes[nn].bounds = node.bounds;
+        if (subtree_count[fn] <= kMaxClusterTriangles || node.is_leaf()) {
+            // The subtree's triangles are contiguous in `order`: find the run.
+            uint32_t lo = UINT32_MAX, hi = 0;
+            std::vector<uint32_t> walk{fn};
+            while (!walk.empty()) {
+                const BvhNode& w = fine.nodes[walk.back()];
+                walk.pop_back();
+                if (w.is_leaf()) {
+                    lo = std::min(lo, w.first);
+                    hi = std::max(hi, w.first + w.count);
+                } else {
+                    walk.push_back(w.first);
+                    walk.push_back(w.first + 1);
+                }
+            }
+            bvh.nodes[nn].first = lo;
+            bvh.nodes[nn].count = hi - lo;
+            continue;
+        }
+        const uint32_t left = static_cast<uint32_t>(bvh.nodes.size());
+        bvh.nodes.push_back(BvhNode{});
+        bvh.nodes.push_back(BvhNode{});
+        bvh.nodes[nn].first = left;
+        bvh.nodes[nn].count = 0;
+        stack.push_back({node.first + 1, left + 1});
+        stack.push_back({node.first, left});
+    }
     // Leaves become clusters, in BVH order.
     std::vector<int> cluster_of_node(bvh.nodes.size(), -1);
     // Vertices are shared by position: the scene model keeps a copy per polygon.
@@ -98,6 +143,13 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         cluster_of_node[n] = static_cast<int>(rs.clusters.size());
         rs.clusters.push_back(c);
     }
+    // Batched loads read 16 triangles' indices at a time: pad past the last cluster.
+    for (int k = 0; k < 16; ++k) {
+        rs.i0.push_back(0);
+        rs.i1.push_back(0);
+        rs.i2.push_back(0);
+    }
+    rs.id.shrink_to_fit();
     rs.nodes.resize(bvh.nodes.size());
     for (size_t n = 0; n < bvh.nodes.size(); ++n) {
         const BvhNode& node = bvh.nodes[n];

@@ -25,8 +25,9 @@ namespace hcrt {
 
 // Reusable per-thread memory, so that a view allocates nothing once warm.
 struct RasterScratch {
-    std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices
-    std::vector<uint64_t> outcode;  // per vertex
+    std::vector<float> lx, ly, lz;    // local coordinates of a cluster's vertices
+    std::vector<uint64_t> outcode;    // per vertex
+    std::vector<uint32_t> outcode32;  // per vertex, for views of up to 16 planes
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
 };

@@ -1,23 +1,35 @@
 #pragma once
 // Portable SIMD vectors for the rasterizer's kernels.
 //
-// The kernels are written once on GCC/Clang vector extensions of a fixed logical width (16
-// int32 or float lanes, 8 int64 lanes); the compiler maps them to the instruction set the
-// build targets (HCRT_ARCH): one zmm register with AVX-512, two ymm with AVX2, four xmm with
-// SSE2. Only the conversion of a lane mask to a bit mask needs instruction-set code, below.
+// The kernels are written once, on GCC/Clang vector extensions of the native width of the
+// instruction set the build targets (HCRT_ARCH): kLanes = 16 float/int32 lanes with AVX-512,
+// 8 with AVX2, 4 with SSE2. (Wider-than-native vectors would be split by the compiler, and
+// GCC 12 scalarizes some of their operations.) Only lane masks to bits, gathers and rounding
+// need per-instruction-set code, here.
 
 #include <cstdint>
 #include <cstring>
 
-#if defined(__AVX512F__) || defined(__AVX2__) || defined(__SSE2__)
+#if defined(__SSE2__)
 #include <immintrin.h>
 #endif
 
 namespace hcrt::simd {
 
-using i32x16 = int32_t __attribute__((vector_size(64)));
-using f32x16 = float __attribute__((vector_size(64)));
-using i64x8 = int64_t __attribute__((vector_size(64)));
+#if defined(__AVX512F__)
+inline constexpr int kLanes = 16;
+#elif defined(__AVX2__)
+inline constexpr int kLanes = 8;
+#else
+inline constexpr int kLanes = 4;
+#endif
+inline constexpr int kLanes64 = kLanes / 2;
+
+using vf = float __attribute__((vector_size(4 * kLanes)));
+using vi = int32_t __attribute__((vector_size(4 * kLanes)));
+using vu = uint32_t __attribute__((vector_size(4 * kLanes)));
+using vl = int64_t __attribute__((vector_size(4 * kLanes)));  // kLanes64 lanes
+using vb = uint8_t __attribute__((vector_size(kLanes)));
 
 // The instruction set the kernels were compiled for, for reports.
 inline const char* instruction_set() {
@@ -32,46 +44,124 @@ inline const char* instruction_set() {
 #endif
 }
 
+template <typename To, typename From>
+inline To bits_as(const From& v) {
+    static_assert(sizeof(To) == sizeof(From));
+    To r;
+    std::memcpy(&r, &v, sizeof r);
+    return r;
+}
+
 // Bit l is set where lane l of `m` (all ones or all zeros per lane) is true.
-inline uint32_t bitmask(i32x16 m) {
+inline uint32_t bitmask(vi m) {
 #if defined(__AVX512F__)
-    __m512i v;
-    std::memcpy(&v, &m, sizeof v);
+    const __m512i v = bits_as<__m512i>(m);
     return _mm512_test_epi32_mask(v, v);
 #elif defined(__AVX2__)
-    __m256i lo, hi;
-    std::memcpy(&lo, &m, 32);
-    std::memcpy(&hi, reinterpret_cast<const char*>(&m) + 32, 32);
-    return static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(lo))) |
-           (static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(hi))) << 8);
+    return static_cast<uint32_t>(_mm256_movemask_ps(bits_as<__m256>(m)));
+#elif defined(__SSE2__)
+    return static_cast<uint32_t>(_mm_movemask_ps(bits_as<__m128>(m)));
 #else
     uint32_t bits = 0;
-    for (int l = 0; l < 16; ++l)
+    for (int l = 0; l < kLanes; ++l)
         bits |= (m[l] != 0 ? 1u : 0u) << l;
     return bits;
 #endif
 }
 
-inline uint32_t bitmask(i64x8 m) {
+inline uint32_t bitmask(vl m) {
+#if defined(__AVX512F__)
+    const __m512i v = bits_as<__m512i>(m);
+    return _mm512_test_epi64_mask(v, v);
+#elif defined(__AVX2__)
+    return static_cast<uint32_t>(_mm256_movemask_pd(bits_as<__m256d>(m)));
+#elif defined(__SSE2__)
+    return static_cast<uint32_t>(_mm_movemask_pd(bits_as<__m128d>(m)));
+#else
     uint32_t bits = 0;
-    for (int l = 0; l < 8; ++l)
+    for (int l = 0; l < kLanes64; ++l)
         bits |= (m[l] != 0 ? 1u : 0u) << l;
     return bits;
+#endif
 }
 
-inline i32x16 splat(int32_t v) {
-    return i32x16{} + v;
-}
-inline f32x16 splat(float v) {
-    return f32x16{} + v;
-}
-inline i64x8 splat(int64_t v) {
-    return i64x8{} + v;
+// Lane l = base[index[l]].
+inline vf gather(const float* base, vi index) {
+#if defined(__AVX512F__)
+    return bits_as<vf>(
+        _mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, bits_as<__m512i>(index), base, 4));
+#elif defined(__AVX2__)
+    return bits_as<vf>(_mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, bits_as<__m256i>(index),
+                                                _mm256_castsi256_ps(_mm256_set1_epi32(-1)), 4));
+#else
+    vf r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = base[index[l]];
+    return r;
+#endif
 }
 
-// Lanes of the 8-wide rows of a tile: lane l is column l & 7 of row l >> 3.
-inline constexpr i32x16 kLaneColumn = {0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7};
-inline constexpr i32x16 kLaneRow = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1};
-inline constexpr i64x8 kLaneColumn64 = {0, 1, 2, 3, 4, 5, 6, 7};
+inline vi gather(const uint32_t* base, vi index) {
+#if defined(__AVX512F__)
+    return bits_as<vi>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), 0xFFFF,
+                                                   bits_as<__m512i>(index), base, 4));
+#elif defined(__AVX2__)
+    return bits_as<vi>(
+        _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base),
+                                    bits_as<__m256i>(index), _mm256_set1_epi32(-1), 4));
+#else
+    vi r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = static_cast<int32_t>(base[index[l]]);
+    return r;
+#endif
+}
+
+// Round to nearest, ties to even, exactly as std::lrint in the default rounding mode, for
+// |v| < 2^22.
+inline vi round_to_int(vf v) {
+    const vf magic = vf{} + 12582912.0f;  // 1.5 * 2^23
+    const vf r = (v + magic) - magic;
+    return __builtin_convertvector(r, vi);
+}
+
+inline vi splat(int32_t v) {
+    return vi{} + v;
+}
+inline vf splat(float v) {
+    return vf{} + v;
+}
+inline vl splat(int64_t v) {
+    return vl{} + v;
+}
+
+inline vi lane_index() {
+    vi r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = l;
+    return r;
+}
+
+// Tiles are 8 x 8 pixels, stored row by row; a tile is kGroups groups of kLanes consecutive
+// pixels. Lane l of a group is column (l % 8) and row (l / 8) from the group's first pixel.
+inline constexpr int kGroups = 64 / kLanes;
+inline vi lane_column() {
+    vi r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = l % 8;
+    return r;
+}
+inline vi lane_row() {
+    vi r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = l / 8;
+    return r;
+}
+inline constexpr int group_column(int g) {
+    return (g * kLanes) % 8;
+}
+inline constexpr int group_row(int g) {
+    return (g * kLanes) / 8;
+}
 
 }  // namespace hcrt::simd

@@ -1,0 +1,129 @@
+// Rasterizer benchmarks: hemi-cubes in closed tessellated rooms and random soups (tile
+// rasterizer against Embree on the same placements), and raw throughput by triangle size.
+
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+
+#include "core/procedural.h"
+#include "raster/simd.h"
+#include "raster/visible_surface_processor.h"
+
+using namespace hcrt;
+
+namespace {
+
+// Rooms of about 1k, 10k and 100k triangles (12 m^2): m = 9, 29, 91.
+int room_grid(int64_t triangles) {
+    return triangles <= 1000 ? 9 : (triangles <= 10000 ? 29 : 91);
+}
+
+struct BenchScene {
+    TriangleSoup soup;
+    RasterScene raster;
+    std::unique_ptr<VisibleSurfaceProcessor> embree;
+    std::vector<MultiView> views32, views64, views128;
+};
+
+// Random points inside the room, random normals: the placements both processors see.
+std::vector<MultiView> placements(int n, uint64_t seed) {
+    Rng rng(seed);
+    std::vector<MultiView> views;
+    for (int i = 0; i < 256; ++i) {
+        Vec3 p;
+        for (int k = 0; k < 3; ++k)
+            p[k] = rng.uniform(0.05, 9.95);
+        Vec3 dir;
+        do {
+            for (int k = 0; k < 3; ++k)
+                dir[k] = rng.uniform(-1, 1);
+        } while (glm::length(dir) < 0.1 || glm::length(dir) > 1.0);
+        const Frame f = rotate_about_normal(make_frame(glm::normalize(dir)), rng.uniform(0, 6.28));
+        views.push_back(make_hemicube_view(p, f, n, 1e-6));
+    }
+    return views;
+}
+
+BenchScene& scene(const std::string& kind, int64_t triangles) {
+    static std::map<std::string, std::unique_ptr<BenchScene>> cache;
+    const std::string key = kind + std::to_string(triangles);
+    auto& slot = cache[key];
+    if (!slot) {
+        slot = std::make_unique<BenchScene>();
+        if (kind == "room") {
+            slot->soup = closed_room(10.0, room_grid(triangles));
+        } else {
+            // A random soup inside a closed 1k-triangle room.
+            slot->soup = closed_room(10.0, 9);
+            Rng rng(77);
+            const double size = 2.0 / std::sqrt(double(triangles) / 1000.0);
+            add_random_triangles(slot->soup, static_cast<int>(triangles) - 972, Vec3(0.5),
+                                 Vec3(9.5), size, 100, rng);
+        }
+        slot->raster =
+            make_raster_scene(slot->soup.positions, slot->soup.triangles, slot->soup.ids);
+        slot->embree = make_embree_vsp(slot->raster);
+        slot->views32 = placements(32, 1);
+        slot->views64 = placements(64, 1);
+        slot->views128 = placements(128, 1);
+    }
+    return *slot;
+}
+
+void hemicube(benchmark::State& state, const std::string& kind, bool use_embree) {
+    BenchScene& s = scene(kind, state.range(0));
+    const int n = static_cast<int>(state.range(1));
+    const auto& views = n == 32 ? s.views32 : (n == 64 ? s.views64 : s.views128);
+    const TileRasterizerVsp raster(s.raster);
+    const VisibleSurfaceProcessor& vsp =
+        use_embree ? *s.embree : static_cast<const VisibleSurfaceProcessor&>(raster);
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    size_t i = 0;
+    for (auto _ : state) {
+        vsp.render(views[i++ % views.size()], targets, scratch, stats);
+        benchmark::DoNotOptimize(targets[0].id.data());
+    }
+    state.SetItemsProcessed(state.iterations());
+    state.counters["tris"] = double(s.raster.triangle_count());
+    if (!use_embree) {
+        const double v = double(stats.views);
+        state.counters["submitted/hc"] = double(stats.triangles_submitted) / v;
+        state.counters["setup/hc"] = double(stats.triangles_setup) / v;
+        state.counters["tiles/hc"] = double(stats.tiles_touched) / v;
+        state.counters["clipped/hc"] = double(stats.triangles_clipped) / v;
+        state.counters["nodes/hc"] = double(stats.nodes_visited) / v;
+        state.counters["clusters/hc"] = double(stats.clusters_drawn) / v;
+    }
+    state.SetLabel(use_embree ? "embree rtcIntersect16" : simd::instruction_set());
+}
+
+void BM_Hemicube_room_raster(benchmark::State& s) {
+    hemicube(s, "room", false);
+}
+void BM_Hemicube_room_embree(benchmark::State& s) {
+    hemicube(s, "room", true);
+}
+void BM_Hemicube_soup_raster(benchmark::State& s) {
+    hemicube(s, "soup", false);
+}
+void BM_Hemicube_soup_embree(benchmark::State& s) {
+    hemicube(s, "soup", true);
+}
+
+void hemicube_args(benchmark::internal::Benchmark* b) {
+    for (int64_t t : {1000, 10000, 100000}) {
+        for (int64_t n : {32, 64, 128})
+            b->Args({t, n});
+    }
+    b->ArgNames({"tris", "n"})->Unit(benchmark::kMicrosecond);
+}
+
+}  // namespace
+
+BENCHMARK(BM_Hemicube_room_raster)->Apply(hemicube_args)->Name("hemicube/room/raster");
+BENCHMARK(BM_Hemicube_room_embree)->Apply(hemicube_args)->Name("hemicube/room/embree");
+BENCHMARK(BM_Hemicube_soup_raster)->Apply(hemicube_args)->Name("hemicube/soup/raster");
+BENCHMARK(BM_Hemicube_soup_embree)->Apply(hemicube_args)->Name("hemicube/soup/embree");

@@ -1,0 +1,71 @@
+// A fixed rasterizer workload for instruction counting and profiling, e.g.
+//   valgrind --tool=callgrind bench/raster_probe room 1000 32 200
+// renders 200 hemi-cubes (n = 32) in the 1k-triangle room and prints the stage counters.
+// Instruction counts do not drift with the machine's clock the way timings do.
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "core/procedural.h"
+#include "raster/rasterizer.h"
+
+using namespace hcrt;
+
+int main(int argc, char** argv) {
+    if (argc != 5) {
+        std::fprintf(stderr, "usage: raster_probe room|soup TRIANGLES N COUNT\n");
+        return 2;
+    }
+    const std::string kind = argv[1];
+    const int triangles = std::atoi(argv[2]), n = std::atoi(argv[3]), count = std::atoi(argv[4]);
+    const int m = triangles <= 1000 ? 9 : (triangles <= 10000 ? 29 : 91);
+    TriangleSoup soup = closed_room(10.0, kind == "room" ? m : 9);
+    if (kind == "soup") {
+        Rng rng(77);
+        add_random_triangles(soup, triangles - 972, Vec3(0.5), Vec3(9.5),
+                             2.0 / std::sqrt(triangles / 1000.0), 100, rng);
+    }
+    const RasterScene scene = make_raster_scene(soup.positions, soup.triangles, soup.ids);
+    Rng rng(1);
+    std::vector<MultiView> views;
+    for (int i = 0; i < count; ++i) {
+        Vec3 p, dir;
+        for (int k = 0; k < 3; ++k)
+            p[k] = rng.uniform(0.05, 9.95);
+        do {
+            for (int k = 0; k < 3; ++k)
+                dir[k] = rng.uniform(-1, 1);
+        } while (glm::length(dir) < 0.1 || glm::length(dir) > 1.0);
+        const Frame f = rotate_about_normal(make_frame(glm::normalize(dir)), rng.uniform(0, 6.28));
+        views.push_back(make_hemicube_view(p, f, n, 1e-6));
+    }
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    uint64_t checksum = 0;
+    // The best of five passes: the least disturbed by the machine.
+    double best = 1e300;
+    for (int pass = 0; pass < 5; ++pass) {
+        const auto start = std::chrono::steady_clock::now();
+        for (const MultiView& view : views) {
+            rasterize(scene, view, targets, scratch, stats);
+            if (pass == 0)
+                for (const RasterTarget& t : targets)
+                    checksum += t.id[t.id.size() / 3];
+        }
+        best = std::min(best, std::chrono::duration<double, std::micro>(
+                                  std::chrono::steady_clock::now() - start)
+                                  .count());
+    }
+    std::printf("%.2f us per hemi-cube (best of 5)\n", best / count);
+    const double v = double(stats.views);
+    std::printf(
+        "hemicubes %d  submitted %.0f  set up %.0f  tiles %.0f  pixels %.0f  clipped %.1f  "
+        "checksum %llu\n",
+        count, stats.triangles_submitted / v, stats.triangles_setup / v, stats.tiles_touched / v,
+        stats.pixels_written / v, stats.triangles_clipped / v,
+        static_cast<unsigned long long>(checksum));
+    return 0;
+}

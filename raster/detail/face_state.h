@@ -1,0 +1,91 @@
+#pragma once
+// Internal to the rasterizer: per-face state shared by the scalar and the batched paths, and
+// the tile's depth test.
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
+#include "raster/rasterizer.h"
+#include "raster/simd.h"
+
+namespace hcrt::detail {
+
+using simd::kGroups;
+using simd::kLanes;
+using simd::vf;
+using simd::vi;
+using simd::vl;
+using simd::vu;
+
+inline constexpr int32_t kSubpixel = 1 << kSubpixelBits;
+inline constexpr int32_t kHalfPixel = kSubpixel / 2;
+
+// A face's scissor clamped to the face, and the bits of the view's outcodes that mean
+// "outside this face".
+struct FaceState {
+    const FaceView* face = nullptr;
+    int sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
+    float cx = 0, cy = 0;  // the face's centre, for the guard band
+    uint64_t outside = 0;
+};
+
+inline FaceState make_face_state(const FaceView& face) {
+    FaceState fs;
+    fs.face = &face;
+    fs.sx0 = std::clamp(face.scissor.x0, 0, face.width);
+    fs.sy0 = std::clamp(face.scissor.y0, 0, face.height);
+    fs.sx1 = std::clamp(face.scissor.x1, fs.sx0, face.width);
+    fs.sy1 = std::clamp(face.scissor.y1, fs.sy0, face.height);
+    fs.cx = 0.5f * static_cast<float>(face.width);
+    fs.cy = 0.5f * static_cast<float>(face.height);
+    return fs;
+}
+
+// Homogeneous face coordinate m . (x, y, z), written once for scalars and vectors so that
+// both paths compute bit-identical values (the raster library is built without FP
+// contraction).
+template <typename T>
+inline T face_coord(const Vec3f& m, T x, T y, T z) {
+    return (m.x * x + m.y * y) + m.z * z;
+}
+
+// Lanes of the group whose first pixel is (x, y) that lie inside the scissor.
+inline vi scissor_lanes(const FaceState& fs, int x, int y) {
+    const vi col = simd::lane_column() + x;
+    const vi row = simd::lane_row() + y;
+    return (col >= fs.sx0) & (col < fs.sx1) & (row >= fs.sy0) & (row < fs.sy1);
+}
+
+inline bool tile_inside_scissor(const FaceState& fs, int x0, int y0) {
+    return x0 >= fs.sx0 && y0 >= fs.sy0 && x0 + 8 <= fs.sx1 && y0 + 8 <= fs.sy1;
+}
+
+// Depth-tests and writes one group of a tile: coverage `cov`, depth `z` (already clamped).
+// Nearer wins; at equal depth the smaller stored ID.
+inline void depth_test_group(vi cov, vf z, vu idv, float* zp, uint32_t* ip, RasterStats& stats) {
+    vf zb;
+    vu ib;
+    std::memcpy(&zb, zp, sizeof zb);
+    std::memcpy(&ib, ip, sizeof ib);
+    const vi m = cov & ((z > zb) | ((z == zb) & (idv < ib)));
+    const uint32_t bits = simd::bitmask(m);
+    if (bits == 0) return;
+    zb = m ? z : zb;
+    ib = m ? idv : ib;
+    std::memcpy(zp, &zb, sizeof zb);
+    std::memcpy(ip, &ib, sizeof ib);
+    stats.pixels_written += static_cast<uint64_t>(std::popcount(bits));
+}
+
+// The same for a single pixel.
+inline void depth_test_pixel(float z, uint32_t stored_id, float* zp, uint32_t* ip,
+                             RasterStats& stats) {
+    if (z > *zp || (z == *zp && stored_id < *ip)) {
+        *zp = z;
+        *ip = stored_id;
+        ++stats.pixels_written;
+    }
+}
+
+}  // namespace hcrt::detail

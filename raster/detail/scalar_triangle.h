@@ -1,0 +1,240 @@
+#pragma once
+// Internal to the rasterizer: the general path for one triangle. It handles what the batched
+// path leaves out: triangles that need clipping (near plane, guard band), large ones (64-bit
+// edge functions) and those far outside the face.
+
+#include <cmath>
+
+#include "raster/detail/face_state.h"
+
+namespace hcrt::detail {
+
+// The depth 1/W at pixel position (u, v) of a triangle's plane: with the triangle's
+// homogeneous vertices H_k = (X, Y, W), the plane n . H = d through them (n = (H1 - H0) x
+// (H2 - H0), d = n . H0) meets the pixel's ray H = W (u, v, 1) where 1/W = n . (u, v, 1) / d.
+// It is computed once from the unclipped triangle, so clipping never disturbs it.
+struct DepthPlane {
+    double a = 0, b = 0, c = 0;  // 1/W = a u + b v + c
+};
+
+inline DepthPlane make_depth_plane(const Vec3f h[3]) {
+    const Vec3 h0(h[0]), h1(h[1]), h2(h[2]);
+    const Vec3 n = glm::cross(h1 - h0, h2 - h0);
+    const double d = glm::dot(n, h0);
+    if (d == 0.0) return DepthPlane{0, 0, 0};  // the plane holds the eye: seen edge-on
+    return DepthPlane{n.x / d, n.y / d, n.z / d};
+}
+
+struct WideTriangle {
+    int64_t e_origin[3];  // edge function at the centre of pixel (0, 0), bias included
+    int64_t step_x[3];    // change per pixel to the right
+    int64_t step_y[3];    // change per pixel down
+    DepthPlane depth;
+    float z_min;
+    int i0, j0, i1, j1;  // candidate pixels, inclusive, inside the scissor
+    uint32_t stored_id;
+};
+
+// Rasterizes over the tiles its candidate pixels touch, with 64-bit edge functions.
+inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget& target,
+                        RasterStats& stats) {
+    constexpr int kSub = kLanes / simd::kLanes64;  // int64 vectors per group
+    vl column64[kSub];
+    for (int s = 0; s < kSub; ++s) {
+        for (int l = 0; l < simd::kLanes64; ++l)
+            column64[s][l] = (s * simd::kLanes64 + l) % 8;
+    }
+    const vi lane_bit = simd::splat(1) << simd::lane_index();
+    const vf z_lanes =
+        simd::splat(static_cast<float>(t.depth.a)) *
+            __builtin_convertvector(simd::lane_column(), vf) +
+        simd::splat(static_cast<float>(t.depth.b)) * __builtin_convertvector(simd::lane_row(), vf);
+    const vu idv = vu{} + t.stored_id;
+    const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
+    for (int ty = ty0; ty <= ty1; ++ty) {
+        for (int tx = tx0; tx <= tx1; ++tx) {
+            const int x0 = tx * 8, y0 = ty * 8;
+            int64_t e_tile[3];
+            bool full = true, empty = false;
+            for (int k = 0; k < 3; ++k) {
+                e_tile[k] = t.e_origin[k] + t.step_x[k] * x0 + t.step_y[k] * y0;
+                const int64_t emax = e_tile[k] + 7 * std::max<int64_t>(t.step_x[k], 0) +
+                                     7 * std::max<int64_t>(t.step_y[k], 0);
+                const int64_t emin = e_tile[k] + 7 * std::min<int64_t>(t.step_x[k], 0) +
+                                     7 * std::min<int64_t>(t.step_y[k], 0);
+                empty |= emax < 0;
+                full &= emin >= 0;
+            }
+            if (empty) continue;
+            ++stats.tiles_touched;
+            const bool clip = !tile_inside_scissor(fs, x0, y0);
+            const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
+            const double z_tile = t.depth.a * (x0 + 0.5) + t.depth.b * (y0 + 0.5) + t.depth.c;
+            for (int g = 0; g < kGroups; ++g) {
+                const int gx = simd::group_column(g), gy = simd::group_row(g);
+                vi cov = simd::splat(-1);
+                if (!full) {
+                    uint32_t bits = 0;
+                    for (int s = 0; s < kSub; ++s) {
+                        vl m = simd::splat(int64_t{-1});
+                        const int row = gy + (s * simd::kLanes64) / 8;
+                        for (int k = 0; k < 3; ++k) {
+                            const int64_t e = e_tile[k] + t.step_y[k] * row + t.step_x[k] * gx;
+                            m &= (simd::splat(e) + column64[s] * t.step_x[k]) >= 0;
+                        }
+                        bits |= simd::bitmask(m) << (s * simd::kLanes64);
+                    }
+                    cov = (simd::splat(static_cast<int32_t>(bits)) & lane_bit) != 0;
+                }
+                if (clip) cov &= scissor_lanes(fs, x0 + gx, y0 + gy);
+                if (simd::bitmask(cov) == 0) continue;
+                const double zg = z_tile + t.depth.a * gx + t.depth.b * gy;
+                vf z = simd::splat(static_cast<float>(zg)) + z_lanes;
+                z = z < t.z_min ? simd::splat(t.z_min) : z;
+                const int offset = g * kLanes;
+                depth_test_group(cov, z, idv, target.depth.data() + base + offset,
+                                 target.id.data() + base + offset, stats);
+            }
+        }
+    }
+}
+
+inline int32_t floor_div_subpixel(int64_t a) {
+    return static_cast<int32_t>(a >> kSubpixelBits);
+}
+
+// Snaps a triangle whose vertices all have W >= near and lie inside the guard band, sets it
+// up and rasterizes it.
+inline void setup_wide(const Vec3f v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
+                       const FaceState& fs, RasterTarget& target, RasterStats& stats) {
+    int32_t x[3], y[3];
+    float z[3];
+    for (int k = 0; k < 3; ++k) {
+        x[k] = static_cast<int32_t>(std::lrint((v[k].x / v[k].z) * static_cast<float>(kSubpixel)));
+        y[k] = static_cast<int32_t>(std::lrint((v[k].y / v[k].z) * static_cast<float>(kSubpixel)));
+        z[k] = 1.0f / v[k].z;
+    }
+    int64_t area2 = static_cast<int64_t>(x[1] - x[0]) * (y[2] - y[0]) -
+                    static_cast<int64_t>(x[2] - x[0]) * (y[1] - y[0]);
+    if (area2 == 0 || (plane.a == 0 && plane.b == 0 && plane.c == 0)) {
+        ++stats.triangles_empty;
+        return;
+    }
+    // A front face (towards the eye) has negative area in pixel space; see raster/view.h.
+    const bool back = area2 > 0;
+    if ((cull == CullMode::back && back) || (cull == CullMode::front && !back)) {
+        ++stats.triangles_facing_culled;
+        return;
+    }
+    if (area2 < 0) {
+        std::swap(x[1], x[2]);
+        std::swap(y[1], y[2]);
+    }
+    const int32_t xmin = std::min({x[0], x[1], x[2]}), xmax = std::max({x[0], x[1], x[2]});
+    const int32_t ymin = std::min({y[0], y[1], y[2]}), ymax = std::max({y[0], y[1], y[2]});
+    WideTriangle t;
+    // Pixel i is a candidate when its centre 256 i + 128 lies in [xmin, xmax].
+    t.i0 = std::max(fs.sx0, floor_div_subpixel(int64_t{xmin} - kHalfPixel + kSubpixel - 1));
+    t.i1 = std::min(fs.sx1 - 1, floor_div_subpixel(int64_t{xmax} - kHalfPixel));
+    t.j0 = std::max(fs.sy0, floor_div_subpixel(int64_t{ymin} - kHalfPixel + kSubpixel - 1));
+    t.j1 = std::min(fs.sy1 - 1, floor_div_subpixel(int64_t{ymax} - kHalfPixel));
+    if (t.i0 > t.i1 || t.j0 > t.j1) {
+        ++stats.triangles_empty;
+        return;
+    }
+    // Edge k runs from vertex k to vertex k+1; inside is E >= 0 with
+    // E(p) = dx (p.y - y_k) - dy (p.x - x_k) - bias. A centre exactly on an edge belongs to the
+    // triangle that owns the edge (dy > 0, or dy == 0 and dx < 0): of two triangles sharing an
+    // edge, which run it in opposite directions, exactly one owns it.
+    for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3;
+        const int64_t dx = x[k1] - x[k], dy = y[k1] - y[k];
+        const bool owns = dy > 0 || (dy == 0 && dx < 0);
+        t.e_origin[k] = dx * (kHalfPixel - y[k]) - dy * (kHalfPixel - x[k]) - (owns ? 0 : 1);
+        t.step_x[k] = -dy * kSubpixel;
+        t.step_y[k] = dx * kSubpixel;
+    }
+    t.depth = plane;
+    // Rounding must never push a depth to 0 (nothing) or below.
+    t.z_min = std::min({z[0], z[1], z[2]});
+    t.stored_id = encode_id(id, back);
+    ++stats.triangles_setup;
+    raster_wide(t, fs, target, stats);
+}
+
+inline bool inside_guard_band(const Vec3f& p, const FaceState& fs) {
+    return std::abs(p.x - fs.cx * p.z) <= kGuardBand * p.z &&
+           std::abs(p.y - fs.cy * p.z) <= kGuardBand * p.z;
+}
+
+// Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman) and
+// rasterizes the pieces. An intersection is always computed from the inside end of the edge,
+// so two triangles sharing a clipped edge get bit-identical new vertices.
+inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t id, CullMode cull,
+                           float near, const FaceState& fs, RasterTarget& target,
+                           RasterStats& stats) {
+    auto distance = [&](const Vec3f& p, int plane) {
+        switch (plane) {
+            case 0:
+                return p.z - near;
+            case 1:
+                return p.x - (fs.cx - kGuardBand) * p.z;
+            case 2:
+                return (fs.cx + kGuardBand) * p.z - p.x;
+            case 3:
+                return p.y - (fs.cy - kGuardBand) * p.z;
+            default:
+                return (fs.cy + kGuardBand) * p.z - p.y;
+        }
+    };
+    Vec3f poly[16], next[16];
+    int count = 3;
+    for (int k = 0; k < 3; ++k)
+        poly[k] = in[k];
+    for (int plane = 0; plane < 5 && count > 0; ++plane) {
+        int out = 0;
+        for (int k = 0; k < count; ++k) {
+            const Vec3f& a = poly[k];
+            const Vec3f& b = poly[(k + 1) % count];
+            const float da = distance(a, plane), db = distance(b, plane);
+            const bool a_in = da >= 0.0f, b_in = db >= 0.0f;
+            if (a_in) next[out++] = a;
+            if (a_in != b_in) {
+                const Vec3f& pin = a_in ? a : b;
+                const Vec3f& pout = a_in ? b : a;
+                const float din = a_in ? da : db, dout = a_in ? db : da;
+                const float t = din / (din - dout);
+                Vec3f p = pin + t * (pout - pin);
+                if (plane == 0) p.z = std::max(p.z, near);
+                next[out++] = p;
+            }
+        }
+        count = out;
+        std::copy(next, next + count, poly);
+    }
+    for (int k = 1; k + 1 < count; ++k) {
+        const Vec3f tri[3] = {poly[0], poly[k], poly[k + 1]};
+        setup_wide(tri, depth, id, cull, fs, target, stats);
+    }
+}
+
+// The general path for one triangle in a face's homogeneous coordinates.
+inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float near,
+                          const FaceState& fs, RasterTarget& target, RasterStats& stats) {
+    if (v[0].z < near && v[1].z < near && v[2].z < near) {
+        ++stats.triangles_empty;
+        return;
+    }
+    bool clip = false;
+    for (int k = 0; k < 3; ++k)
+        clip |= !(v[k].z >= near) || !inside_guard_band(v[k], fs);
+    const DepthPlane depth = make_depth_plane(v);
+    if (clip) {
+        ++stats.triangles_clipped;
+        clip_and_setup(v, depth, id, cull, near, fs, target, stats);
+    } else {
+        setup_wide(v, depth, id, cull, fs, target, stats);
+    }
+}
+
+}  // namespace hcrt::detail

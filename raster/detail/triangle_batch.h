@@ -1,0 +1,261 @@
+#pragma once
+// Internal to the rasterizer: the batched path. Sixteen triangles of one cluster are set up for
+// one face at once, SIMD over triangles: vertices gathered from the cluster's transformed
+// coordinates, projected, snapped, bounded and given 32-bit edge functions and a depth plane.
+// Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
+// lie far outside the face or are larger than 64 pixels go to the general path.
+
+#include "raster/detail/scalar_triangle.h"
+
+namespace hcrt::detail {
+
+// Triangles up to this many pixels wide and high use 32-bit edge functions: every pixel
+// centre evaluated lies within 72 pixels of the vertices, so |E| <= 2 (64 * 256) (72 * 256)
+// < 2^30.
+inline constexpr int32_t kSmallExtent = 64 * kSubpixel;
+// The batched path keeps |u|, |v| below this (pixels) so snapping stays exact in float.
+inline constexpr float kBatchRange = 8192.0f;
+
+struct SmallTriangle {
+    int32_t e[3];   // edge functions at the centre of the reference pixel (ri, rj), bias included
+    int32_t sx[3];  // change per pixel to the right
+    int32_t sy[3];  // change per pixel down
+    float z, zx, zy, z_min;  // depth at the reference centre, its gradients, and its floor
+    int32_t i0, j0, i1, j1;  // candidate pixels, inclusive, inside the scissor
+    int32_t ri, rj;          // reference pixel: the first candidate tile's origin
+    uint32_t stored_id;
+};
+
+inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarget& target,
+                         RasterStats& stats) {
+    if (t.i0 == t.i1 && t.j0 == t.j1) {
+        // One candidate pixel: test it alone.
+        const int di = t.i0 - t.ri, dj = t.j0 - t.rj;
+        for (int k = 0; k < 3; ++k) {
+            if (t.e[k] + t.sx[k] * di + t.sy[k] * dj < 0) return;
+        }
+        ++stats.tiles_touched;
+        const size_t i = RasterTarget::index(target.tiles_x, t.i0, t.j0);
+        float z = t.z + t.zx * static_cast<float>(di) + t.zy * static_cast<float>(dj);
+        z = std::max(z, t.z_min);
+        depth_test_pixel(z, t.stored_id, target.depth.data() + i, target.id.data() + i, stats);
+        return;
+    }
+    // Edge and depth values of a group's lanes, relative to the group's first pixel, and
+    // their change from one group to the next (groups follow each other down the rows, except
+    // with 4 lanes, where two groups share a row).
+    vi lane_offset[3];
+    for (int k = 0; k < 3; ++k)
+        lane_offset[k] = simd::lane_column() * t.sx[k] + simd::lane_row() * t.sy[k];
+    const vf z_lanes = simd::splat(t.zx) * __builtin_convertvector(simd::lane_column(), vf) +
+                       simd::splat(t.zy) * __builtin_convertvector(simd::lane_row(), vf);
+    const vu idv = vu{} + t.stored_id;
+    const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
+    const bool single_tile = tx0 == tx1 && ty0 == ty1;
+    for (int ty = ty0; ty <= ty1; ++ty) {
+        const int y0 = ty * 8;
+        // Only the groups that hold candidate rows.
+        const int row_lo = std::max(t.j0 - y0, 0), row_hi = std::min(t.j1 - y0, 7);
+        const int g_lo = row_lo * 8 / kLanes, g_hi = (row_hi * 8 + 7) / kLanes;
+        for (int tx = tx0; tx <= tx1; ++tx) {
+            const int x0 = tx * 8;
+            const int di = x0 - t.ri, dj = y0 - t.rj;
+            int32_t e_tile[3];
+            bool empty = false;
+            for (int k = 0; k < 3; ++k) {
+                e_tile[k] = t.e[k] + t.sx[k] * di + t.sy[k] * dj;
+                if (!single_tile) {
+                    empty |= e_tile[k] + 7 * std::max(t.sx[k], 0) + 7 * std::max(t.sy[k], 0) < 0;
+                }
+            }
+            if (empty) continue;
+            const bool clip = !tile_inside_scissor(fs, x0, y0);
+            const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
+            float* zp = target.depth.data() + base;
+            uint32_t* ip = target.id.data() + base;
+            const float z_tile =
+                t.z + t.zx * static_cast<float>(di) + t.zy * static_cast<float>(dj);
+            const int gx0 = simd::group_column(g_lo), gy0 = simd::group_row(g_lo);
+            vi e0 = simd::splat(e_tile[0] + t.sx[0] * gx0 + t.sy[0] * gy0) + lane_offset[0];
+            vi e1 = simd::splat(e_tile[1] + t.sx[1] * gx0 + t.sy[1] * gy0) + lane_offset[1];
+            vi e2 = simd::splat(e_tile[2] + t.sx[2] * gx0 + t.sy[2] * gy0) + lane_offset[2];
+            vf z = simd::splat(z_tile + t.zx * static_cast<float>(gx0) +
+                               t.zy * static_cast<float>(gy0)) +
+                   z_lanes;
+            bool touched = false;
+            for (int g = g_lo; g <= g_hi; ++g) {
+                vi m = (e0 >= 0) & (e1 >= 0) & (e2 >= 0);
+                if (clip)
+                    m &= scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g));
+                if (simd::bitmask(m) != 0) {
+                    touched = true;
+                    const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
+                    depth_test_group(m, zc, idv, zp + g * kLanes, ip + g * kLanes, stats);
+                }
+                // On to the next group.
+                if constexpr (kLanes >= 8) {
+                    constexpr int rows = kLanes / 8;
+                    e0 += t.sy[0] * rows;
+                    e1 += t.sy[1] * rows;
+                    e2 += t.sy[2] * rows;
+                    z += t.zy * static_cast<float>(rows);
+                } else {
+                    const bool next_row = simd::group_column(g + 1) == 0;
+                    e0 += next_row ? t.sy[0] - 4 * t.sx[0] : 4 * t.sx[0];
+                    e1 += next_row ? t.sy[1] - 4 * t.sx[1] : 4 * t.sx[1];
+                    e2 += next_row ? t.sy[2] - 4 * t.sx[2] : 4 * t.sx[2];
+                    z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
+                }
+            }
+            stats.tiles_touched += touched;
+        }
+    }
+}
+
+// The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
+// live.
+struct Batch {
+    vi a, b, c;
+    uint32_t lanes = 0;       // bit l: lane l holds a triangle for this face
+    const uint32_t* ids = 0;  // stored IDs come from ids[first + l]
+    uint32_t first = 0;
+};
+
+inline vi min3(vi a, vi b, vi c) {
+    const vi ab = a < b ? a : b;
+    return ab < c ? ab : c;
+}
+inline vi max3(vi a, vi b, vi c) {
+    const vi ab = a > b ? a : b;
+    return ab > c ? ab : c;
+}
+
+// Sets up a batch for one face. Small triangles are rasterized; lanes for the general path
+// are returned as a bit mask.
+inline uint32_t setup_batch(const Batch& batch, const float* lx, const float* ly, const float* lz,
+                            const FaceState& fs, CullMode cull, float near, RasterTarget& target,
+                            RasterStats& stats) {
+    const FaceView& face = *fs.face;
+    vf X[3], Y[3], W[3];
+    const vi* index[3] = {&batch.a, &batch.b, &batch.c};
+    for (int k = 0; k < 3; ++k) {
+        const vf x = simd::gather(lx, *index[k]);
+        const vf y = simd::gather(ly, *index[k]);
+        const vf z = simd::gather(lz, *index[k]);
+        X[k] = face_coord(face.mx, x, y, z);
+        Y[k] = face_coord(face.my, x, y, z);
+        W[k] = face_coord(face.mw, x, y, z);
+    }
+    // Lanes for the batched path: W >= near and projected within kBatchRange of the face.
+    vi ok = simd::splat(-1);
+    vi x[3], y[3];
+    vf z[3];
+    const vf range = simd::splat(kBatchRange);
+    for (int k = 0; k < 3; ++k) {
+        ok &= W[k] >= near;
+        const vf safe_w = ok ? W[k] : simd::splat(1.0f);
+        const vf u = X[k] / safe_w, v = Y[k] / safe_w;
+        ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
+        x[k] = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
+        y[k] = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
+        z[k] = simd::splat(1.0f) / safe_w;
+    }
+    const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
+    const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
+    ok &= (xmax - xmin <= kSmallExtent) & (ymax - ymin <= kSmallExtent);
+    // Dead lanes get zeros so that no 32-bit product below can overflow.
+    for (int k = 0; k < 3; ++k) {
+        x[k] = ok ? x[k] : simd::splat(0);
+        y[k] = ok ? y[k] : simd::splat(0);
+    }
+    const uint32_t live_bits = simd::bitmask(ok) & batch.lanes;
+    const uint32_t general = batch.lanes & ~live_bits;
+
+    // Candidate pixels: centres 256 i + 128 inside [min, max], clamped to the scissor.
+    vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
+    vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
+    i0 = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0;
+    j0 = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0;
+    i1 = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
+    j1 = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
+    const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+    const vi nonempty = (i0 <= i1) & (j0 <= j1) & (area2 != 0);
+    uint32_t bits = live_bits & simd::bitmask(nonempty);
+    stats.triangles_empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
+    // A front face has negative area in pixel space (raster/view.h).
+    const vi back = area2 > 0;
+    if (cull != CullMode::none) {
+        const uint32_t culled =
+            bits & (cull == CullMode::back ? simd::bitmask(back) : ~simd::bitmask(back));
+        stats.triangles_facing_culled += static_cast<uint64_t>(std::popcount(culled));
+        bits &= ~culled;
+    }
+    if (bits == 0) return general;
+
+    // Counter-clockwise order (positive area): swap vertices 1 and 2 where needed.
+    const vi swap = area2 < 0;
+    const vi x1 = swap ? x[2] : x[1], x2 = swap ? x[1] : x[2];
+    const vi y1 = swap ? y[2] : y[1], y2 = swap ? y[1] : y[2];
+    const vf z1 = swap ? z[2] : z[1], z2 = swap ? z[1] : z[2];
+    const vi xs[3] = {x[0], x1, x2}, ys[3] = {y[0], y1, y2};
+    const vi ri = i0 & ~7, rj = j0 & ~7;
+    vi e[3], sx[3], sy[3];
+    for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3;
+        const vi dx = xs[k1] - xs[k], dy = ys[k1] - ys[k];
+        // Edge ownership as in setup_wide(): dy > 0, or dy == 0 and dx < 0.
+        const vi owns = (dy > 0) | ((dy == 0) & (dx < 0));
+        const vi cx = (ri << kSubpixelBits) + kHalfPixel - xs[k];
+        const vi cy = (rj << kSubpixelBits) + kHalfPixel - ys[k];
+        e[k] = dx * cy - dy * cx + (owns ? simd::splat(0) : simd::splat(-1));
+        sx[k] = -dy * kSubpixel;
+        sy[k] = dx * kSubpixel;
+    }
+    // Depth plane through the snapped vertices, in pixel units.
+    const vf inv = simd::splat(1.0f / kSubpixel);
+    const vf ax = __builtin_convertvector(x1 - x[0], vf) * inv;
+    const vf ay = __builtin_convertvector(y1 - y[0], vf) * inv;
+    const vf bx = __builtin_convertvector(x2 - x[0], vf) * inv;
+    const vf by = __builtin_convertvector(y2 - y[0], vf) * inv;
+    const vf area = __builtin_convertvector(swap ? -area2 : area2, vf) * (inv * inv);
+    const vf dz1 = z1 - z[0], dz2 = z2 - z[0];
+    const vf safe_area = area != 0.0f ? area : simd::splat(1.0f);
+    const vf zx = (dz1 * by - dz2 * ay) / safe_area;
+    const vf zy = (dz2 * ax - dz1 * bx) / safe_area;
+    const vf rx = __builtin_convertvector(ri, vf) + 0.5f - __builtin_convertvector(x[0], vf) * inv;
+    const vf ry = __builtin_convertvector(rj, vf) + 0.5f - __builtin_convertvector(y[0], vf) * inv;
+    const vf zr = z[0] + zx * rx + zy * ry;
+    const vf zmin01 = z[0] < z1 ? z[0] : z1;
+    const vf zmin = zmin01 < z2 ? zmin01 : z2;
+
+    SmallTriangle tri[kLanes];
+    int count = 0;
+    for (uint32_t m = bits; m != 0; m &= m - 1) {
+        const int l = std::countr_zero(m);
+        SmallTriangle& t = tri[count++];
+        for (int k = 0; k < 3; ++k) {
+            t.e[k] = e[k][l];
+            t.sx[k] = sx[k][l];
+            t.sy[k] = sy[k][l];
+        }
+        t.z = zr[l];
+        t.zx = zx[l];
+        t.zy = zy[l];
+        t.z_min = zmin[l];
+        t.i0 = i0[l];
+        t.i1 = i1[l];
+        t.j0 = j0[l];
+        t.j1 = j1[l];
+        t.ri = ri[l];
+        t.rj = rj[l];
+        t.stored_id = encode_id(batch.ids[batch.first + l], back[l] != 0);
+    }
+    stats.triangles_setup += static_cast<uint64_t>(count);
+    for (int k = 0; k < count; ++k)
+        raster_small(tri[k], fs, target, stats);
+    return general;
+}
+
+}  // namespace hcrt::detail
