@@ -1,0 +1,11 @@
+add_executable(hcrt
+  compare_command.cpp
+  hcrt.cpp
+  info_command.cpp
+  progress.cpp
+  render_command.cpp
+  scanline.cpp
+  svg_plot.cpp
+)
+target_compile_definitions(hcrt PRIVATE HCRT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(hcrt PRIVATE hcrt_render CLI11::CLI11 OpenImageIO::OpenImageIO)

@@ -3,6 +3,7 @@ add_library(hcrt_core STATIC
   camera.cpp
   check.cpp
   error.cpp
+  form_factor.cpp
   image.cpp
   json_reader.cpp
   polygon.cpp

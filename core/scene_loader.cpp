@@ -588,7 +588,7 @@ void Loader::read_mesh(const JsonReader& o, const Mat4& transform) {
 
 // Sets `key` (a dotted path) in `root` to `value`, checking the key against the schema.
 void apply_override(json& root, const SceneOverride& o) {
-    const std::string where = "--set " + o.key + "=" + o.value;
+    const std::string where = o.origin.empty() ? "--set " + o.key + "=" + o.value : o.origin;
     const size_t dot = o.key.find('.');
     const std::string section = o.key.substr(0, dot);
     if (dot == std::string::npos || (section != "render" && section != "camera")) {
@@ -629,7 +629,8 @@ Scene load_with_overrides(const std::string& text, const std::string& file_name,
         // A complaint about a value that came from --set names the option, not the file.
         for (const SceneOverride& o : overrides) {
             if (e.file() == file_name && e.where().rfind(o.key, 0) == 0) {
-                throw InputError("", "--set " + o.key + "=" + o.value, e.what_wrong());
+                throw InputError("", o.origin.empty() ? "--set " + o.key + "=" + o.value : o.origin,
+                                 e.what_wrong());
             }
         }
         throw;
@@ -643,7 +644,7 @@ SceneOverride parse_override(const std::string& text) {
     if (eq == std::string::npos || eq == 0) {
         throw InputError("", "--set " + text, "expected KEY=VALUE, e.g. render.hemicube=64");
     }
-    return SceneOverride{text.substr(0, eq), text.substr(eq + 1)};
+    return SceneOverride{text.substr(0, eq), text.substr(eq + 1), {}};
 }
 
 Scene load_scene(const std::filesystem::path& file, std::span<const SceneOverride> overrides) {

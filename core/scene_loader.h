@@ -18,6 +18,7 @@ namespace hcrt {
 struct SceneOverride {
     std::string key;
     std::string value;
+    std::string origin = {};  // how messages name it; "--set KEY=VALUE" when empty
 };
 
 // Parses "KEY=VALUE"; throws InputError when there is no '='.

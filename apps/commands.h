@@ -1,0 +1,39 @@
+#pragma once
+// The subcommands of hcrt. Each returns the exit status; bad input is thrown as InputError.
+
+#include <string>
+#include <vector>
+
+namespace hcrt::app {
+
+struct RenderArgs {
+    std::string scene;
+    std::string output;
+    std::string resolution;
+    int hemicube = 0;     // 0: as the scene says
+    int threads = 0;      // 0: all hardware threads
+    long long seed = -1;  // -1: as the scene says
+    std::vector<std::string> sets;
+    std::vector<int> crop;  // empty, or x0, y0, x1, y1
+    std::string vsp = "raster";
+    std::string scanline;
+    bool aovs = false;
+    bool quiet = false;
+};
+
+struct InfoArgs {
+    std::string scene;
+};
+
+struct CompareArgs {
+    std::string a, b;
+    int mask = -1;  // -1: every pixel
+    std::string error_image;
+    bool csv = false;
+};
+
+int run_render(const RenderArgs& args);
+int run_info(const InfoArgs& args);
+int run_compare(const CompareArgs& args);
+
+}  // namespace hcrt::app

@@ -1,0 +1,107 @@
+// hcrt: the command line. Exit status 0 on success, 1 on a failure while running, 2 on bad
+// input or usage. Only this layer prints.
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/commands.h"
+#include "core/error.h"
+
+namespace {
+
+constexpr int kExitFailure = 1;
+constexpr int kExitBadInput = 2;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    using namespace hcrt::app;
+    CLI::App app{"hcrt: hemi-cube ray tracing (Meyer 1990) on the CPU"};
+    app.set_version_flag("--version", std::string("hcrt ") + HCRT_VERSION);
+    app.require_subcommand(1);
+    app.failure_message(CLI::FailureMessage::help);
+
+    RenderArgs render;
+    CLI::App* render_cmd = app.add_subcommand("render", "Render a scene to an image");
+    render_cmd->add_option("scene", render.scene, "Scene file (JSON, see docs/scene-format.md)")
+        ->required();
+    render_cmd
+        ->add_option("-o,--output", render.output,
+                     "Output image: .exr, .hdr, .pfm (linear) or .png, .jpg, .tif (clipped, sRGB)")
+        ->required();
+    render_cmd->add_option("--resolution", render.resolution,
+                           "Image size WIDTHxHEIGHT, e.g. 640x480");
+    render_cmd->add_option("--hemicube", render.hemicube,
+                           "Hemi-cube resolution n (even, 8 to 512)");
+    render_cmd->add_option("--threads", render.threads,
+                           "Worker threads (default: all; 1 renders serially)");
+    render_cmd->add_option("--seed", render.seed, "Seed of every random number");
+    render_cmd
+        ->add_option("--set", render.sets,
+                     "Override a setting: render.KEY=VALUE or camera.KEY=VALUE")
+        ->take_all();
+    render_cmd->add_option("--crop", render.crop, "Render only pixels X0,Y0,X1,Y1 (others black)")
+        ->delimiter(',')
+        ->expected(4);
+    render_cmd
+        ->add_option("--vsp", render.vsp, "Visible-surface processor: raster (default) or embree")
+        ->check(CLI::IsMember({"raster", "embree"}));
+    render_cmd->add_flag("--aov", render.aovs,
+                         "Add AOVs (position, normal, albedo, IDs, depth), see docs/outputs.md");
+    render_cmd->add_option("--scanline", render.scanline,
+                           "Write the intensity along image row Y as Y=FILE (.csv or .svg)");
+    render_cmd->add_flag("-q,--quiet", render.quiet, "No progress and no statistics");
+
+    InfoArgs info;
+    CLI::App* info_cmd =
+        app.add_subcommand("info", "Describe a scene: objects, polygons, emitters, bounds, memory");
+    info_cmd->add_option("scene", info.scene, "Scene file")->required();
+
+    CompareArgs compare;
+    CLI::App* compare_cmd =
+        app.add_subcommand("compare", "Compare two images: RMSE, mean and maximum errors");
+    compare_cmd->add_option("a", compare.a, "Image (e.g. the hemi-cube render, .exr)")->required();
+    compare_cmd->add_option("b", compare.b, "Reference image (e.g. --set render.integrator=exact)")
+        ->required();
+    compare_cmd->add_option("--mask", compare.mask,
+                            "Only pixels whose objectID AOV (in A) is this object index");
+    compare_cmd->add_option("--error-image", compare.error_image, "Write |A - B| to this image");
+    compare_cmd->add_flag("--csv", compare.csv, "One line of comma-separated values");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "hcrt: %s\n", e.what());
+        std::fprintf(stderr, "Run 'hcrt --help' or 'hcrt %s --help' for usage.\n",
+                     app.get_subcommands().empty() ? "COMMAND"
+                                                   : app.get_subcommands()[0]->get_name().c_str());
+        return kExitBadInput;
+    }
+
+    try {
+        if (render_cmd->parsed()) return run_render(render);
+        if (info_cmd->parsed()) return run_info(info);
+        if (compare_cmd->parsed()) return run_compare(compare);
+    } catch (const hcrt::InputError& e) {
+        std::fprintf(stderr, "hcrt: %s\n", e.what());
+        return kExitBadInput;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "hcrt: out of memory\n");
+        return kExitFailure;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "hcrt: error: %s\n", e.what());
+        return kExitFailure;
+    }
+    return kExitBadInput;
+}

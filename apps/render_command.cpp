@@ -1,0 +1,140 @@
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+#include "apps/commands.h"
+#include "apps/progress.h"
+#include "apps/scanline.h"
+#include "core/error.h"
+#include "core/image.h"
+#include "core/scene_loader.h"
+#include "raster/simd.h"
+#include "render/integrator.h"
+
+namespace hcrt::app {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void on_interrupt(int) {
+    g_interrupted = true;
+}
+
+std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
+    std::vector<SceneOverride> o;
+    if (!args.resolution.empty()) {
+        const std::string& r = args.resolution;
+        const size_t x = r.find_first_of("xX");
+        const auto digits = [](const std::string& s) {
+            return !s.empty() && s.size() < 10 &&
+                   s.find_first_not_of("0123456789-") == std::string::npos;
+        };
+        if (x == std::string::npos || !digits(r.substr(0, x)) || !digits(r.substr(x + 1))) {
+            throw InputError("", "--resolution " + r, "expected WIDTHxHEIGHT, e.g. 640x480");
+        }
+        o.push_back({"camera.resolution", "[" + r.substr(0, x) + "," + r.substr(x + 1) + "]",
+                     "--resolution " + r});
+    }
+    if (args.hemicube != 0) {
+        o.push_back({"render.hemicube", std::to_string(args.hemicube),
+                     "--hemicube " + std::to_string(args.hemicube)});
+    }
+    if (args.seed != -1)
+        o.push_back(
+            {"render.seed", std::to_string(args.seed), "--seed " + std::to_string(args.seed)});
+    for (const std::string& s : args.sets)
+        o.push_back(parse_override(s));
+    return o;
+}
+
+void print_stats(const RenderStats& s, const Scene& scene, const std::string& output) {
+    const double wall = s.wall_seconds;
+    std::fprintf(stderr, "wrote %s (%dx%d)\n", output.c_str(), scene.camera.width,
+                 scene.camera.height);
+    std::fprintf(stderr, "  wall time      %s with %d thread%s (%s kernels)\n",
+                 format_duration(wall).c_str(), s.threads, s.threads == 1 ? "" : "s",
+                 simd::instruction_set());
+    if (s.exact_evaluations > 0) {
+        std::fprintf(stderr, "  exact direct   %llu point evaluations (%.0f per second)\n",
+                     static_cast<unsigned long long>(s.exact_evaluations),
+                     s.exact_evaluations / wall);
+    } else {
+        std::fprintf(stderr, "  hemi-cubes     %llu (%.0f per second), n = %d\n",
+                     static_cast<unsigned long long>(s.hemicubes), s.hemicubes / wall,
+                     scene.render.hemicube);
+    }
+    std::fprintf(stderr, "  frusta         %llu\n", static_cast<unsigned long long>(s.frusta));
+    std::fprintf(stderr, "  samples        %llu (%.2f per pixel), %llu adaptive subdivisions\n",
+                 static_cast<unsigned long long>(s.samples),
+                 s.pixels ? double(s.samples) / s.pixels : 0.0,
+                 static_cast<unsigned long long>(s.subdivisions));
+    std::fprintf(
+        stderr,
+        "  primary hits   %llu from item buffers, %llu from neighbouring IDs, %llu ray cast\n",
+        static_cast<unsigned long long>(s.primary_item_buffer),
+        static_cast<unsigned long long>(s.primary_candidates),
+        static_cast<unsigned long long>(s.primary_ray_cast));
+    std::fprintf(stderr, "  triangles      %llu submitted, %llu rasterized, %llu pixels written\n",
+                 static_cast<unsigned long long>(s.raster.triangles_submitted),
+                 static_cast<unsigned long long>(s.raster.triangles_setup),
+                 static_cast<unsigned long long>(s.raster.pixels_written));
+    std::fprintf(stderr, "  thread time    %s item-buffer boxes, %s shading\n",
+                 format_duration(s.item_buffer_seconds).c_str(),
+                 format_duration(s.shading_seconds).c_str());
+}
+
+}  // namespace
+
+int run_render(const RenderArgs& args) {
+    check_output_path(args.output);
+    std::optional<Scanline> scanline;
+    if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
+    const Scene scene = load_scene(args.scene, overrides_from(args));
+    if (args.threads < 0 || args.threads > 4096) {
+        throw InputError("", "--threads " + std::to_string(args.threads),
+                         "expected 1 to 4096 (or 0 for all)");
+    }
+    RenderOptions options;
+    options.threads = args.threads;
+    options.aovs = args.aovs;
+    options.vsp = args.vsp == "embree" ? VspKind::embree : VspKind::raster;
+    if (!args.crop.empty()) {
+        const auto& c = args.crop;
+        if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
+            c[0] >= c[2] || c[1] >= c[3]) {
+            throw InputError(
+                "", "--crop",
+                "expected X0,Y0,X1,Y1 with 0 <= X0 < X1 <= " + std::to_string(scene.camera.width) +
+                    " and 0 <= Y0 < Y1 <= " + std::to_string(scene.camera.height));
+        }
+        options.crop = PixelRect{c[0], c[1], c[2], c[3]};
+    }
+    if (scanline && scanline->row >= scene.camera.height) {
+        throw InputError("", "--scanline",
+                         "row " + std::to_string(scanline->row) + " is outside the image (height " +
+                             std::to_string(scene.camera.height) + ")");
+    }
+    Progress progress("rendering " + args.scene, args.quiet);
+    g_interrupted = false;
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+    options.progress = [&](double fraction) {
+        progress.update(fraction);
+        return !g_interrupted.load();
+    };
+    RenderResult result;
+    try {
+        result = render_image(scene, options);
+    } catch (const RenderCancelled&) {
+        progress.finish();
+        std::fprintf(stderr, "hcrt: interrupted; no image written\n");
+        return 1;
+    }
+    progress.finish();
+    write_image(args.output, result.image);
+    if (scanline) write_scanline(*scanline, result.image, args.scene);
+    if (!args.quiet) print_stats(result.stats, scene, args.output);
+    return 0;
+}
+
+}  // namespace hcrt::app

@@ -1,0 +1,299 @@
+#include "render/integrator.h"
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/check.h"
+#include "core/random.h"
+#include "render/item_buffer_box.h"
+
+namespace hcrt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Sample keys: centre samples of cells and corner samples of the adaptive lattice are
+// different places even where their integer coordinates coincide.
+uint64_t cell_key(int64_t ci, int64_t cj) {
+    return hash_combine(1, key2(ci, cj));
+}
+uint64_t corner_key(int64_t gi, int64_t gj) {
+    return hash_combine(2, key2(gi, gj));
+}
+
+Rgb clip_intensity(Rgb c, double clip) {
+    if (clip > 0.0) c = glm::clamp(c, Rgb(0.0), Rgb(clip));
+    return c;
+}
+
+// One item-buffer box of the image: its pixels, lattice and samples.
+class BoxRenderer {
+  public:
+    BoxRenderer(const RenderContext& ctx, ThreadState& ts, const PixelRect& box,
+                const PixelRect& crop, Image& image)
+        : m_ctx(ctx), m_ts(ts), m_s(ctx.settings), m_box(box), m_crop(crop), m_image(image) {
+        m_depth = m_s.adaptive_depth;
+        m_grid = m_s.grid;
+        m_per_pixel = m_depth > 0 ? m_grid << m_depth : m_grid;
+    }
+
+    void render() {
+        const Clock::time_point start = Clock::now();
+        const double step = 1.0 / m_per_pixel;
+        const int w = m_box.x1 - m_box.x0, h = m_box.y1 - m_box.y0;
+        if (m_depth > 0) {
+            // Corners of the finest cells, both edges included.
+            m_lattice_w = w * m_per_pixel + 1;
+            m_lattice_h = h * m_per_pixel + 1;
+            m_ibb = make_item_buffer_box(m_ctx, m_box.x0, m_box.y0, step, m_lattice_w, m_lattice_h,
+                                         m_ts.item_buffer, m_ts);
+            m_ts.lattice.assign(static_cast<size_t>(m_lattice_w) * m_lattice_h, Rgb(0.0));
+            m_ts.lattice_done.assign(static_cast<size_t>(m_lattice_w) * m_lattice_h, 0);
+        } else {
+            // Centres of the cells.
+            m_ibb = make_item_buffer_box(m_ctx, m_box.x0 + 0.5 * step, m_box.y0 + 0.5 * step, step,
+                                         w * m_per_pixel, h * m_per_pixel, m_ts.item_buffer, m_ts);
+        }
+        const Clock::time_point shading = Clock::now();
+        m_ts.stats.item_buffer_seconds += std::chrono::duration<double>(shading - start).count();
+        ++m_ts.stats.boxes;
+
+        const int x0 = std::max(m_box.x0, m_crop.x0), x1 = std::min(m_box.x1, m_crop.x1);
+        const int y0 = std::max(m_box.y0, m_crop.y0), y1 = std::min(m_box.y1, m_crop.y1);
+        for (int py = y0; py < y1; ++py) {
+            for (int px = x0; px < x1; ++px) {
+                Rgb sum(0.0);
+                for (int cj = 0; cj < m_grid; ++cj) {
+                    for (int ci = 0; ci < m_grid; ++ci) {
+                        const int64_t gx = int64_t{px} * m_grid + ci,
+                                      gy = int64_t{py} * m_grid + cj;
+                        if (m_depth > 0) {
+                            sum +=
+                                cell_value(0, gx << m_depth, gy << m_depth, int64_t{1} << m_depth);
+                        } else {
+                            sum += centre_sample(gx, gy);
+                        }
+                    }
+                }
+                const Rgb value = sum / double(m_grid * m_grid);
+                float* out = m_image.at(px, py);
+                out[0] = static_cast<float>(value.r);
+                out[1] = static_cast<float>(value.g);
+                out[2] = static_cast<float>(value.b);
+                ++m_ts.stats.pixels;
+            }
+        }
+        m_ts.stats.shading_seconds += seconds_since(shading);
+    }
+
+  private:
+    // A sample at image position (x, y); (i, j) is its lattice point when not jittered.
+    Rgb sample(double x, double y, int i, int j, uint64_t key) {
+        ++m_ts.stats.samples;
+        const auto hit = primary_hit(m_ctx, m_ibb, x, y, i, j, m_ts.stats);
+        if (!hit) return Rgb(0.0);
+        const Ray ray = m_ctx.camera.ray(x, y);
+        return clip_intensity(shade(m_ctx, m_ts, *hit, ray.dir, 0, key), m_s.clip);
+    }
+
+    // Without adaptive supersampling: one sample at the centre of cell (ci, cj), in cells of
+    // the whole image, jittered within the cell.
+    Rgb centre_sample(int64_t ci, int64_t cj) {
+        const uint64_t key = cell_key(ci, cj);
+        const double cell = 1.0 / m_grid;
+        double x = (ci + 0.5) * cell, y = (cj + 0.5) * cell;
+        int i = static_cast<int>(ci - int64_t{m_box.x0} * m_grid);
+        int j = static_cast<int>(cj - int64_t{m_box.y0} * m_grid);
+        if (m_s.xy_jitter) {
+            x += (random01(m_s.seed, key, 0, kDimJitterX) - 0.5) * cell;
+            y += (random01(m_s.seed, key, 0, kDimJitterY) - 0.5) * cell;
+            i = j = -1;
+        }
+        return sample(x, y, i, j, key);
+    }
+
+    // A corner sample at lattice point (gi, gj) of the whole image's finest lattice, cached
+    // for the box. Jittered within the square of the coarsest level the point belongs to.
+    const Rgb& corner_sample(int64_t gi, int64_t gj) {
+        const int li = static_cast<int>(gi - int64_t{m_box.x0} * m_per_pixel);
+        const int lj = static_cast<int>(gj - int64_t{m_box.y0} * m_per_pixel);
+        HCRT_DCHECK(li >= 0 && li < m_lattice_w && lj >= 0 && lj < m_lattice_h);
+        const size_t index = static_cast<size_t>(lj) * m_lattice_w + li;
+        if (m_ts.lattice_done[index]) return m_ts.lattice[index];
+        const uint64_t key = corner_key(gi, gj);
+        const double step = 1.0 / m_per_pixel;
+        double x = gi * step, y = gj * step;
+        int i = li, j = lj;
+        if (m_s.xy_jitter) {
+            int64_t spacing = int64_t{1} << m_depth;
+            while (spacing > 1 && ((gi % spacing) != 0 || (gj % spacing) != 0))
+                spacing >>= 1;
+            const double amplitude = spacing * step;
+            x += (random01(m_s.seed, key, 0, kDimJitterX) - 0.5) * amplitude;
+            y += (random01(m_s.seed, key, 0, kDimJitterY) - 0.5) * amplitude;
+            i = j = -1;
+        }
+        m_ts.lattice[index] = sample(x, y, i, j, key);
+        m_ts.lattice_done[index] = 1;
+        return m_ts.lattice[index];
+    }
+
+    // Adaptive supersampling of the cell with corner (gi, gj) and side `size` lattice steps.
+    Rgb cell_value(int level, int64_t gi, int64_t gj, int64_t size) {
+        const Rgb c[4] = {corner_sample(gi, gj), corner_sample(gi + size, gj),
+                          corner_sample(gi, gj + size), corner_sample(gi + size, gj + size)};
+        if (level < m_depth) {
+            const Rgb lo = glm::min(glm::min(c[0], c[1]), glm::min(c[2], c[3]));
+            const Rgb hi = glm::max(glm::max(c[0], c[1]), glm::max(c[2], c[3]));
+            if (max_component(hi - lo) > m_s.adaptive_threshold) {
+                ++m_ts.stats.subdivisions;
+                const int64_t half = size / 2;
+                return 0.25 * (cell_value(level + 1, gi, gj, half) +
+                               cell_value(level + 1, gi + half, gj, half) +
+                               cell_value(level + 1, gi, gj + half, half) +
+                               cell_value(level + 1, gi + half, gj + half, half));
+            }
+        }
+        return 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    }
+
+    const RenderContext& m_ctx;
+    ThreadState& m_ts;
+    const RenderSettings& m_s;
+    PixelRect m_box, m_crop;
+    Image& m_image;
+    int m_depth = 0, m_grid = 1, m_per_pixel = 1;
+    int m_lattice_w = 0, m_lattice_h = 0;
+    ItemBufferBox m_ibb;
+};
+
+// The AOVs of one pixel: the surface seen through its centre.
+void write_aovs(const RenderContext& ctx, int px, int py, float* out) {
+    const Ray ray = ctx.camera.ray(px + 0.5, py + 0.5);
+    const auto hit = ctx.caster.closest_hit(ray, 0.0, kInfinity);
+    SurfaceHit s;
+    if (!hit || !intersect_surface(ctx.scene, static_cast<int>(hit->polygon), ray, &s)) {
+        for (int c = 0; c < 9; ++c)
+            out[c] = 0.0f;
+        out[9] = out[10] = 0.0f;
+        out[11] = std::numeric_limits<float>::infinity();
+        return;
+    }
+    const Vec3 n = glm::dot(s.normal, ray.dir) > 0.0 ? -s.normal : s.normal;
+    const Polygon& poly = ctx.scene.polygons[s.polygon];
+    const Rgb albedo = ctx.scene.materials[poly.material].diffuse;
+    for (int c = 0; c < 3; ++c) {
+        out[c] = static_cast<float>(s.position[c]);
+        out[3 + c] = static_cast<float>(n[c]);
+        out[6 + c] = static_cast<float>(albedo[c]);
+    }
+    out[9] = static_cast<float>(poly.object + 1);
+    out[10] = static_cast<float>(s.polygon + 1);
+    out[11] = static_cast<float>(s.t);  // the ray's forward component is 1: t is the depth
+}
+
+}  // namespace
+
+RenderStats& RenderStats::operator+=(const RenderStats& o) {
+    item_buffer_seconds += o.item_buffer_seconds;
+    shading_seconds += o.shading_seconds;
+    pixels += o.pixels;
+    boxes += o.boxes;
+    samples += o.samples;
+    subdivisions += o.subdivisions;
+    hemicubes += o.hemicubes;
+    frusta += o.frusta;
+    primary_item_buffer += o.primary_item_buffer;
+    primary_candidates += o.primary_candidates;
+    primary_ray_cast += o.primary_ray_cast;
+    exact_evaluations += o.exact_evaluations;
+    raster += o.raster;
+    return *this;
+}
+
+std::vector<std::string> image_channels(bool aovs) {
+    std::vector<std::string> c = {"R", "G", "B"};
+    if (aovs) {
+        for (const char* a : {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G",
+                              "albedo.B", "objectID", "polygonID", "Z"}) {
+            c.push_back(a);
+        }
+    }
+    return c;
+}
+
+RenderResult render_image(const Scene& scene, const RenderOptions& options) {
+    const Clock::time_point start = Clock::now();
+    const std::unique_ptr<RenderContext> ctx = make_render_context(scene, options.vsp);
+    const int width = scene.camera.width, height = scene.camera.height;
+    PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});
+    crop.x0 = std::clamp(crop.x0, 0, width);
+    crop.x1 = std::clamp(crop.x1, crop.x0, width);
+    crop.y0 = std::clamp(crop.y0, 0, height);
+    crop.y1 = std::clamp(crop.y1, crop.y0, height);
+
+    // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
+    const int b = scene.render.box;
+    std::vector<PixelRect> boxes;
+    for (int by = crop.y0 / b; by * b < crop.y1; ++by) {
+        for (int bx = crop.x0 / b; bx * b < crop.x1; ++bx) {
+            boxes.push_back(PixelRect{bx * b, by * b, std::min(width, bx * b + b),
+                                      std::min(height, by * b + b)});
+        }
+    }
+
+    RenderResult result;
+    result.image = make_image(width, height, image_channels(options.aovs));
+    const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+    tbb::enumerable_thread_specific<ThreadState> states;
+    std::atomic<size_t> done{0};
+    std::atomic<bool> cancelled{false};
+    std::mutex progress_mutex;
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, boxes.size(), 1),
+            [&](const tbb::blocked_range<size_t>& r) {
+                ThreadState& ts = states.local();
+                for (size_t i = r.begin(); i != r.end(); ++i) {
+                    if (cancelled.load(std::memory_order_relaxed)) return;
+                    BoxRenderer(*ctx, ts, boxes[i], crop, result.image).render();
+                    if (options.aovs) {
+                        const PixelRect& box = boxes[i];
+                        for (int y = std::max(box.y0, crop.y0); y < std::min(box.y1, crop.y1);
+                             ++y) {
+                            for (int x = std::max(box.x0, crop.x0); x < std::min(box.x1, crop.x1);
+                                 ++x) {
+                                write_aovs(*ctx, x, y, result.image.at(x, y) + 3);
+                            }
+                        }
+                    }
+                    const size_t finished = done.fetch_add(1) + 1;
+                    if (options.progress) {
+                        std::lock_guard<std::mutex> lock(progress_mutex);
+                        if (!options.progress(double(finished) / double(boxes.size())))
+                            cancelled = true;
+                    }
+                }
+            });
+    });
+    if (cancelled) throw RenderCancelled();
+    for (const ThreadState& ts : states)
+        result.stats += ts.stats;
+    result.stats.threads = threads;
+    result.stats.wall_seconds = seconds_since(start);
+    return result;
+}
+
+}  // namespace hcrt

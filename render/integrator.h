@@ -1,0 +1,82 @@
+#pragma once
+// The integrator: a scene to an image with the paper's method.
+//
+// The image is rendered in item-buffer boxes of render.box x render.box pixels, each one unit
+// of TBB work. A box's item buffer (polygon IDs and depth, from the visible-surface processor)
+// is rasterized at the finest sample resolution of the box; then each pixel's samples are
+// evaluated: primary surface from the item buffer plus an exact intersection, diffuse light
+// from a hemi-cube (eq. 4), specular light from a reflection frustum (eq. 5), recursively.
+//
+// Sampling (docs/rendering.md): a pixel is split into a grid x grid cells. Without adaptive
+// supersampling each cell gets one sample at its centre, jittered within the cell with
+// xy_jitter. With adaptive supersampling to depth D, a cell's value comes from samples at its
+// corners, subdivided where they differ by more than the threshold, down to D levels; corner
+// samples are shared between neighbouring cells and levels, and with xy_jitter each is
+// jittered within the square of the coarsest level it belongs to. Orientation jitter turns
+// each sample's hemi-cube by a random angle. Every random number derives from (seed, sample
+// position), so an image is bit-identical at any thread count, and a crop renders the same
+// pixels as the full image.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+
+#include "core/image.h"
+#include "core/scene.h"
+#include "raster/stats.h"
+
+namespace hcrt {
+
+enum class VspKind { raster, embree };
+
+struct PixelRect {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) x [y0, y1)
+};
+
+struct RenderOptions {
+    int threads = 0;  // 0: all hardware threads; 1: serial
+    std::optional<PixelRect> crop;
+    bool aovs = false;  // add the AOV channels (docs/outputs.md)
+    VspKind vsp = VspKind::raster;
+    // Called after each item-buffer box with the fraction done, from worker threads (never
+    // two at once); returning false cancels the render.
+    std::function<bool(double)> progress;
+};
+
+struct RenderStats {
+    double wall_seconds = 0;
+    double item_buffer_seconds = 0;  // thread-seconds rasterizing item-buffer boxes
+    double shading_seconds = 0;      // thread-seconds evaluating samples
+    int threads = 0;
+    uint64_t pixels = 0;
+    uint64_t boxes = 0;
+    uint64_t samples = 0;       // primary samples evaluated
+    uint64_t subdivisions = 0;  // adaptive cells split
+    uint64_t hemicubes = 0;
+    uint64_t frusta = 0;
+    uint64_t primary_item_buffer = 0;  // surface read straight from the item buffer
+    uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked
+    uint64_t primary_ray_cast = 0;     // jittered: needed an exact ray cast
+    uint64_t exact_evaluations = 0;    // exact-integrator point evaluations
+    RasterStats raster;
+
+    RenderStats& operator+=(const RenderStats& o);
+};
+
+struct RenderResult {
+    Image image;
+    RenderStats stats;
+};
+
+class RenderCancelled : public std::runtime_error {
+  public:
+    RenderCancelled() : std::runtime_error("the render was cancelled") {}
+};
+
+RenderResult render_image(const Scene& scene, const RenderOptions& options);
+
+// The channel names of a rendered image: R, G, B, then the AOVs if asked for.
+std::vector<std::string> image_channels(bool aovs);
+
+}  // namespace hcrt

@@ -1,0 +1,100 @@
+#include "render/shading.h"
+
+#include "core/random.h"
+
+namespace hcrt {
+
+std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp) {
+    auto ctx = std::make_unique<RenderContext>(scene);
+    ctx->settings = scene.render;
+    ctx->camera = make_camera_frame(scene.camera);
+    ctx->raster = make_raster_scene(scene);
+    ctx->vsp = vsp == VspKind::embree ? make_embree_vsp(ctx->raster)
+                                      : std::make_unique<TileRasterizerVsp>(ctx->raster);
+    ctx->emitters = make_emitter_table(scene);
+    ctx->dff = &shared_delta_form_factors(scene.render.hemicube, scene.render.form_factors);
+    const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
+    ctx->hemicube.n = scene.render.hemicube;
+    ctx->hemicube.offset = scene.render.offset * diagonal;
+    ctx->hemicube.near = 1e-3 * ctx->hemicube.offset + 1e-12 * diagonal;
+    for (const Material& m : scene.materials) {
+        ReflectionFrustum none;
+        none.k = 0;
+        ctx->frusta.push_back(
+            m.is_specular()
+                ? make_reflection_frustum(m.frustum_angle, m.frustum_resolution, m.lobe_exponent)
+                : none);
+    }
+    return ctx;
+}
+
+Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
+                        double angle) {
+    ++ts.stats.hemicubes;
+    return hemicube_gather(*ctx.vsp, ctx.emitters, *ctx.dff, ctx.hemicube, p, n, angle, ts.hemicube,
+                           ts.stats.raster);
+}
+
+namespace {
+
+// Eq. (5): the weighted sum over the reflection frustum's pixels, each a ray shaded in turn.
+Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, const Vec3& n,
+            const Vec3& ray_dir, int depth, uint64_t key, const ReflectionFrustum& frustum) {
+    const Vec3 r = mirror_direction(glm::normalize(ray_dir), n);
+    const Frame frame = make_frame(r);
+    const Vec3 origin = hit.position + ctx.hemicube.offset * n;
+    const MultiView view = make_frustum_view(origin, frame, std::max(frustum.angle, 1e-4),
+                                             frustum.k, ctx.hemicube.near);
+    ctx.vsp->render(view, ts.frustum, ts.hemicube.scratch, ts.stats.raster);
+    ++ts.stats.frusta;
+    // Copy the IDs out: shading the pixels may render nested frusta into the same target.
+    const int k = frustum.k;
+    const size_t base = ts.frustum_ids.size();
+    for (int j = 0; j < k; ++j) {
+        for (int i = 0; i < k; ++i)
+            ts.frustum_ids.push_back(ts.frustum[0].id_at(i, j));
+    }
+    Rgb sum(0.0);
+    for (int q = 0; q < k * k; ++q) {
+        const uint32_t stored = ts.frustum_ids[base + q];
+        if (stored == kNoId || frustum.weight[q] == 0.0) continue;
+        const Vec3 dir = frame.to_world(frustum.direction[q]);
+        if (glm::dot(dir, n) <= 0.0) continue;  // below the surface: blocked
+        SurfaceHit h;
+        if (!intersect_surface(ctx.scene, static_cast<int>(decoded_id(stored)), Ray{origin, dir},
+                               &h) ||
+            !(h.t > 0.0)) {
+            continue;
+        }
+        sum += frustum.weight[q] * shade(ctx, ts, h, dir, depth + 1, hash_combine(key, q + 1));
+    }
+    ts.frustum_ids.resize(base);
+    return sum;
+}
+
+}  // namespace
+
+Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, const Vec3& ray_dir,
+          int depth, uint64_t key) {
+    const Polygon& poly = ctx.scene.polygons[hit.polygon];
+    const Material& m = ctx.scene.materials[poly.material];
+    Rgb radiance(0.0);
+    if (m.is_emitter() && (glm::dot(poly.normal, ray_dir) < 0.0 || m.two_sided))
+        radiance += m.emission;
+    // Shade the side the ray sees.
+    const Vec3 n = glm::dot(hit.normal, ray_dir) > 0.0 ? -hit.normal : hit.normal;
+    if (m.diffuse != Rgb(0.0)) {
+        const double angle =
+            ctx.settings.orientation_jitter
+                ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimOrientation)
+                : 0.0;
+        radiance += m.diffuse * gather_direct_light(ctx, ts, hit.position, n, angle);
+    }
+    const ReflectionFrustum& frustum = ctx.frusta[poly.material];
+    if (frustum.k > 0 && depth < ctx.settings.reflection_depth) {
+        radiance += m.specular * reflect(ctx, ts, hit, n, ray_dir, depth, key, frustum);
+    }
+    return radiance;
+}
+
+}  // namespace hcrt
