@@ -87,9 +87,13 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     // outcodes; others (many scissored faces) one at a time.
     const bool batched = planes.count <= 16;
 
-    // Local frame rows and the eye, relative to the scene centre.
+    // Local frame rows and the eye, relative to the scene centre. The eye is a sum of two
+    // floats so that the offsets of nearby vertices, (v - eye_hi) - eye_lo, keep the full
+    // precision of the double-precision eye: a wall 1e-9 away must not slip behind it.
     const Vec3f r0(view.frame.t), r1(view.frame.b), r2(view.frame.n);
-    const Vec3f eye(view.origin - scene.centre);
+    const Vec3 eye_d = view.origin - scene.centre;
+    const Vec3f eye(eye_d);
+    const Vec3f eye_lo(eye_d - Vec3(eye));
 
     // Hierarchical culling: a node whose box lies outside every face is skipped whole; a leaf
     // keeps the faces its box may touch. Each plane is tested against the box once, by its
@@ -182,7 +186,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         const float* py = scene.vy.data() + cl.first_vertex;
         const float* pz = scene.vz.data() + cl.first_vertex;
         for (uint32_t i = 0; i < nv; ++i) {
-            const float dx = px[i] - eye.x, dy = py[i] - eye.y, dz = pz[i] - eye.z;
+            const float dx = (px[i] - eye.x) - eye_lo.x, dy = (py[i] - eye.y) - eye_lo.y,
+                        dz = (pz[i] - eye.z) - eye_lo.z;
             lx[i] = (r0.x * dx + r0.y * dy) + r0.z * dz;
             ly[i] = (r1.x * dx + r1.y * dy) + r1.z * dz;
             lz[i] = (r2.x * dx + r2.y * dy) + r2.z * dz;

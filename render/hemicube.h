@@ -7,7 +7,10 @@
 // the horizon; it is tiny (render.offset, 1e-6 of the scene's diagonal by default), and since
 // it moves p along n only, p stays on the visible side of any surface it touches: light
 // cannot leak through a contact corner unless an occluder lies within `offset` of p along n.
-// Geometry closer than `near` (1/1000 of the offset) along a face's axis is clipped away.
+// Geometry closer than `near` (1e-6 of the offset) along a face's axis is clipped away. The
+// rasterizer keeps the eye in extended precision, so walls that close still count; what
+// limits contact corners is the float precision of the rasterizer's copy of the geometry
+// (about 6e-8 of the scene's size).
 
 #include <array>
 
@@ -20,7 +23,7 @@ namespace hcrt {
 struct HemicubeParams {
     int n = 32;
     double offset = 1e-6;  // absolute, along the normal
-    double near = 1e-9;    // absolute
+    double near = 1e-12;   // absolute
 };
 
 // Per-thread memory of hemi-cube rendering.

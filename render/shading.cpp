@@ -16,7 +16,8 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
     ctx->hemicube.n = scene.render.hemicube;
     ctx->hemicube.offset = scene.render.offset * diagonal;
-    ctx->hemicube.near = 1e-3 * ctx->hemicube.offset + 1e-12 * diagonal;
+    // Far below the offset: only geometry closer than this along a face's axis is dropped.
+    ctx->hemicube.near = 1e-6 * ctx->hemicube.offset + 1e-15 * diagonal;
     for (const Material& m : scene.materials) {
         ReflectionFrustum none;
         none.k = 0;

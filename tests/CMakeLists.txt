@@ -26,3 +26,11 @@ hcrt_add_test_program(test_raster
     raster/test_hemicube_raster.cpp
     raster/test_rasterizer.cpp
   LIBS hcrt_raster TBB::tbb)
+
+hcrt_add_test_program(test_render
+  SOURCES
+    render/test_delta_form_factors.cpp
+    render/test_hemicube.cpp
+    render/test_integrator.cpp
+    render/test_reflection_frustum.cpp
+  LIBS hcrt_render)

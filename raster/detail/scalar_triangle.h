@@ -103,19 +103,25 @@ inline int32_t floor_div_subpixel(int64_t a) {
     return static_cast<int32_t>(a >> kSubpixelBits);
 }
 
-// Snaps a triangle whose vertices all have W >= near and lie inside the guard band, sets it
-// up and rasterizes it.
-inline void setup_wide(const Vec3f v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
+// A vertex snapped to the subpixel grid, with its depth 1/W.
+struct SnappedVertex {
+    int32_t x = 0, y = 0;
+    float z = 0;
+};
+
+// Snapping of an original (float) vertex: the same arithmetic as the batched path, so a vertex
+// shared by triangles on different paths lands on the same subpixel.
+inline SnappedVertex snap(const Vec3f& v) {
+    return SnappedVertex{
+        static_cast<int32_t>(std::lrint((v.x / v.z) * static_cast<float>(kSubpixel))),
+        static_cast<int32_t>(std::lrint((v.y / v.z) * static_cast<float>(kSubpixel))), 1.0f / v.z};
+}
+
+// Sets up and rasterizes a triangle of snapped vertices.
+inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
                        const FaceState& fs, RasterTarget& target, RasterStats& stats) {
-    int32_t x[3], y[3];
-    float z[3];
-    for (int k = 0; k < 3; ++k) {
-        x[k] = static_cast<int32_t>(std::lrint((v[k].x / v[k].z) * static_cast<float>(kSubpixel)));
-        y[k] = static_cast<int32_t>(std::lrint((v[k].y / v[k].z) * static_cast<float>(kSubpixel)));
-        z[k] = 1.0f / v[k].z;
-    }
-    int64_t area2 = static_cast<int64_t>(x[1] - x[0]) * (y[2] - y[0]) -
-                    static_cast<int64_t>(x[2] - x[0]) * (y[1] - y[0]);
+    int64_t area2 = static_cast<int64_t>(v[1].x - v[0].x) * (v[2].y - v[0].y) -
+                    static_cast<int64_t>(v[2].x - v[0].x) * (v[1].y - v[0].y);
     if (area2 == 0 || (plane.a == 0 && plane.b == 0 && plane.c == 0)) {
         ++stats.triangles_empty;
         return;
@@ -126,12 +132,11 @@ inline void setup_wide(const Vec3f v[3], const DepthPlane& plane, uint32_t id, C
         ++stats.triangles_facing_culled;
         return;
     }
-    if (area2 < 0) {
-        std::swap(x[1], x[2]);
-        std::swap(y[1], y[2]);
-    }
-    const int32_t xmin = std::min({x[0], x[1], x[2]}), xmax = std::max({x[0], x[1], x[2]});
-    const int32_t ymin = std::min({y[0], y[1], y[2]}), ymax = std::max({y[0], y[1], y[2]});
+    if (area2 < 0) std::swap(v[1], v[2]);
+    const int32_t xmin = std::min({v[0].x, v[1].x, v[2].x}),
+                  xmax = std::max({v[0].x, v[1].x, v[2].x});
+    const int32_t ymin = std::min({v[0].y, v[1].y, v[2].y}),
+                  ymax = std::max({v[0].y, v[1].y, v[2].y});
     WideTriangle t;
     // Pixel i is a candidate when its centre 256 i + 128 lies in [xmin, xmax].
     t.i0 = std::max(fs.sx0, floor_div_subpixel(int64_t{xmin} - kHalfPixel + kSubpixel - 1));
@@ -148,15 +153,15 @@ inline void setup_wide(const Vec3f v[3], const DepthPlane& plane, uint32_t id, C
     // edge, which run it in opposite directions, exactly one owns it.
     for (int k = 0; k < 3; ++k) {
         const int k1 = (k + 1) % 3;
-        const int64_t dx = x[k1] - x[k], dy = y[k1] - y[k];
+        const int64_t dx = v[k1].x - v[k].x, dy = v[k1].y - v[k].y;
         const bool owns = dy > 0 || (dy == 0 && dx < 0);
-        t.e_origin[k] = dx * (kHalfPixel - y[k]) - dy * (kHalfPixel - x[k]) - (owns ? 0 : 1);
+        t.e_origin[k] = dx * (kHalfPixel - v[k].y) - dy * (kHalfPixel - v[k].x) - (owns ? 0 : 1);
         t.step_x[k] = -dy * kSubpixel;
         t.step_y[k] = dx * kSubpixel;
     }
     t.depth = plane;
     // Rounding must never push a depth to 0 (nothing) or below.
-    t.z_min = std::min({z[0], z[1], z[2]});
+    t.z_min = std::min({v[0].z, v[1].z, v[2].z});
     t.stored_id = encode_id(id, back);
     ++stats.triangles_setup;
     raster_wide(t, fs, target, stats);
@@ -167,53 +172,76 @@ inline bool inside_guard_band(const Vec3f& p, const FaceState& fs) {
            std::abs(p.y - fs.cy * p.z) <= kGuardBand * p.z;
 }
 
-// Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman) and
-// rasterizes the pieces. An intersection is always computed from the inside end of the edge,
-// so two triangles sharing a clipped edge get bit-identical new vertices.
+// Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman), in
+// double precision: a triangle can reach from far away to behind the eye, and float
+// interpolation down to a near plane of 1e-12 would lose W entirely. Vertices that survive
+// unclipped keep their float snapping (shared with neighbours on other paths); new vertices are
+// computed from the edge's inside end, so two triangles sharing a clipped edge get identical
+// ones.
 inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t id, CullMode cull,
                            float near, const FaceState& fs, RasterTarget& target,
                            RasterStats& stats) {
-    auto distance = [&](const Vec3f& p, int plane) {
+    struct ClipVertex {
+        Vec3 h;
+        int original;  // index into `in`, or -1 for a vertex made by clipping
+    };
+    const double cx = fs.cx, cy = fs.cy, g = kGuardBand, w_min = near;
+    auto distance = [&](const Vec3& p, int plane) {
         switch (plane) {
             case 0:
-                return p.z - near;
+                return p.z - w_min;
             case 1:
-                return p.x - (fs.cx - kGuardBand) * p.z;
+                return p.x - (cx - g) * p.z;
             case 2:
-                return (fs.cx + kGuardBand) * p.z - p.x;
+                return (cx + g) * p.z - p.x;
             case 3:
-                return p.y - (fs.cy - kGuardBand) * p.z;
+                return p.y - (cy - g) * p.z;
             default:
-                return (fs.cy + kGuardBand) * p.z - p.y;
+                return (cy + g) * p.z - p.y;
         }
     };
-    Vec3f poly[16], next[16];
+    ClipVertex poly[16], next[16];
     int count = 3;
     for (int k = 0; k < 3; ++k)
-        poly[k] = in[k];
+        poly[k] = ClipVertex{Vec3(in[k]), k};
     for (int plane = 0; plane < 5 && count > 0; ++plane) {
         int out = 0;
         for (int k = 0; k < count; ++k) {
-            const Vec3f& a = poly[k];
-            const Vec3f& b = poly[(k + 1) % count];
-            const float da = distance(a, plane), db = distance(b, plane);
-            const bool a_in = da >= 0.0f, b_in = db >= 0.0f;
+            const ClipVertex& a = poly[k];
+            const ClipVertex& b = poly[(k + 1) % count];
+            const double da = distance(a.h, plane), db = distance(b.h, plane);
+            const bool a_in = da >= 0.0, b_in = db >= 0.0;
             if (a_in) next[out++] = a;
             if (a_in != b_in) {
-                const Vec3f& pin = a_in ? a : b;
-                const Vec3f& pout = a_in ? b : a;
-                const float din = a_in ? da : db, dout = a_in ? db : da;
-                const float t = din / (din - dout);
-                Vec3f p = pin + t * (pout - pin);
-                if (plane == 0) p.z = std::max(p.z, near);
-                next[out++] = p;
+                const ClipVertex& pin = a_in ? a : b;
+                const ClipVertex& pout = a_in ? b : a;
+                const double din = a_in ? da : db, dout = a_in ? db : da;
+                Vec3 p = pin.h + (din / (din - dout)) * (pout.h - pin.h);
+                p.z =
+                    std::max(p.z, w_min);  // every clipped vertex lies at or beyond the near plane
+                next[out++] = ClipVertex{p, -1};
             }
         }
         count = out;
         std::copy(next, next + count, poly);
     }
+    if (count < 3) {
+        ++stats.triangles_empty;
+        return;
+    }
+    SnappedVertex snapped[16];
+    for (int k = 0; k < count; ++k) {
+        if (poly[k].original >= 0) {
+            snapped[k] = snap(in[poly[k].original]);
+        } else {
+            const Vec3& p = poly[k].h;
+            snapped[k] = SnappedVertex{static_cast<int32_t>(std::llrint(p.x / p.z * kSubpixel)),
+                                       static_cast<int32_t>(std::llrint(p.y / p.z * kSubpixel)),
+                                       static_cast<float>(1.0 / p.z)};
+        }
+    }
     for (int k = 1; k + 1 < count; ++k) {
-        const Vec3f tri[3] = {poly[0], poly[k], poly[k + 1]};
+        SnappedVertex tri[3] = {snapped[0], snapped[k], snapped[k + 1]};
         setup_wide(tri, depth, id, cull, fs, target, stats);
     }
 }
@@ -233,7 +261,8 @@ inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float ne
         ++stats.triangles_clipped;
         clip_and_setup(v, depth, id, cull, near, fs, target, stats);
     } else {
-        setup_wide(v, depth, id, cull, fs, target, stats);
+        SnappedVertex s[3] = {snap(v[0]), snap(v[1]), snap(v[2])};
+        setup_wide(s, depth, id, cull, fs, target, stats);
     }
 }
 

@@ -343,3 +343,34 @@ TEST_CASE("a scissor limits writes to its rectangle") {
     }
     CHECK(stats.pixels_written == 15 * 4);
 }
+
+TEST_CASE("regression: clipping to a tiny near plane wrapped an edge-on wall across the face") {
+    // A wall 1e-5 to the right of the eye, from below the eye's horizon up: seen nearly
+    // edge-on it covers the whole right half of the top face. Clipping it to W >= 1e-12 in
+    // float lost W to cancellation; the wall came out mirrored onto the left half.
+    FaceView face;
+    face.mx = {32, 0, 32};
+    face.my = {0, 32, 32};
+    face.mw = {0, 0, 1};
+    face.width = face.height = 64;
+    auto hom = [&](Vec3f l) {
+        return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
+    };
+    const Vec3f a(1e-5f, 2.1f, -6.4e-6f), b(1e-5f, 2.1f, 3.0f), c(1e-5f, -1.9f, 3.0f),
+        d(1e-5f, -1.9f, -6.4e-6f);
+    HomogeneousTriangle t[2];
+    t[0].v[0] = hom(a);
+    t[0].v[1] = hom(b);
+    t[0].v[2] = hom(c);
+    t[1].v[0] = hom(a);
+    t[1].v[1] = hom(c);
+    t[1].v[2] = hom(d);
+    RasterTarget target;
+    resize_target(target, 64, 64);
+    RasterStats stats;
+    rasterize_triangles(t, face, 1e-12f, CullMode::none, target, stats);
+    for (int y = 0; y < 64; ++y) {
+        for (int x = 0; x < 64; ++x)
+            CHECK((target.id_at(x, y) != kNoId) == (x >= 32));
+    }
+}
