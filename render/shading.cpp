@@ -42,7 +42,12 @@ namespace {
 Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, const Vec3& n,
             const Vec3& ray_dir, int depth, uint64_t key, const ReflectionFrustum& frustum) {
     const Vec3 r = mirror_direction(glm::normalize(ray_dir), n);
-    const Frame frame = make_frame(r);
+    // Orientation jitter turns the frustum about the mirror direction, as it turns hemi-cubes:
+    // the pattern of a low-resolution frustum becomes noise.
+    const double turn = ctx.settings.orientation_jitter
+                            ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimFrustumOrientation)
+                            : 0.0;
+    const Frame frame = rotate_about_normal(make_frame(r), turn);
     const Vec3 origin = hit.position + ctx.hemicube.offset * n;
     const MultiView view = make_frustum_view(origin, frame, std::max(frustum.angle, 1e-4),
                                              frustum.k, ctx.hemicube.near);

@@ -47,6 +47,7 @@ struct ThreadState {
 inline constexpr uint32_t kDimJitterX = 0;
 inline constexpr uint32_t kDimJitterY = 1;
 inline constexpr uint32_t kDimOrientation = 2;
+inline constexpr uint32_t kDimFrustumOrientation = 3;
 
 // The radiance leaving `hit` back along `ray_dir` (which points at the surface). `depth`
 // counts the reflections so far; `key` identifies the sample for its random numbers.

@@ -34,3 +34,7 @@ hcrt_add_test_program(test_render
     render/test_integrator.cpp
     render/test_reflection_frustum.cpp
   LIBS hcrt_render)
+
+hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)
+target_compile_definitions(test_apps PRIVATE HCRT_BINARY="$<TARGET_FILE:hcrt>")
+add_dependencies(test_apps hcrt)

@@ -1,0 +1,154 @@
+// The hcrt command line: every kind of bad input gets one clear message, exit status 2 and no
+// output file; good input renders.
+
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+    int status = -1;
+    std::string out, err;
+};
+
+fs::path work_folder() {
+    const fs::path p = fs::temp_directory_path() / "hcrt_test_cli";
+    fs::create_directories(p);
+    return p;
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+Run hcrt(const std::string& args) {
+    const fs::path dir = work_folder();
+    const std::string cmd = std::string("cd '") + dir.string() + "' && '" + HCRT_BINARY + "' " + args +
+                            " > out.txt 2> err.txt";
+    Run r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(dir / "out.txt");
+    r.err = slurp(dir / "err.txt");
+    return r;
+}
+
+void write(const std::string& name, const std::string& text) {
+    std::ofstream(work_folder() / name) << text;
+}
+
+const char* kGood = R"({
+  "camera": {"eye": [0, 1, -4], "look_at": [0, 0.5, 0], "fov": 45, "resolution": [24, 16]},
+  "render": {"hemicube": 16},
+  "materials": {"white": {"diffuse": [0.7, 0.7, 0.7]}, "lamp": {"emission": [5, 5, 5]}},
+  "objects": [
+    {"type": "polygon", "material": "white", "vertices": [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]},
+    {"type": "polygon", "material": "lamp", "vertices": [[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]}
+  ]
+})";
+
+std::string good_with(const std::string& from, const std::string& to) {
+    std::string s = kGood;
+    const size_t at = s.find(from);
+    REQUIRE(at != std::string::npos);
+    return s.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+TEST_CASE("good input renders, describes and reports its version") {
+    write("good.json", kGood);
+    fs::remove(work_folder() / "good.png");
+    const Run r = hcrt("render good.json -o good.png");
+    CHECK(r.status == 0);
+    CHECK(fs::exists(work_folder() / "good.png"));
+    CHECK(r.err.find("hemi-cubes") != std::string::npos);
+    const Run q = hcrt("render good.json -o quiet.exr --quiet --aov --threads 1 --seed 5 --hemicube 8 --resolution 12x8");
+    CHECK(q.status == 0);
+    CHECK(q.err.empty());
+    CHECK(fs::exists(work_folder() / "quiet.exr"));
+    const Run info = hcrt("info good.json");
+    CHECK(info.status == 0);
+    CHECK(info.out.find("triangles    4") != std::string::npos);
+    CHECK(hcrt("--version").out.find("hcrt 0.") != std::string::npos);
+    CHECK(hcrt("--help").status == 0);
+    const Run cmp = hcrt("compare quiet.exr quiet.exr");
+    CHECK(cmp.status == 0);
+    CHECK(cmp.out.find("RMSE              0") != std::string::npos);
+    const Run line = hcrt("render good.json -o line.png -q --scanline 8=row.csv");
+    CHECK(line.status == 0);
+    CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
+}
+
+TEST_CASE("bad input: one message, exit status 2, no output file") {
+    write("good.json", kGood);
+    write("syntax.json", "{\n  \"camera\": {\"eye\": [0, 1, -4],\n}\n");
+    write("nan.json", good_with("\"fov\": 45", "\"fov\": NaN"));
+    write("unknown.json", good_with("\"fov\": 45", "\"fov\": 45, \"zoom\": 2"));
+    write("type.json", good_with("\"fov\": 45", "\"fov\": \"wide\""));
+    write("red_wall.json", good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
+                                     "[[552.8, 0, 0], [549.6, 0, 559.2], [556, 548.8, 559.2], [556, 548.8, 0]]"));
+    write("material.json", good_with("\"material\": \"white\"", "\"material\": \"whit\""));
+    write("obj.json", good_with("\"objects\": [", "\"objects\": [{\"type\": \"mesh\", \"file\": \"missing.obj\", \"material\": \"white\"},"));
+    write("up.json", good_with("\"fov\": 45", "\"fov\": 45, \"up\": [0, -0.5, 4]"));
+    write("degenerate.json", good_with("[[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]",
+                                       "[[0, 2, 0], [1, 2, 0], [2, 2, 0]]"));
+    struct Case {
+        const char* args;
+        const char* fragment;
+    };
+    const Case cases[] = {
+        {"render missing.json -o a.png", "missing.json: the scene file does not exist"},
+        {"render syntax.json -o a.png", "syntax.json: line 3, column 1: JSON syntax error"},
+        {"render nan.json -o a.png", "nan.json: line 2"},
+        {"render unknown.json -o a.png", "unknown.json: camera.zoom: unknown key 'zoom'"},
+        {"render type.json -o a.png", "type.json: camera.fov: expected a number, got a string"},
+        {"render red_wall.json -o a.png", "red_wall.json: objects[0].vertices: the polygon is not planar"},
+        {"render degenerate.json -o a.png", "degenerate.json: objects[1].vertices: the polygon has zero area"},
+        {"render material.json -o a.png", "unknown material 'whit' (did you mean 'white'?)"},
+        {"render obj.json -o a.png", "obj.json: objects[0].file: the mesh file"},
+        {"render up.json -o a.png", "camera.up: the up vector is parallel to the view direction"},
+        {"render good.json -o a.png --resolution 0x10", "--resolution 0x10: 0 is out of range (1 to 16384)"},
+        {"render good.json -o a.png --resolution 1000000x10", "--resolution 1000000x10: 1000000 is out of range"},
+        {"render good.json -o a.png --resolution big", "--resolution big: expected WIDTHxHEIGHT"},
+        {"render good.json -o a.png --hemicube 9", "--hemicube 9: the hemi-cube resolution must be even"},
+        {"render good.json -o a.png --set render.hemicub=64", "unknown key 'hemicub' (did you mean 'hemicube'?)"},
+        {"render good.json -o a.png --set render.xy_jitter=maybe", "--set render.xy_jitter=maybe: expected true or false"},
+        {"render good.json -o a.bmp", "unknown image extension '.bmp'"},
+        {"render good.json -o nowhere/a.png", "the folder 'nowhere' does not exist"},
+        {"render good.json -o a.png --crop 0,0,99,99", "--crop: expected X0,Y0,X1,Y1"},
+        {"render good.json -o a.png --threads -1", "--threads -1: expected 1 to 4096"},
+        {"render good.json -o a.png --scanline 99=row.csv", "--scanline: row 99 is outside the image"},
+        {"render good.json -o a.png --scanline 3=row.txt", "the file must end in .csv or .svg"},
+        {"render good.json -o a.png --frobnicate", "frobnicate"},
+        {"render good.json", "--output is required"},
+        {"", "A subcommand is required"},
+        {"compare a.exr good.json", "a.exr: the file does not exist"},
+        {"compare good.json good.json", "good.json: cannot read the image"},
+    };
+    for (const Case& c : cases) {
+        const std::string args = c.args;
+        CAPTURE(args);
+        fs::remove(work_folder() / "a.png");
+        fs::remove(work_folder() / "a.bmp");
+        const Run r = hcrt(c.args);
+        CHECK(r.status == 2);
+        CHECK_MESSAGE(r.err.find(c.fragment) != std::string::npos, r.err);
+        CHECK(r.err.rfind("hcrt: ", 0) == 0);
+        CHECK_FALSE(fs::exists(work_folder() / "a.png"));
+        CHECK_FALSE(fs::exists(work_folder() / "a.bmp"));
+    }
+    // No temporary files left behind either.
+    for (const auto& e : fs::directory_iterator(work_folder())) CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+}
