@@ -16,6 +16,7 @@ struct RenderArgs {
     std::vector<std::string> sets;
     std::vector<int> crop;  // empty, or x0, y0, x1, y1
     std::string vsp = "raster";
+    std::string integrator;  // empty: as the scene says
     std::string scanline;
     bool aovs = false;
     bool quiet = false;

@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
                            "Image size WIDTHxHEIGHT, e.g. 640x480");
     render_cmd->add_option("--hemicube", render.hemicube,
                            "Hemi-cube resolution n (even, 8 to 512)");
+    render_cmd
+        ->add_option("--integrator", render.integrator,
+                     "hemicube (the paper's method) or exact (the reference)")
+        ->check(CLI::IsMember({"hemicube", "exact"}));
     render_cmd->add_option("--threads", render.threads,
                            "Worker threads (default: all; 1 renders serially)");
     render_cmd->add_option("--seed", render.seed, "Seed of every random number");

@@ -39,6 +39,10 @@ std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
         o.push_back({"render.hemicube", std::to_string(args.hemicube),
                      "--hemicube " + std::to_string(args.hemicube)});
     }
+    if (!args.integrator.empty()) {
+        o.push_back({"render.integrator", "\"" + args.integrator + "\"",
+                     "--integrator " + args.integrator});
+    }
     if (args.seed != -1)
         o.push_back(
             {"render.seed", std::to_string(args.seed), "--seed " + std::to_string(args.seed)});

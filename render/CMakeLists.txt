@@ -1,10 +1,11 @@
 add_library(hcrt_render STATIC
   delta_form_factors.cpp
   emitters.cpp
+  exact_direct_light.cpp
   hemicube.cpp
   integrator.cpp
   item_buffer_box.cpp
   reflection_frustum.cpp
   shading.cpp
 )
-target_link_libraries(hcrt_render PUBLIC hcrt_raster PRIVATE TBB::tbb)
+target_link_libraries(hcrt_render PUBLIC hcrt_raster PRIVATE TBB::tbb PkgConfig::polyclipping)

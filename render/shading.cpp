@@ -1,8 +1,12 @@
 #include "render/shading.h"
 
 #include "core/random.h"
+#include "render/exact_direct_light.h"
 
 namespace hcrt {
+
+RenderContext::RenderContext(const Scene& s) : scene(s), caster(s) {}
+RenderContext::~RenderContext() = default;
 
 std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp) {
     auto ctx = std::make_unique<RenderContext>(scene);
@@ -26,11 +30,18 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
                 ? make_reflection_frustum(m.frustum_angle, m.frustum_resolution, m.lobe_exponent)
                 : none);
     }
+    if (scene.render.integrator == IntegratorKind::exact)
+        ctx->exact = std::make_unique<ExactDirectLight>(scene);
     return ctx;
 }
 
 Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
                         double angle) {
+    if (ctx.exact) {
+        // The exact term at the hemi-cube's own eye point, so both integrators see the same p.
+        ++ts.stats.exact_evaluations;
+        return ctx.exact->irradiance(p + ctx.hemicube.offset * n, n);
+    }
     ++ts.stats.hemicubes;
     return hemicube_gather(*ctx.vsp, ctx.emitters, *ctx.dff, ctx.hemicube, p, n, angle, ts.hemicube,
                            ts.stats.raster);
@@ -44,9 +55,10 @@ Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, co
     const Vec3 r = mirror_direction(glm::normalize(ray_dir), n);
     // Orientation jitter turns the frustum about the mirror direction, as it turns hemi-cubes:
     // the pattern of a low-resolution frustum becomes noise.
-    const double turn = ctx.settings.orientation_jitter
-                            ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimFrustumOrientation)
-                            : 0.0;
+    const double turn =
+        ctx.settings.orientation_jitter
+            ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimFrustumOrientation)
+            : 0.0;
     const Frame frame = rotate_about_normal(make_frame(r), turn);
     const Vec3 origin = hit.position + ctx.hemicube.offset * n;
     const MultiView view = make_frustum_view(origin, frame, std::max(frustum.angle, 1e-4),

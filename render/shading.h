@@ -16,8 +16,11 @@
 
 namespace hcrt {
 
+class ExactDirectLight;
+
 struct RenderContext {
-    explicit RenderContext(const Scene& s) : scene(s), caster(s) {}
+    explicit RenderContext(const Scene& s);
+    ~RenderContext();
 
     const Scene& scene;
     RenderSettings settings;
@@ -28,7 +31,8 @@ struct RenderContext {
     EmitterTable emitters;
     const DeltaFormFactors* dff = nullptr;
     HemicubeParams hemicube;
-    std::vector<ReflectionFrustum> frusta;  // per material; k = 0 where not specular
+    std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
+    std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
 };
 
 std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp);

@@ -5,7 +5,8 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build
   libglm-dev libtbb-dev libopenimageio-dev doctest-dev libbenchmark-dev
-  nlohmann-json3-dev libtinyobjloader-dev libcli11-dev libembree-dev libboost-dev
+  nlohmann-json3-dev libtinyobjloader-dev libcli11-dev libembree-dev
+  libpolyclipping-dev pkg-config
 )
 
 missing=()

@@ -30,6 +30,7 @@ hcrt_add_test_program(test_raster
 hcrt_add_test_program(test_render
   SOURCES
     render/test_delta_form_factors.cpp
+    render/test_exact_direct_light.cpp
     render/test_hemicube.cpp
     render/test_integrator.cpp
     render/test_reflection_frustum.cpp

@@ -34,8 +34,8 @@ std::string slurp(const fs::path& p) {
 
 Run hcrt(const std::string& args) {
     const fs::path dir = work_folder();
-    const std::string cmd = std::string("cd '") + dir.string() + "' && '" + HCRT_BINARY + "' " + args +
-                            " > out.txt 2> err.txt";
+    const std::string cmd = std::string("cd '") + dir.string() + "' && '" + HCRT_BINARY + "' " +
+                            args + " > out.txt 2> err.txt";
     Run r;
     const int raw = std::system(cmd.c_str());
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -74,7 +74,9 @@ TEST_CASE("good input renders, describes and reports its version") {
     CHECK(r.status == 0);
     CHECK(fs::exists(work_folder() / "good.png"));
     CHECK(r.err.find("hemi-cubes") != std::string::npos);
-    const Run q = hcrt("render good.json -o quiet.exr --quiet --aov --threads 1 --seed 5 --hemicube 8 --resolution 12x8");
+    const Run q = hcrt(
+        "render good.json -o quiet.exr --quiet --aov --threads 1 --seed 5 --hemicube 8 "
+        "--resolution 12x8");
     CHECK(q.status == 0);
     CHECK(q.err.empty());
     CHECK(fs::exists(work_folder() / "quiet.exr"));
@@ -86,6 +88,19 @@ TEST_CASE("good input renders, describes and reports its version") {
     const Run cmp = hcrt("compare quiet.exr quiet.exr");
     CHECK(cmp.status == 0);
     CHECK(cmp.out.find("RMSE              0") != std::string::npos);
+    // The hemi-cube against the exact integrator, on the floor (object 0) only.
+    CHECK(hcrt("render good.json -o exact.exr -q --aov --threads 1 --seed 5 --hemicube 8 "
+               "--resolution 12x8 --integrator exact")
+              .status == 0);
+    const Run floor = hcrt("compare quiet.exr exact.exr --mask 0 --csv --error-image err.exr");
+    CHECK(floor.status == 0);
+    REQUIRE(floor.out.rfind("rmse,mean_abs,max_abs,mean_rel,max_rel,pixels\n", 0) == 0);
+    const double rmse = std::stod(floor.out.substr(floor.out.find('\n') + 1));
+    CHECK(rmse > 0.0);
+    CHECK(rmse < 0.5);
+    CHECK(fs::exists(work_folder() / "err.exr"));
+    CHECK(hcrt("compare quiet.exr exact.exr --mask 7").err.find("no pixel of A shows object 7") !=
+          std::string::npos);
     const Run line = hcrt("render good.json -o line.png -q --scanline 8=row.csv");
     CHECK(line.status == 0);
     CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
@@ -97,13 +112,17 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
     write("nan.json", good_with("\"fov\": 45", "\"fov\": NaN"));
     write("unknown.json", good_with("\"fov\": 45", "\"fov\": 45, \"zoom\": 2"));
     write("type.json", good_with("\"fov\": 45", "\"fov\": \"wide\""));
-    write("red_wall.json", good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
-                                     "[[552.8, 0, 0], [549.6, 0, 559.2], [556, 548.8, 559.2], [556, 548.8, 0]]"));
+    write("red_wall.json",
+          good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
+                    "[[552.8, 0, 0], [549.6, 0, 559.2], [556, 548.8, 559.2], [556, 548.8, 0]]"));
     write("material.json", good_with("\"material\": \"white\"", "\"material\": \"whit\""));
-    write("obj.json", good_with("\"objects\": [", "\"objects\": [{\"type\": \"mesh\", \"file\": \"missing.obj\", \"material\": \"white\"},"));
+    write("obj.json", good_with("\"objects\": [",
+                                "\"objects\": [{\"type\": \"mesh\", \"file\": \"missing.obj\", "
+                                "\"material\": \"white\"},"));
     write("up.json", good_with("\"fov\": 45", "\"fov\": 45, \"up\": [0, -0.5, 4]"));
-    write("degenerate.json", good_with("[[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]",
-                                       "[[0, 2, 0], [1, 2, 0], [2, 2, 0]]"));
+    write("degenerate.json",
+          good_with("[[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]",
+                    "[[0, 2, 0], [1, 2, 0], [2, 2, 0]]"));
     struct Case {
         const char* args;
         const char* fragment;
@@ -114,24 +133,34 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"render nan.json -o a.png", "nan.json: line 2"},
         {"render unknown.json -o a.png", "unknown.json: camera.zoom: unknown key 'zoom'"},
         {"render type.json -o a.png", "type.json: camera.fov: expected a number, got a string"},
-        {"render red_wall.json -o a.png", "red_wall.json: objects[0].vertices: the polygon is not planar"},
-        {"render degenerate.json -o a.png", "degenerate.json: objects[1].vertices: the polygon has zero area"},
+        {"render red_wall.json -o a.png",
+         "red_wall.json: objects[0].vertices: the polygon is not planar"},
+        {"render degenerate.json -o a.png",
+         "degenerate.json: objects[1].vertices: the polygon has zero area"},
         {"render material.json -o a.png", "unknown material 'whit' (did you mean 'white'?)"},
         {"render obj.json -o a.png", "obj.json: objects[0].file: the mesh file"},
         {"render up.json -o a.png", "camera.up: the up vector is parallel to the view direction"},
-        {"render good.json -o a.png --resolution 0x10", "--resolution 0x10: 0 is out of range (1 to 16384)"},
-        {"render good.json -o a.png --resolution 1000000x10", "--resolution 1000000x10: 1000000 is out of range"},
+        {"render good.json -o a.png --resolution 0x10",
+         "--resolution 0x10: 0 is out of range (1 to 16384)"},
+        {"render good.json -o a.png --resolution 1000000x10",
+         "--resolution 1000000x10: 1000000 is out of range"},
         {"render good.json -o a.png --resolution big", "--resolution big: expected WIDTHxHEIGHT"},
-        {"render good.json -o a.png --hemicube 9", "--hemicube 9: the hemi-cube resolution must be even"},
-        {"render good.json -o a.png --set render.hemicub=64", "unknown key 'hemicub' (did you mean 'hemicube'?)"},
-        {"render good.json -o a.png --set render.xy_jitter=maybe", "--set render.xy_jitter=maybe: expected true or false"},
+        {"render good.json -o a.png --hemicube 9",
+         "--hemicube 9: the hemi-cube resolution must be even"},
+        {"render good.json -o a.png --set render.hemicub=64",
+         "unknown key 'hemicub' (did you mean 'hemicube'?)"},
+        {"render good.json -o a.png --set render.xy_jitter=maybe",
+         "--set render.xy_jitter=maybe: expected true or false"},
         {"render good.json -o a.bmp", "unknown image extension '.bmp'"},
         {"render good.json -o nowhere/a.png", "the folder 'nowhere' does not exist"},
         {"render good.json -o a.png --crop 0,0,99,99", "--crop: expected X0,Y0,X1,Y1"},
         {"render good.json -o a.png --threads -1", "--threads -1: expected 1 to 4096"},
-        {"render good.json -o a.png --scanline 99=row.csv", "--scanline: row 99 is outside the image"},
+        {"render good.json -o a.png --scanline 99=row.csv",
+         "--scanline: row 99 is outside the image"},
         {"render good.json -o a.png --scanline 3=row.txt", "the file must end in .csv or .svg"},
         {"render good.json -o a.png --frobnicate", "frobnicate"},
+        {"render good.json -o a.png --integrator fast",
+         "--integrator: fast not in {hemicube,exact}"},
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
         {"compare a.exr good.json", "a.exr: the file does not exist"},
@@ -150,5 +179,6 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         CHECK_FALSE(fs::exists(work_folder() / "a.bmp"));
     }
     // No temporary files left behind either.
-    for (const auto& e : fs::directory_iterator(work_folder())) CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+    for (const auto& e : fs::directory_iterator(work_folder()))
+        CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
 }
