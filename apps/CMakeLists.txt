@@ -1,5 +1,6 @@
 add_executable(hcrt
   compare_command.cpp
+  experiment_command.cpp
   hcrt.cpp
   info_command.cpp
   progress.cpp

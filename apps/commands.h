@@ -33,7 +33,16 @@ struct CompareArgs {
     bool csv = false;
 };
 
+struct Plate2Args {
+    std::string scenes = "scenes";
+    std::string output = "out/plate2";
+    std::string resolution;
+    int threads = 0;
+    bool quiet = false;
+};
+
 int run_render(const RenderArgs& args);
+int run_plate2(const Plate2Args& args);
 int run_info(const InfoArgs& args);
 int run_compare(const CompareArgs& args);
 

@@ -77,6 +77,19 @@ int main(int argc, char** argv) {
     compare_cmd->add_option("--error-image", compare.error_image, "Write |A - B| to this image");
     compare_cmd->add_flag("--csv", compare.csv, "One line of comma-separated values");
 
+    Plate2Args plate2;
+    CLI::App* plate2_cmd =
+        app.add_subcommand("plate2",
+                           "Reproduce plate 2 a-h of Meyer 1990: images, scanline plots, errors "
+                           "against the exact integrator");
+    plate2_cmd->add_option("--scenes", plate2.scenes,
+                           "Folder with plate2-thin.json and plate2-large.json");
+    plate2_cmd->add_option("-o,--output", plate2.output, "Output folder");
+    plate2_cmd->add_option("--resolution", plate2.resolution,
+                           "Image size WIDTHxHEIGHT (default 256x256)");
+    plate2_cmd->add_option("--threads", plate2.threads, "Worker threads (default: all)");
+    plate2_cmd->add_flag("-q,--quiet", plate2.quiet, "No progress lines and no table on stdout");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -97,6 +110,7 @@ int main(int argc, char** argv) {
         if (render_cmd->parsed()) return run_render(render);
         if (info_cmd->parsed()) return run_info(info);
         if (compare_cmd->parsed()) return run_compare(compare);
+        if (plate2_cmd->parsed()) return run_plate2(plate2);
     } catch (const hcrt::InputError& e) {
         std::fprintf(stderr, "hcrt: %s\n", e.what());
         return kExitBadInput;

@@ -34,6 +34,7 @@ hcrt_add_test_program(test_render
     render/test_hemicube.cpp
     render/test_integrator.cpp
     render/test_reflection_frustum.cpp
+    render/test_scenes.cpp
   LIBS hcrt_render)
 
 hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)

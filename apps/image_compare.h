@@ -1,0 +1,29 @@
+#pragma once
+// Error statistics of an image against a reference, on OpenImageIO's comparison and pixel
+// statistics: the core of `hcrt compare` and of the experiments.
+
+#include <string>
+
+#include "core/image.h"
+
+namespace hcrt::app {
+
+struct ImageErrors {
+    double pixels = 0;  // pixels compared
+    double rmse = 0;    // over R, G, B of those pixels
+    double mean_abs = 0;
+    double max_abs = 0;
+    int max_x = 0, max_y = 0;
+    double mean_rel = 0;  // |A - B| / max(|B|, 1% of B's mean)
+    double max_rel = 0;
+    double mean_reference = 0;
+};
+
+// Compares the R, G, B channels of `a` against reference `b`; with mask >= 0 only the pixels
+// whose objectID AOV in `a` is mask + 1. Throws InputError (naming the files) for images of
+// different sizes, a missing objectID channel or an empty mask. `error_image`, if given,
+// receives |A - B|.
+ImageErrors compare_images(const Image& a, const Image& b, int mask, const std::string& a_name,
+                           const std::string& b_name, Image* error_image = nullptr);
+
+}  // namespace hcrt::app
