@@ -73,10 +73,14 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
             const FaceView& face = view.faces[f];
             RasterTarget& target = targets[f];
             resize_target(target, face.width, face.height);
-            // Direction through pixel position (u, v) with unit W: solve M d = (u, v, 1).
+            // Direction through pixel position (u, v) with unit W: d = M^-1 (u, v, 1), mapped to
+            // the world; linear in (u, v), so rows step by constant vectors.
             const Mat3 m = glm::transpose(Mat3(Vec3(face.mx), Vec3(face.my), Vec3(face.mw)));
-            const Mat3 inv = glm::inverse(m);
-            const Mat3 to_world(view.frame.t, view.frame.b, view.frame.n);
+            const Mat3 to_world = Mat3(view.frame.t, view.frame.b, view.frame.n) * glm::inverse(m);
+            const Vec3f d00(to_world * Vec3(0.5, 0.5, 1.0));
+            const Vec3f du(to_world * Vec3(1.0, 0.0, 0.0));
+            const Vec3f dv(to_world * Vec3(0.0, 1.0, 0.0));
+            const Vec3f org(eye);
             const int x0 = std::clamp(face.scissor.x0, 0, face.width);
             const int x1 = std::clamp(face.scissor.x1, x0, face.width);
             const int y0 = std::clamp(face.scissor.y0, 0, face.height);
@@ -86,18 +90,16 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
                     // Embree requires 64-byte alignment for 16-wide packets.
                     alignas(64) RTCRayHit16 rh;
                     alignas(64) int valid[16];
-                    Vec3 dirs[16];
                     for (int l = 0; l < 16; ++l) {
                         const int x = xs + l;
                         valid[l] = x < x1 ? -1 : 0;
-                        const Vec3 d = to_world * (inv * Vec3(x + 0.5, y + 0.5, 1.0));
-                        dirs[l] = d;
-                        rh.ray.org_x[l] = static_cast<float>(eye.x);
-                        rh.ray.org_y[l] = static_cast<float>(eye.y);
-                        rh.ray.org_z[l] = static_cast<float>(eye.z);
-                        rh.ray.dir_x[l] = static_cast<float>(d.x);
-                        rh.ray.dir_y[l] = static_cast<float>(d.y);
-                        rh.ray.dir_z[l] = static_cast<float>(d.z);
+                        const Vec3f d = d00 + static_cast<float>(x) * du + static_cast<float>(y) * dv;
+                        rh.ray.org_x[l] = org.x;
+                        rh.ray.org_y[l] = org.y;
+                        rh.ray.org_z[l] = org.z;
+                        rh.ray.dir_x[l] = d.x;
+                        rh.ray.dir_y[l] = d.y;
+                        rh.ray.dir_z[l] = d.z;
                         rh.ray.tnear[l] = view.near;
                         rh.ray.tfar[l] = std::numeric_limits<float>::infinity();
                         rh.ray.mask[l] = ~0u;
@@ -112,7 +114,8 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
                     for (int l = 0; l < 16 && xs + l < x1; ++l) {
                         if (rh.hit.geomID[l] == RTC_INVALID_GEOMETRY_ID) continue;
                         const uint32_t t = rh.hit.primID[l];
-                        const bool back = glm::dot(m_normals[t], dirs[l]) > 0.0;
+                        const Vec3 dir(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
+                        const bool back = glm::dot(m_normals[t], dir) > 0.0;
                         const size_t i = target.index(xs + l, y);
                         target.depth[i] = 1.0f / rh.ray.tfar[l];
                         target.id[i] = encode_id(m_scene.id[t], back);

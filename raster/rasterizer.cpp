@@ -52,6 +52,11 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
 
 }  // namespace
 
+RasterScratch::RasterScratch() : projected(new ProjectedVertices[kMaxFaces]) {}
+RasterScratch::~RasterScratch() = default;
+RasterScratch::RasterScratch(RasterScratch&&) noexcept = default;
+RasterScratch& RasterScratch::operator=(RasterScratch&&) noexcept = default;
+
 void rasterize_triangles(std::span<const HomogeneousTriangle> triangles, const FaceView& face,
                          float near, CullMode cull, RasterTarget& target, RasterStats& stats) {
     const FaceState fs = make_face_state(face);
@@ -185,12 +190,18 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         const float* px = scene.vx.data() + cl.first_vertex;
         const float* py = scene.vy.data() + cl.first_vertex;
         const float* pz = scene.vz.data() + cl.first_vertex;
-        for (uint32_t i = 0; i < nv; ++i) {
-            const float dx = (px[i] - eye.x) - eye_lo.x, dy = (py[i] - eye.y) - eye_lo.y,
-                        dz = (pz[i] - eye.z) - eye_lo.z;
-            lx[i] = (r0.x * dx + r0.y * dy) + r0.z * dz;
-            ly[i] = (r1.x * dx + r1.y * dy) + r1.z * dz;
-            lz[i] = (r2.x * dx + r2.y * dy) + r2.z * dz;
+        for (uint32_t i = 0; i < nv; i += kLanes) {
+            vf x, y, z;
+            std::memcpy(&x, px + i, sizeof x);
+            std::memcpy(&y, py + i, sizeof y);
+            std::memcpy(&z, pz + i, sizeof z);
+            const vf dx = (x - eye.x) - eye_lo.x, dy = (y - eye.y) - eye_lo.y, dz = (z - eye.z) - eye_lo.z;
+            const vf ox = (r0.x * dx + r0.y * dy) + r0.z * dz;
+            const vf oy = (r1.x * dx + r1.y * dy) + r1.z * dz;
+            const vf oz = (r2.x * dx + r2.y * dy) + r2.z * dz;
+            std::memcpy(lx.data() + i, &ox, sizeof ox);
+            std::memcpy(ly.data() + i, &oy, sizeof oy);
+            std::memcpy(lz.data() + i, &oz, sizeof oz);
         }
         stats.vertices_transformed += cl.vertex_count;
         stats.triangles_submitted += cl.triangle_count;
@@ -246,6 +257,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         for (int f = 0; f < view.face_count; ++f)
             face_outside[f] = static_cast<uint32_t>(faces[f].outside);
 
+        uint32_t projected = 0;  // faces whose vertices are projected for this cluster
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
             const uint32_t first = cl.first_triangle + t0;
             simd::vb a8, b8, c8;
@@ -266,14 +278,18 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             uint32_t any = 0;
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
+                if (!(projected & (1u << f))) {
+                    project_vertices(lx.data(), ly.data(), lz.data(), nv, view.faces[f], view.near,
+                                     scratch.projected[f]);
+                    projected |= 1u << f;
+                }
                 batch.lanes =
                     valid & simd::bitmask((code & static_cast<int32_t>(face_outside[f])) == 0);
                 if (batch.lanes == 0) continue;
                 any |= batch.lanes;
                 stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));
                 const uint32_t general =
-                    setup_batch(batch, lx.data(), ly.data(), lz.data(), faces[f], view.cull,
-                                view.near, targets[f], stats);
+                    setup_batch(batch, scratch.projected[f], faces[f], view.cull, targets[f], stats);
                 for (uint32_t m = general; m != 0; m &= m - 1)
                     draw_general(first + std::countr_zero(m), f);
             }

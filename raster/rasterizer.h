@@ -13,6 +13,7 @@
 // one set of outcodes; per accepted face set up the triangle (clip, snap, edges, depth plane)
 // and rasterize it over 8 x 8 tiles, SIMD over pixels.
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -23,13 +24,22 @@
 
 namespace hcrt {
 
+namespace detail {
+struct ProjectedVertices;
+}
+
 // Reusable per-thread memory, so that a view allocates nothing once warm.
 struct RasterScratch {
+    RasterScratch();
+    ~RasterScratch();
+    RasterScratch(RasterScratch&&) noexcept;
+    RasterScratch& operator=(RasterScratch&&) noexcept;
     std::vector<float> lx, ly, lz;    // local coordinates of a cluster's vertices
     std::vector<uint64_t> outcode;    // per vertex
     std::vector<uint32_t> outcode32;  // per vertex, for views of up to 16 planes
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
+    std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face
 };
 
 inline constexpr int kSubpixelBits = 8;

@@ -62,20 +62,19 @@ inline bool tile_inside_scissor(const FaceState& fs, int x0, int y0) {
 }
 
 // Depth-tests and writes one group of a tile: coverage `cov`, depth `z` (already clamped).
-// Nearer wins; at equal depth the smaller stored ID.
-inline void depth_test_group(vi cov, vf z, vu idv, float* zp, uint32_t* ip, RasterStats& stats) {
+// Nearer wins; at equal depth the smaller stored ID. Branch-free: coverage is data, and
+// mispredicted branches on it cost more than the blend. Returns the lanes written.
+inline uint32_t depth_test_group(vi cov, vf z, vu idv, float* zp, uint32_t* ip) {
     vf zb;
     vu ib;
     std::memcpy(&zb, zp, sizeof zb);
     std::memcpy(&ib, ip, sizeof ib);
     const vi m = cov & ((z > zb) | ((z == zb) & (idv < ib)));
-    const uint32_t bits = simd::bitmask(m);
-    if (bits == 0) return;
     zb = m ? z : zb;
     ib = m ? idv : ib;
     std::memcpy(zp, &zb, sizeof zb);
     std::memcpy(ip, &ib, sizeof ib);
-    stats.pixels_written += static_cast<uint64_t>(std::popcount(bits));
+    return simd::bitmask(m);
 }
 
 // The same for a single pixel.

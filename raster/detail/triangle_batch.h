@@ -5,6 +5,8 @@
 // Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
 // lie far outside the face or are larger than 64 pixels go to the general path.
 
+#include <vector>
+
 #include "raster/detail/scalar_triangle.h"
 
 namespace hcrt::detail {
@@ -52,6 +54,7 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
     const vu idv = vu{} + t.stored_id;
     const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
     const bool single_tile = tx0 == tx1 && ty0 == ty1;
+    uint64_t tiles = 0, pixels = 0;  // counted locally, added to the stats once
     for (int ty = ty0; ty <= ty1; ++ty) {
         const int y0 = ty * 8;
         // Only the groups that hold candidate rows.
@@ -82,16 +85,15 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
             vf z = simd::splat(z_tile + t.zx * static_cast<float>(gx0) +
                                t.zy * static_cast<float>(gy0)) +
                    z_lanes;
-            bool touched = false;
+            uint32_t written = 0;
             for (int g = g_lo; g <= g_hi; ++g) {
                 vi m = (e0 >= 0) & (e1 >= 0) & (e2 >= 0);
                 if (clip)
                     m &= scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g));
-                if (simd::bitmask(m) != 0) {
-                    touched = true;
-                    const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
-                    depth_test_group(m, zc, idv, zp + g * kLanes, ip + g * kLanes, stats);
-                }
+                const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
+                const uint32_t bits = depth_test_group(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
+                pixels += static_cast<uint32_t>(std::popcount(bits));
+                written |= bits;
                 // On to the next group.
                 if constexpr (kLanes >= 8) {
                     constexpr int rows = kLanes / 8;
@@ -107,9 +109,11 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                     z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
                 }
             }
-            stats.tiles_touched += touched;
+            tiles += written != 0;
         }
     }
+    stats.tiles_touched += tiles;
+    stats.pixels_written += pixels;
 }
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
@@ -130,35 +134,59 @@ inline vi max3(vi a, vi b, vi c) {
     return ab > c ? ab : c;
 }
 
-// Sets up a batch for one face. Small triangles are rasterized; lanes for the general path
-// are returned as a bit mask.
-inline uint32_t setup_batch(const Batch& batch, const float* lx, const float* ly, const float* lz,
-                            const FaceState& fs, CullMode cull, float near, RasterTarget& target,
-                            RasterStats& stats) {
-    const FaceView& face = *fs.face;
-    vf X[3], Y[3], W[3];
-    const vi* index[3] = {&batch.a, &batch.b, &batch.c};
-    for (int k = 0; k < 3; ++k) {
-        const vf x = simd::gather(lx, *index[k]);
-        const vf y = simd::gather(ly, *index[k]);
-        const vf z = simd::gather(lz, *index[k]);
-        X[k] = face_coord(face.mx, x, y, z);
-        Y[k] = face_coord(face.my, x, y, z);
-        W[k] = face_coord(face.mw, x, y, z);
+// A cluster's vertices projected into one face, once for all the triangles that use them:
+// snapped subpixel position (x, y), depth 1/W, and whether the batched path can take them
+// (W >= near and within kBatchRange of the face). The arithmetic is that of snap() in
+// scalar_triangle.h, so both paths put a shared vertex on the same subpixel.
+struct ProjectedVertices {
+    std::vector<int32_t> x, y, ok;
+    std::vector<float> z;
+};
+
+inline void project_vertices(const float* lx, const float* ly, const float* lz, uint32_t count,
+                             const FaceView& face, float near, ProjectedVertices& out) {
+    if (out.x.size() < count) {
+        out.x.resize(count);
+        out.y.resize(count);
+        out.ok.resize(count);
+        out.z.resize(count);
     }
-    // Lanes for the batched path: W >= near and projected within kBatchRange of the face.
+    const vf range = simd::splat(kBatchRange);
+    for (uint32_t i = 0; i < count; i += kLanes) {
+        vf lxv, lyv, lzv;
+        std::memcpy(&lxv, lx + i, sizeof lxv);
+        std::memcpy(&lyv, ly + i, sizeof lyv);
+        std::memcpy(&lzv, lz + i, sizeof lzv);
+        const vf X = face_coord(face.mx, lxv, lyv, lzv);
+        const vf Y = face_coord(face.my, lxv, lyv, lzv);
+        const vf W = face_coord(face.mw, lxv, lyv, lzv);
+        vi ok = W >= near;
+        const vf safe_w = ok ? W : simd::splat(1.0f);
+        const vf u = X / safe_w, v = Y / safe_w;
+        ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
+        const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
+        const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
+        const vf z = simd::splat(1.0f) / safe_w;
+        std::memcpy(out.x.data() + i, &x, sizeof x);
+        std::memcpy(out.y.data() + i, &y, sizeof y);
+        std::memcpy(out.ok.data() + i, &ok, sizeof ok);
+        std::memcpy(out.z.data() + i, &z, sizeof z);
+    }
+}
+
+// Sets up a batch for one face from its projected vertices. Small triangles are rasterized;
+// lanes for the general path are returned as a bit mask.
+inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
+                            CullMode cull, RasterTarget& target, RasterStats& stats) {
     vi ok = simd::splat(-1);
     vi x[3], y[3];
     vf z[3];
-    const vf range = simd::splat(kBatchRange);
+    const vi* index[3] = {&batch.a, &batch.b, &batch.c};
     for (int k = 0; k < 3; ++k) {
-        ok &= W[k] >= near;
-        const vf safe_w = ok ? W[k] : simd::splat(1.0f);
-        const vf u = X[k] / safe_w, v = Y[k] / safe_w;
-        ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
-        x[k] = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
-        y[k] = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
-        z[k] = simd::splat(1.0f) / safe_w;
+        x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
+        y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
+        z[k] = simd::gather(pv.z.data(), *index[k]);
+        ok &= simd::gather(reinterpret_cast<const uint32_t*>(pv.ok.data()), *index[k]);
     }
     const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
     const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
