@@ -45,9 +45,12 @@ int main(int argc, char** argv) {
     RasterStats stats;
     RasterTarget targets[5];
     uint64_t checksum = 0;
-    // The best of five passes: the least disturbed by the machine.
+    // The best of five passes: the least disturbed by the machine (one under valgrind, where
+    // HCRT_PROBE_PASSES=1 keeps instruction counts to one pass).
+    const char* passes_env = std::getenv("HCRT_PROBE_PASSES");
+    const int passes = passes_env ? std::max(1, std::atoi(passes_env)) : 5;
     double best = 1e300;
-    for (int pass = 0; pass < 5; ++pass) {
+    for (int pass = 0; pass < passes; ++pass) {
         const auto start = std::chrono::steady_clock::now();
         for (const MultiView& view : views) {
             rasterize(scene, view, targets, scratch, stats);
@@ -59,7 +62,7 @@ int main(int argc, char** argv) {
                                   std::chrono::steady_clock::now() - start)
                                   .count());
     }
-    std::printf("%.2f us per hemi-cube (best of 5)\n", best / count);
+    std::printf("%.2f us per hemi-cube (best of %d)\n", best / count, passes);
     const double v = double(stats.views);
     std::printf(
         "hemicubes %d  submitted %.0f  set up %.0f  tiles %.0f  pixels %.0f  clipped %.1f  "

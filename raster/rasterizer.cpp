@@ -184,7 +184,6 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             ly.resize(nv);
             lz.resize(nv);
             scratch.outcode.resize(nv);
-            scratch.outcode32.resize(nv);
         }
         // Each vertex is transformed into the local frame once, for all faces.
         const float* px = scene.vx.data() + cl.first_vertex;
@@ -237,27 +236,11 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             continue;
         }
 
-        // 32-bit outcodes, kLanes vertices at a time.
-        uint32_t* oc = scratch.outcode32.data();
-        for (uint32_t i = 0; i < nv; i += kLanes) {
-            vf x, y, z;
-            std::memcpy(&x, &lx[i], sizeof x);
-            std::memcpy(&y, &ly[i], sizeof y);
-            std::memcpy(&z, &lz[i], sizeof z);
-            vi code = simd::splat(0);
-            for (int p = 0; p < planes.count; ++p) {
-                const Vec3f& n = planes.normal[p];
-                const vf d = (n.x * x + n.y * y) + n.z * z;
-                code |= (d < 0.0f) & (1 << (2 * p));
-                code |= (d > 0.0f) & (1 << (2 * p + 1));
-            }
-            std::memcpy(oc + i, &code, sizeof code);
+        // Each face the cluster may touch gets its vertices projected once.
+        for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
+            const int f = std::countr_zero(fm);
+            project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near, scratch.projected[f]);
         }
-        uint32_t face_outside[kMaxFaces];
-        for (int f = 0; f < view.face_count; ++f)
-            face_outside[f] = static_cast<uint32_t>(faces[f].outside);
-
-        uint32_t projected = 0;  // faces whose vertices are projected for this cluster
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
             const uint32_t first = cl.first_triangle + t0;
             simd::vb a8, b8, c8;
@@ -270,21 +253,21 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             batch.c = __builtin_convertvector(c8, vi);
             batch.ids = scene.id.data();
             batch.first = first;
+            batch.small_table = cl.vertex_count <= 64;
             const uint32_t remaining = cl.triangle_count - t0;
             const uint32_t valid =
                 remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);
-            const vi code =
-                simd::gather(oc, batch.a) & simd::gather(oc, batch.b) & simd::gather(oc, batch.c);
             uint32_t any = 0;
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
-                if (!(projected & (1u << f))) {
-                    project_vertices(lx.data(), ly.data(), lz.data(), nv, view.faces[f], view.near,
-                                     scratch.projected[f]);
-                    projected |= 1u << f;
-                }
-                batch.lanes =
-                    valid & simd::bitmask((code & static_cast<int32_t>(face_outside[f])) == 0);
+                const std::vector<int32_t>& codes = scratch.projected[f].code;
+                const vi code = batch.small_table
+                                    ? simd::lookup64(codes.data(), batch.a) & simd::lookup64(codes.data(), batch.b) &
+                                          simd::lookup64(codes.data(), batch.c)
+                                    : simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.a) &
+                                          simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.b) &
+                                          simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.c);
+                batch.lanes = valid & simd::bitmask(code == 0);
                 if (batch.lanes == 0) continue;
                 any |= batch.lanes;
                 stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));

@@ -36,7 +36,6 @@ struct RasterScratch {
     RasterScratch& operator=(RasterScratch&&) noexcept;
     std::vector<float> lx, ly, lz;    // local coordinates of a cluster's vertices
     std::vector<uint64_t> outcode;    // per vertex
-    std::vector<uint32_t> outcode32;  // per vertex, for views of up to 16 planes
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
     std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face

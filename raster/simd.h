@@ -117,6 +117,29 @@ inline vi gather(const uint32_t* base, vi index) {
 #endif
 }
 
+// Lane l = table[index[l]] for a table of at most 64 entries (padded to 64): permutes across
+// registers where the instruction set has them (AVX-512: two-register vpermt2d), else a
+// gather.
+inline vi lookup64(const int32_t* table, vi index) {
+#if defined(__AVX512F__)
+    vi t[4];
+    std::memcpy(t, table, sizeof t);
+    const vi lo = __builtin_shuffle(t[0], t[1], index);
+    const vi hi = __builtin_shuffle(t[2], t[3], index);
+    return (index & 32) != 0 ? hi : lo;
+#else
+    return gather(reinterpret_cast<const uint32_t*>(table), index);
+#endif
+}
+
+inline vf lookup64(const float* table, vi index) {
+#if defined(__AVX512F__)
+    return bits_as<vf>(lookup64(reinterpret_cast<const int32_t*>(table), index));
+#else
+    return gather(table, index);
+#endif
+}
+
 // Round to nearest, ties to even, exactly as std::lrint in the default rounding mode, for
 // |v| < 2^22.
 inline vi round_to_int(vf v) {

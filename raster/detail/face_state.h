@@ -77,14 +77,4 @@ inline uint32_t depth_test_group(vi cov, vf z, vu idv, float* zp, uint32_t* ip) 
     return simd::bitmask(m);
 }
 
-// The same for a single pixel.
-inline void depth_test_pixel(float z, uint32_t stored_id, float* zp, uint32_t* ip,
-                             RasterStats& stats) {
-    if (z > *zp || (z == *zp && stored_id < *ip)) {
-        *zp = z;
-        *ip = stored_id;
-        ++stats.pixels_written;
-    }
-}
-
 }  // namespace hcrt::detail

@@ -28,19 +28,31 @@ struct SmallTriangle {
     uint32_t stored_id;
 };
 
+// Counts of one rasterization, kept in registers and added to the stats once per batch (a
+// shared counter in memory would chain every triangle to the one before).
+struct DrawCounts {
+    uint64_t tiles = 0;
+    uint64_t pixels = 0;
+};
+
 inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarget& target,
-                         RasterStats& stats) {
+                         DrawCounts& counts) {
     if (t.i0 == t.i1 && t.j0 == t.j1) {
         // One candidate pixel: test it alone.
         const int di = t.i0 - t.ri, dj = t.j0 - t.rj;
         for (int k = 0; k < 3; ++k) {
             if (t.e[k] + t.sx[k] * di + t.sy[k] * dj < 0) return;
         }
-        ++stats.tiles_touched;
+        ++counts.tiles;
         const size_t i = RasterTarget::index(target.tiles_x, t.i0, t.j0);
         float z = t.z + t.zx * static_cast<float>(di) + t.zy * static_cast<float>(dj);
         z = std::max(z, t.z_min);
-        depth_test_pixel(z, t.stored_id, target.depth.data() + i, target.id.data() + i, stats);
+        float* zp = target.depth.data() + i;
+        uint32_t* ip = target.id.data() + i;
+        const bool write = z > *zp || (z == *zp && t.stored_id < *ip);
+        *zp = write ? z : *zp;
+        *ip = write ? t.stored_id : *ip;
+        counts.pixels += write;
         return;
     }
     // Edge and depth values of a group's lanes, relative to the group's first pixel, and
@@ -54,7 +66,6 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
     const vu idv = vu{} + t.stored_id;
     const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
     const bool single_tile = tx0 == tx1 && ty0 == ty1;
-    uint64_t tiles = 0, pixels = 0;  // counted locally, added to the stats once
     for (int ty = ty0; ty <= ty1; ++ty) {
         const int y0 = ty * 8;
         // Only the groups that hold candidate rows.
@@ -92,7 +103,7 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                     m &= scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g));
                 const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
                 const uint32_t bits = depth_test_group(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
-                pixels += static_cast<uint32_t>(std::popcount(bits));
+                counts.pixels += static_cast<uint32_t>(std::popcount(bits));
                 written |= bits;
                 // On to the next group.
                 if constexpr (kLanes >= 8) {
@@ -109,11 +120,9 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                     z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
                 }
             }
-            tiles += written != 0;
+            counts.tiles += written != 0;
         }
     }
-    stats.tiles_touched += tiles;
-    stats.pixels_written += pixels;
 }
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
@@ -123,6 +132,7 @@ struct Batch {
     uint32_t lanes = 0;       // bit l: lane l holds a triangle for this face
     const uint32_t* ids = 0;  // stored IDs come from ids[first + l]
     uint32_t first = 0;
+    bool small_table = false;  // the cluster has at most 64 vertices: lookups, not gathers
 };
 
 inline vi min3(vi a, vi b, vi c) {
@@ -138,19 +148,28 @@ inline vi max3(vi a, vi b, vi c) {
 // snapped subpixel position (x, y), depth 1/W, and whether the batched path can take them
 // (W >= near and within kBatchRange of the face). The arithmetic is that of snap() in
 // scalar_triangle.h, so both paths put a shared vertex on the same subpixel.
+// `code` holds the vertex's outcode against this face's frustum (bits: X < x0 W, X > x1 W,
+// Y < y0 W, Y > y1 W, W < near, with [x0, x1] x [y0, y1] the scissor): a triangle whose three
+// codes share a bit lies outside the face. The numbers are the ones projection needs anyway.
 struct ProjectedVertices {
-    std::vector<int32_t> x, y, ok;
+    std::vector<int32_t> x, y, ok, code;
     std::vector<float> z;
 };
 
 inline void project_vertices(const float* lx, const float* ly, const float* lz, uint32_t count,
-                             const FaceView& face, float near, ProjectedVertices& out) {
-    if (out.x.size() < count) {
-        out.x.resize(count);
-        out.y.resize(count);
-        out.ok.resize(count);
-        out.z.resize(count);
+                             const FaceState& fs, float near, ProjectedVertices& out) {
+    const FaceView& face = *fs.face;
+    // At least 64 entries: table lookups read that many.
+    const size_t size = std::max<size_t>(count, 64);
+    if (out.x.size() < size) {
+        out.x.resize(size);
+        out.y.resize(size);
+        out.ok.resize(size);
+        out.code.resize(size);
+        out.z.resize(size);
     }
+    const float sx0 = static_cast<float>(fs.sx0), sx1 = static_cast<float>(fs.sx1);
+    const float sy0 = static_cast<float>(fs.sy0), sy1 = static_cast<float>(fs.sy1);
     const vf range = simd::splat(kBatchRange);
     for (uint32_t i = 0; i < count; i += kLanes) {
         vf lxv, lyv, lzv;
@@ -167,6 +186,9 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
         const vf z = simd::splat(1.0f) / safe_w;
+        const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) | ((Y > sy1 * W) & 8) |
+                        ((W < near) & 16);
+        std::memcpy(out.code.data() + i, &code, sizeof code);
         std::memcpy(out.x.data() + i, &x, sizeof x);
         std::memcpy(out.y.data() + i, &y, sizeof y);
         std::memcpy(out.ok.data() + i, &ok, sizeof ok);
@@ -183,10 +205,17 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
     for (int k = 0; k < 3; ++k) {
-        x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
-        y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
-        z[k] = simd::gather(pv.z.data(), *index[k]);
-        ok &= simd::gather(reinterpret_cast<const uint32_t*>(pv.ok.data()), *index[k]);
+        if (batch.small_table) {
+            x[k] = simd::lookup64(pv.x.data(), *index[k]);
+            y[k] = simd::lookup64(pv.y.data(), *index[k]);
+            z[k] = simd::lookup64(pv.z.data(), *index[k]);
+            ok &= simd::lookup64(pv.ok.data(), *index[k]);
+        } else {
+            x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
+            y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
+            z[k] = simd::gather(pv.z.data(), *index[k]);
+            ok &= simd::gather(reinterpret_cast<const uint32_t*>(pv.ok.data()), *index[k]);
+        }
     }
     const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
     const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
@@ -258,6 +287,33 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
     const vf zmin01 = z[0] < z1 ? z[0] : z1;
     const vf zmin = zmin01 < z2 ? zmin01 : z2;
 
+    // Triangles with a single candidate pixel (most of those smaller than a pixel): that
+    // pixel is tested in all lanes at once, as raster_small() would test it alone.
+    DrawCounts counts;
+    const vi single = (i0 == i1) & (j0 == j1);
+    const uint32_t single_bits = bits & simd::bitmask(single);
+    if (single_bits != 0) {
+        const vi di = i0 - ri, dj = j0 - rj;
+        const vi inside = ((e[0] + sx[0] * di + sy[0] * dj) >= 0) & ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
+                          ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
+        vf zp = (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
+        zp = zp < zmin ? zmin : zp;
+        for (uint32_t m = single_bits & simd::bitmask(inside); m != 0; m &= m - 1) {
+            const int l = std::countr_zero(m);
+            const size_t i = RasterTarget::index(target.tiles_x, i0[l], j0[l]);
+            const float z = zp[l];
+            const uint32_t id = encode_id(batch.ids[batch.first + l], back[l] != 0);
+            float& zb = target.depth[i];
+            uint32_t& ib = target.id[i];
+            if (z > zb || (z == zb && id < ib)) {
+                zb = z;
+                ib = id;
+                ++counts.pixels;
+            }
+            ++counts.tiles;
+        }
+        bits &= ~single_bits;
+    }
     SmallTriangle tri[kLanes];
     int count = 0;
     for (uint32_t m = bits; m != 0; m &= m - 1) {
@@ -280,9 +336,10 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
         t.rj = rj[l];
         t.stored_id = encode_id(batch.ids[batch.first + l], back[l] != 0);
     }
-    stats.triangles_setup += static_cast<uint64_t>(count);
-    for (int k = 0; k < count; ++k)
-        raster_small(tri[k], fs, target, stats);
+    stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(single_bits));
+    for (int k = 0; k < count; ++k) raster_small(tri[k], fs, target, counts);
+    stats.tiles_touched += counts.tiles;
+    stats.pixels_written += counts.pixels;
     return general;
 }
 
