@@ -52,7 +52,8 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
 
 }  // namespace
 
-RasterScratch::RasterScratch() : projected(new ProjectedVertices[kMaxFaces]) {}
+RasterScratch::RasterScratch()
+    : projected(new ProjectedVertices[kMaxFaces]), queues(new TriangleQueue[kMaxFaces]) {}
 RasterScratch::~RasterScratch() = default;
 RasterScratch::RasterScratch(RasterScratch&&) noexcept = default;
 RasterScratch& RasterScratch::operator=(RasterScratch&&) noexcept = default;
@@ -272,13 +273,14 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 any |= batch.lanes;
                 stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));
                 const uint32_t general =
-                    setup_batch(batch, scratch.projected[f], faces[f], view.cull, targets[f], stats);
+                    cull_batch(batch, scratch.projected[f], faces[f], view.cull, scratch.queues[f], targets[f], stats);
                 for (uint32_t m = general; m != 0; m &= m - 1)
                     draw_general(first + std::countr_zero(m), f);
             }
             stats.triangles_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
         }
     }
+    for (int f = 0; f < view.face_count; ++f) flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
 }
 
 }  // namespace hcrt

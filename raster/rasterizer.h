@@ -26,6 +26,7 @@ namespace hcrt {
 
 namespace detail {
 struct ProjectedVertices;
+struct TriangleQueue;
 }
 
 // Reusable per-thread memory, so that a view allocates nothing once warm.
@@ -39,6 +40,7 @@ struct RasterScratch {
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
     std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face
+    std::unique_ptr<detail::TriangleQueue[]> queues;         // per face
 };
 
 inline constexpr int kSubpixelBits = 8;

@@ -140,6 +140,18 @@ inline vf lookup64(const float* table, vi index) {
 #endif
 }
 
+// Stores the lanes of v selected by `bits` contiguously at dst (AVX-512: vpcompressd).
+inline void compress_store(int32_t* dst, uint32_t bits, vi v) {
+#if defined(__AVX512F__)
+    _mm512_mask_compressstoreu_epi32(dst, static_cast<__mmask16>(bits), bits_as<__m512i>(v));
+#else
+    for (; bits != 0; bits &= bits - 1) *dst++ = v[__builtin_ctz(bits)];
+#endif
+}
+inline void compress_store(float* dst, uint32_t bits, vf v) {
+    compress_store(reinterpret_cast<int32_t*>(dst), bits, bits_as<vi>(v));
+}
+
 // Round to nearest, ties to even, exactly as std::lrint in the default rounding mode, for
 // |v| < 2^22.
 inline vi round_to_int(vf v) {

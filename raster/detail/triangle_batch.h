@@ -196,10 +196,25 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
     }
 }
 
-// Sets up a batch for one face from its projected vertices. Small triangles are rasterized;
-// lanes for the general path are returned as a bit mask.
-inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
-                            CullMode cull, RasterTarget& target, RasterStats& stats) {
+// Triangles that passed the cheap tests of cull_batch(), waiting in a face's queue until a
+// full vector of them can be set up at once: with sub-pixel triangles most lanes fail those
+// tests, and compacting the survivors keeps the costly setup on full vectors.
+struct TriangleQueue {
+    alignas(64) int32_t x[3][2 * kLanes];
+    alignas(64) int32_t y[3][2 * kLanes];
+    alignas(64) float z[3][2 * kLanes];
+    alignas(64) int32_t id[2 * kLanes];  // polygon IDs
+    int count = 0;
+};
+
+inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode cull,
+                         RasterTarget& target, RasterStats& stats);
+
+// Stage 1 for a batch in one face: vertices looked up, the batched path's conditions checked,
+// triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
+// Returns the lanes for the general path.
+inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
+                           CullMode cull, TriangleQueue& q, RasterTarget& target, RasterStats& stats) {
     vi ok = simd::splat(-1);
     vi x[3], y[3];
     vf z[3];
@@ -227,8 +242,78 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
     }
     const uint32_t live_bits = simd::bitmask(ok) & batch.lanes;
     const uint32_t general = batch.lanes & ~live_bits;
+    // Some pixel centre 256 i + 128 inside the box [min, max], inside the scissor.
+    const vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    const vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
+    const vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    const vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
+    const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+    const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0, i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
+    const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0, j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
+    const vi nonempty = (i0c <= i1c) & (j0c <= j1c) & (area2 != 0);
+    uint32_t bits = live_bits & simd::bitmask(nonempty);
+    stats.triangles_empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
+    // A front face has negative area in pixel space (raster/view.h).
+    if (cull != CullMode::none) {
+        const uint32_t back = simd::bitmask(area2 > 0);
+        const uint32_t culled = bits & (cull == CullMode::back ? back : ~back);
+        stats.triangles_facing_culled += static_cast<uint64_t>(std::popcount(culled));
+        bits &= ~culled;
+    }
+    if (bits == 0) return general;
+    for (int k = 0; k < 3; ++k) {
+        simd::compress_store(q.x[k] + q.count, bits, x[k]);
+        simd::compress_store(q.y[k] + q.count, bits, y[k]);
+        simd::compress_store(q.z[k] + q.count, bits, z[k]);
+    }
+    vi ids;
+    std::memcpy(&ids, batch.ids + batch.first, sizeof ids);
+    simd::compress_store(q.id + q.count, bits, ids);
+    q.count += std::popcount(bits);
+    if (q.count >= kLanes) {
+        setup_queued(q, kLanes, fs, cull, target, stats);
+        q.count -= kLanes;
+        for (int k = 0; k < 3; ++k) {
+            std::memmove(q.x[k], q.x[k] + kLanes, q.count * sizeof(int32_t));
+            std::memmove(q.y[k], q.y[k] + kLanes, q.count * sizeof(int32_t));
+            std::memmove(q.z[k], q.z[k] + kLanes, q.count * sizeof(float));
+        }
+        std::memmove(q.id, q.id + kLanes, q.count * sizeof(int32_t));
+    }
+    return general;
+}
 
-    // Candidate pixels: centres 256 i + 128 inside [min, max], clamped to the scissor.
+// Rasterizes what is left in a queue.
+inline void flush_queue(TriangleQueue& q, const FaceState& fs, CullMode cull, RasterTarget& target,
+                        RasterStats& stats) {
+    if (q.count > 0) setup_queued(q, q.count, fs, cull, target, stats);
+    q.count = 0;
+}
+
+// Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, which all
+// cover some pixel centre.
+inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
+                         RasterTarget& target, RasterStats& stats) {
+    vi x[3], y[3];
+    vf z[3];
+    for (int k = 0; k < 3; ++k) {
+        std::memcpy(&x[k], q.x[k], sizeof x[k]);
+        std::memcpy(&y[k], q.y[k], sizeof y[k]);
+        std::memcpy(&z[k], q.z[k], sizeof z[k]);
+    }
+    const uint32_t lanes = n >= kLanes ? (1u << kLanes) - 1 : (1u << n) - 1;
+    // Lanes past n hold stale values: give them a harmless triangle.
+    if (n < kLanes) {
+        const vi dead = simd::lane_index() >= n;
+        for (int k = 0; k < 3; ++k) {
+            x[k] = dead ? simd::splat(0) : x[k];
+            y[k] = dead ? simd::splat(k * kSubpixel) : y[k];
+            z[k] = dead ? simd::splat(1.0f) : z[k];
+        }
+        x[1] = dead ? simd::splat(kSubpixel) : x[1];
+    }
+    const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
+    const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
     vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
     vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
     vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
@@ -238,18 +323,10 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
     i1 = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
     j1 = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
     const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-    const vi nonempty = (i0 <= i1) & (j0 <= j1) & (area2 != 0);
-    uint32_t bits = live_bits & simd::bitmask(nonempty);
-    stats.triangles_empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
-    // A front face has negative area in pixel space (raster/view.h).
     const vi back = area2 > 0;
-    if (cull != CullMode::none) {
-        const uint32_t culled =
-            bits & (cull == CullMode::back ? simd::bitmask(back) : ~simd::bitmask(back));
-        stats.triangles_facing_culled += static_cast<uint64_t>(std::popcount(culled));
-        bits &= ~culled;
-    }
-    if (bits == 0) return general;
+    uint32_t bits = lanes;
+    vi queued_ids;
+    std::memcpy(&queued_ids, q.id, sizeof queued_ids);
 
     // Counter-clockwise order (positive area): swap vertices 1 and 2 where needed.
     const vi swap = area2 < 0;
@@ -302,7 +379,7 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
             const int l = std::countr_zero(m);
             const size_t i = RasterTarget::index(target.tiles_x, i0[l], j0[l]);
             const float z = zp[l];
-            const uint32_t id = encode_id(batch.ids[batch.first + l], back[l] != 0);
+            const uint32_t id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
             float& zb = target.depth[i];
             uint32_t& ib = target.id[i];
             if (z > zb || (z == zb && id < ib)) {
@@ -334,13 +411,12 @@ inline uint32_t setup_batch(const Batch& batch, const ProjectedVertices& pv, con
         t.j1 = j1[l];
         t.ri = ri[l];
         t.rj = rj[l];
-        t.stored_id = encode_id(batch.ids[batch.first + l], back[l] != 0);
+        t.stored_id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
     }
     stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(single_bits));
     for (int k = 0; k < count; ++k) raster_small(tri[k], fs, target, counts);
     stats.tiles_touched += counts.tiles;
     stats.pixels_written += counts.pixels;
-    return general;
 }
 
 }  // namespace hcrt::detail
