@@ -26,6 +26,8 @@ hcrt_add_test_program(test_raster
     raster/test_hemicube_raster.cpp
     raster/test_rasterizer.cpp
   LIBS hcrt_raster TBB::tbb)
+# The snapping regression test reaches into raster/detail: same flags as the library.
+target_compile_options(test_raster PRIVATE -ffp-contract=off -Wno-psabi)
 
 hcrt_add_test_program(test_render
   SOURCES

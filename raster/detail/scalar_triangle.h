@@ -112,9 +112,9 @@ struct SnappedVertex {
 // Snapping of an original (float) vertex: the same arithmetic as the batched path, so a vertex
 // shared by triangles on different paths lands on the same subpixel.
 inline SnappedVertex snap(const Vec3f& v) {
-    return SnappedVertex{
-        static_cast<int32_t>(std::lrint((v.x / v.z) * static_cast<float>(kSubpixel))),
-        static_cast<int32_t>(std::lrint((v.y / v.z) * static_cast<float>(kSubpixel))), 1.0f / v.z};
+    const float rw = 1.0f / v.z;
+    return SnappedVertex{static_cast<int32_t>(std::lrint((v.x * rw) * static_cast<float>(kSubpixel))),
+                         static_cast<int32_t>(std::lrint((v.y * rw) * static_cast<float>(kSubpixel))), rw};
 }
 
 // Sets up and rasterizes a triangle of snapped vertices.

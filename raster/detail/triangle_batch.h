@@ -181,11 +181,11 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
         const vf W = face_coord(face.mw, lxv, lyv, lzv);
         vi ok = W >= near;
         const vf safe_w = ok ? W : simd::splat(1.0f);
-        const vf u = X / safe_w, v = Y / safe_w;
+        const vf z = simd::splat(1.0f) / safe_w;
+        const vf u = X * z, v = Y * z;
         ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
-        const vf z = simd::splat(1.0f) / safe_w;
         const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) | ((Y > sy1 * W) & 8) |
                         ((W < near) & 16);
         std::memcpy(out.code.data() + i, &code, sizeof code);

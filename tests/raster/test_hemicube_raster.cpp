@@ -4,6 +4,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "raster/detail/triangle_batch.h"
 #include "raster/visible_surface_processor.h"
 #include "raster_test_util.h"
 
@@ -198,4 +199,103 @@ TEST_CASE("hierarchical culling skips clusters outside the hemi-cube") {
     // walls and ceiling (4000), give or take a shared cluster, are submitted.
     CHECK(stats.clusters_culled > 0);
     CHECK(stats.triangles_submitted < 4800);
+}
+
+TEST_CASE("regression: the batched and the general path snap a shared vertex identically") {
+    // Vertices are projected for the batched path in SIMD (project_vertices) and for the
+    // general path one at a time (snap); a vertex shared by triangles on different paths must
+    // land on the same subpixel, or meshes crack. The two once computed X / W and X * (1 / W).
+    Rng rng(12);
+    const MultiView view = make_hemicube_view(Vec3(0.0), Frame{}, 64, 1e-6);
+    std::vector<float> lx(4096), ly(4096), lz(4096);
+    for (size_t i = 0; i < lx.size(); ++i) {
+        lx[i] = static_cast<float>(rng.uniform(-3, 3));
+        ly[i] = static_cast<float>(rng.uniform(-3, 3));
+        lz[i] = static_cast<float>(rng.uniform(0.01, 3));
+    }
+    int compared = 0;
+    for (int f = 0; f < 5; ++f) {
+        const detail::FaceState fs = detail::make_face_state(view.faces[f]);
+        detail::ProjectedVertices pv;
+        detail::project_vertices(lx.data(), ly.data(), lz.data(), static_cast<uint32_t>(lx.size()), fs, view.near, pv);
+        for (size_t i = 0; i < lx.size(); ++i) {
+            if (!pv.ok[i]) continue;
+            const FaceView& face = view.faces[f];
+            const Vec3f h(detail::face_coord(face.mx, lx[i], ly[i], lz[i]), detail::face_coord(face.my, lx[i], ly[i], lz[i]),
+                          detail::face_coord(face.mw, lx[i], ly[i], lz[i]));
+            const detail::SnappedVertex s = detail::snap(h);
+            REQUIRE(s.x == pv.x[i]);
+            REQUIRE(s.y == pv.y[i]);
+            REQUIRE(s.z == pv.z[i]);
+            ++compared;
+        }
+    }
+    CHECK(compared > 5000);
+}
+
+TEST_CASE("regression: triangles on the batched and the general path share vertices exactly") {
+    // A grid of small triangles (batched path) with some huge ones (general path: over 64
+    // pixels) and some crossing the near plane, all sharing vertices, in front of a camera-like
+    // view. Each triangle is rasterized alone through the whole pipeline; every pixel centre
+    // inside the mesh must be covered exactly once. The two paths once projected a vertex with
+    // X / W and with X * (1 / W): shared vertices landed on different subpixels.
+    Rng rng(31);
+    for (int trial = 0; trial < 6; ++trial) {
+        const int m = 24;
+        std::vector<Vec3> grid((m + 1) * (m + 1));
+        for (int j = 0; j <= m; ++j) {
+            for (int i = 0; i <= m; ++i) {
+                double x = -1.0 + 2.0 * i / m, y = -1.0 + 2.0 * j / m;
+                if (i > 0 && i < m) x += rng.uniform(-0.3, 0.3) / m;
+                if (j > 0 && j < m) y += rng.uniform(-0.3, 0.3) / m;
+                grid[j * (m + 1) + i] = Vec3(x, y, 1.0 + 0.5 * x + rng.uniform(-0.01, 0.01));
+            }
+        }
+        std::vector<std::array<Vec3, 3>> tris;
+        for (int j = 0; j < m; ++j) {
+            for (int i = 0; i < m; ++i) {
+                const Vec3 a = grid[j * (m + 1) + i], b = grid[j * (m + 1) + i + 1];
+                const Vec3 c = grid[(j + 1) * (m + 1) + i + 1], d = grid[(j + 1) * (m + 1) + i];
+                tris.push_back({a, b, c});
+                tris.push_back({a, c, d});
+            }
+        }
+        // Around the grid: a frame of two huge triangles per side.
+        const double big = 50.0;
+        const Vec3 corner[4] = {grid[0], grid[m], grid[(m + 1) * (m + 1) - 1], grid[m * (m + 1)]};
+        const Vec3 far[4] = {Vec3(-big, -big, 1 - 0.5 * big), Vec3(big, -big, 1 + 0.5 * big),
+                             Vec3(big, big, 1 + 0.5 * big), Vec3(-big, big, 1 - 0.5 * big)};
+        for (int k = 0; k < 4; ++k) {
+            const int k1 = (k + 1) % 4;
+            // The side of the grid from corner k to corner k1, walked vertex by vertex.
+            std::vector<Vec3> side;
+            for (int s = 0; s <= m; ++s) {
+                int i = 0, j = 0;
+                if (k == 0) i = s, j = 0;
+                if (k == 1) i = m, j = s;
+                if (k == 2) i = m - s, j = m;
+                if (k == 3) i = 0, j = m - s;
+                side.push_back(grid[j * (m + 1) + i]);
+            }
+            for (int s = 0; s < m; ++s) tris.push_back({side[s], far[k], side[s + 1]});
+            tris.push_back({corner[k1], far[k], far[k1]});
+        }
+        const int n = 32;
+        const MultiView view = make_hemicube_view(Vec3(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0.0),
+                                                  Frame{}, n, 1e-6);
+        std::vector<int> count(n * n, 0);
+        RasterScratch scratch;
+        RasterStats stats;
+        RasterTarget targets[5];
+        for (const auto& t : tris) {
+            TriangleSoup one;
+            one.add_triangle(t[0], t[1], t[2], 1);
+            rasterize(raster_scene(one), view, targets, scratch, stats);
+            for (int y = 0; y < n; ++y) {
+                for (int x = 0; x < n; ++x) count[y * n + x] += targets[0].id_at(x, y) != kNoId;
+            }
+        }
+        CHECK(stats.triangles_clipped > 0);
+        for (int p = 0; p < n * n; ++p) REQUIRE(count[p] == 1);
+    }
 }
