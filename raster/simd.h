@@ -177,6 +177,47 @@ inline vi lane_index() {
     return r;
 }
 
+// Bits of the lanes of v that are >= 0.
+inline uint32_t ge_zero_bits(vi v) {
+#if defined(__AVX512F__)
+    return _mm512_cmpge_epi32_mask(bits_as<__m512i>(v), _mm512_setzero_si512());
+#else
+    return bitmask(v >= 0);
+#endif
+}
+
+// The depth test of one group: lanes in `cov` where z is nearer than the stored depth (or as
+// near, with a smaller stored ID) take z and id. Returns the lanes written. With AVX-512 the
+// whole test runs on mask registers with masked stores.
+inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip) {
+#if defined(__AVX512F__)
+    const __m512 zv = bits_as<__m512>(z);
+    const __m512i iv = bits_as<__m512i>(id);
+    const __m512 zb = _mm512_loadu_ps(zp);
+    const __m512i ib = _mm512_loadu_si512(ip);
+    const __mmask16 c = static_cast<__mmask16>(cov);
+    const __mmask16 nearer = _mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_GT_OQ);
+    const __mmask16 tie = _mm512_mask_cmplt_epu32_mask(_mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_EQ_OQ), iv, ib);
+    const __mmask16 k = nearer | tie;
+    _mm512_mask_storeu_ps(zp, k, zv);
+    _mm512_mask_storeu_epi32(ip, k, iv);
+    return k;
+#else
+    const vi lane_bit = splat(1) << lane_index();
+    const vi covv = (splat(static_cast<int32_t>(cov)) & lane_bit) != 0;
+    vf zb;
+    vu ib;
+    std::memcpy(&zb, zp, sizeof zb);
+    std::memcpy(&ib, ip, sizeof ib);
+    const vi m = covv & ((z > zb) | ((z == zb) & (id < ib)));
+    zb = m ? z : zb;
+    ib = m ? id : ib;
+    std::memcpy(zp, &zb, sizeof zb);
+    std::memcpy(ip, &ib, sizeof ib);
+    return bitmask(m);
+#endif
+}
+
 // Tiles are 8 x 8 pixels, stored row by row; a tile is kGroups groups of kLanes consecutive
 // pixels. Lane l of a group is column (l % 8) and row (l / 8) from the group's first pixel.
 inline constexpr int kGroups = 64 / kLanes;

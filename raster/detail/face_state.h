@@ -61,20 +61,4 @@ inline bool tile_inside_scissor(const FaceState& fs, int x0, int y0) {
     return x0 >= fs.sx0 && y0 >= fs.sy0 && x0 + 8 <= fs.sx1 && y0 + 8 <= fs.sy1;
 }
 
-// Depth-tests and writes one group of a tile: coverage `cov`, depth `z` (already clamped).
-// Nearer wins; at equal depth the smaller stored ID. Branch-free: coverage is data, and
-// mispredicted branches on it cost more than the blend. Returns the lanes written.
-inline uint32_t depth_test_group(vi cov, vf z, vu idv, float* zp, uint32_t* ip) {
-    vf zb;
-    vu ib;
-    std::memcpy(&zb, zp, sizeof zb);
-    std::memcpy(&ib, ip, sizeof ib);
-    const vi m = cov & ((z > zb) | ((z == zb) & (idv < ib)));
-    zb = m ? z : zb;
-    ib = m ? idv : ib;
-    std::memcpy(zp, &zb, sizeof zb);
-    std::memcpy(ip, &ib, sizeof ib);
-    return simd::bitmask(m);
-}
-
 }  // namespace hcrt::detail

@@ -92,8 +92,8 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
                 vf z = simd::splat(static_cast<float>(zg)) + z_lanes;
                 z = z < t.z_min ? simd::splat(t.z_min) : z;
                 const int offset = g * kLanes;
-                stats.pixels_written += static_cast<uint64_t>(std::popcount(depth_test_group(
-                    cov, z, idv, target.depth.data() + base + offset, target.id.data() + base + offset)));
+                stats.pixels_written += static_cast<uint64_t>(std::popcount(simd::depth_update(
+                    simd::bitmask(cov), z, idv, target.depth.data() + base + offset, target.id.data() + base + offset)));
             }
         }
     }

@@ -98,11 +98,11 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                    z_lanes;
             uint32_t written = 0;
             for (int g = g_lo; g <= g_hi; ++g) {
-                vi m = (e0 >= 0) & (e1 >= 0) & (e2 >= 0);
+                uint32_t m = simd::ge_zero_bits(e0) & simd::ge_zero_bits(e1) & simd::ge_zero_bits(e2);
                 if (clip)
-                    m &= scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g));
+                    m &= simd::bitmask(scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g)));
                 const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
-                const uint32_t bits = depth_test_group(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
+                const uint32_t bits = simd::depth_update(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
                 counts.pixels += static_cast<uint32_t>(std::popcount(bits));
                 written |= bits;
                 // On to the next group.
