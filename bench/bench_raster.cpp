@@ -127,3 +127,60 @@ BENCHMARK(BM_Hemicube_room_raster)->Apply(hemicube_args)->Name("hemicube/room/ra
 BENCHMARK(BM_Hemicube_room_embree)->Apply(hemicube_args)->Name("hemicube/room/embree");
 BENCHMARK(BM_Hemicube_soup_raster)->Apply(hemicube_args)->Name("hemicube/soup/raster");
 BENCHMARK(BM_Hemicube_soup_embree)->Apply(hemicube_args)->Name("hemicube/soup/embree");
+
+namespace {
+
+// Raw throughput: N random triangles of about `area` pixels each, at depths 1 to 2, into one
+// 512 x 512 face; every triangle overlaps the face.
+struct ThroughputScene {
+    RasterScene raster;
+    MultiView view;
+    size_t triangles = 0;
+};
+
+const ThroughputScene& throughput_scene(int area) {
+    static std::map<int, std::unique_ptr<ThroughputScene>> cache;
+    auto& slot = cache[area];
+    if (!slot) {
+        slot = std::make_unique<ThroughputScene>();
+        const int count = area <= 1 ? 200000 : (area <= 10 ? 60000 : (area <= 100 ? 12000 : 2000));
+        TriangleSoup soup;
+        Rng rng(area);
+        // A 90-degree frustum of 512 pixels: 256 pixels per unit at depth 1.
+        for (int t = 0; t < count; ++t) {
+            const double z = rng.uniform(1.0, 2.0);
+            const Vec3 c(rng.uniform(-0.95, 0.95) * z, rng.uniform(-0.95, 0.95) * z, z);
+            const double side = z / 256.0 * std::sqrt(4.0 * area / std::sqrt(3.0));
+            const double a = rng.uniform(0, 6.28318);
+            Vec3 v[3];
+            for (int k = 0; k < 3; ++k) {
+                const double b = a + k * 2.0943951;
+                v[k] = c + side / std::sqrt(3.0) * Vec3(std::cos(b), std::sin(b), 0.0);
+            }
+            soup.add_triangle(v[0], v[1], v[2], static_cast<uint32_t>(t));
+        }
+        slot->raster = make_raster_scene(soup.positions, soup.triangles, soup.ids);
+        slot->view = make_frustum_view(Vec3(0.0), Frame{}, 1.5707963267948966, 512, 1e-6);
+        slot->triangles = static_cast<size_t>(count);
+    }
+    return *slot;
+}
+
+void BM_Throughput(benchmark::State& state) {
+    const ThroughputScene& s = throughput_scene(static_cast<int>(state.range(0)));
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget target[1];
+    for (auto _ : state) {
+        rasterize(s.raster, s.view, target, scratch, stats);
+        benchmark::DoNotOptimize(target[0].id.data());
+    }
+    state.counters["Mtris/s"] = benchmark::Counter(double(s.triangles) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
+    state.counters["Gpix/s"] = benchmark::Counter(double(stats.pixels_written) / 1e9, benchmark::Counter::kIsRate);
+    state.counters["px/tri"] = double(stats.pixels_written) / (double(s.triangles) * state.iterations());
+    state.SetLabel(simd::instruction_set());
+}
+
+}  // namespace
+
+BENCHMARK(BM_Throughput)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->ArgName("px")->Unit(benchmark::kMicrosecond)->Name("throughput/512x512");

@@ -167,12 +167,13 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
     return rs;
 }
 
-RasterScene make_raster_scene(const Scene& scene) {
+RasterScene make_raster_scene(const Scene& scene, std::span<const uint32_t> id_of_polygon) {
     std::vector<std::array<uint32_t, 3>> tris(scene.triangles.size());
     std::vector<uint32_t> ids(scene.triangles.size());
     for (size_t t = 0; t < scene.triangles.size(); ++t) {
         tris[t] = scene.triangles[t].v;
-        ids[t] = scene.triangles[t].polygon;
+        const uint32_t p = scene.triangles[t].polygon;
+        ids[t] = id_of_polygon.empty() ? p : id_of_polygon[p];
     }
     return make_raster_scene(scene.positions, tris, ids);
 }

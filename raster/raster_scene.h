@@ -47,8 +47,9 @@ struct RasterScene {
     size_t vertex_count() const { return vx.size(); }
 };
 
-// From a loaded scene: every triangle, with its polygon index as ID.
-RasterScene make_raster_scene(const Scene& scene);
+// From a loaded scene: every triangle, with its polygon index as ID, or with id_of_polygon[p]
+// for polygon p when given.
+RasterScene make_raster_scene(const Scene& scene, std::span<const uint32_t> id_of_polygon = {});
 
 // From raw triangles (tests, benchmarks).
 RasterScene make_raster_scene(std::span<const Vec3> positions,

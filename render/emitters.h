@@ -4,6 +4,10 @@
 // A pixel that sees an emitter's front gets its emission; its back gets the emission only if
 // the material is two-sided, else 0; every other surface gives 0 (only light sources
 // contribute to the hemi-cube sum, Meyer 1990, section 2.3).
+//
+// The render numbers polygons for the rasterizer with the emitters first (raster ID e is
+// emitter e, in polygon order; the other polygons follow in order), so whether a pixel sees
+// an emitter is one comparison: decoded_id(stored) < count().
 
 #include <cstdint>
 #include <vector>
@@ -14,20 +18,14 @@
 namespace hcrt {
 
 struct EmitterTable {
-    std::vector<uint64_t> is_emitter;  // bit per polygon
-    std::vector<int32_t> slot;         // per polygon: index into front/back, or -1
-    std::vector<Rgb> front;
-    std::vector<Rgb> back;
+    std::vector<uint32_t> raster_id;   // per polygon
+    std::vector<uint32_t> polygon_of;  // per raster ID
+    std::vector<Rgb> intensity;        // per stored ID of an emitter: 2 e (front), 2 e + 1 (back)
 
-    bool empty() const { return front.empty(); }
-    // The intensity seen through a pixel with this stored ID (raster/target.h).
-    const Rgb* intensity(uint32_t stored) const {
-        if (stored == kNoId) return nullptr;
-        const uint32_t polygon = decoded_id(stored);
-        if (((is_emitter[polygon >> 6] >> (polygon & 63)) & 1u) == 0) return nullptr;
-        const int32_t s = slot[polygon];
-        return seen_from_back(stored) ? &back[s] : &front[s];
-    }
+    uint32_t count() const { return static_cast<uint32_t>(intensity.size() / 2); }
+    bool empty() const { return intensity.empty(); }
+    // The polygon an item buffer's stored ID names.
+    int polygon(uint32_t stored) const { return static_cast<int>(polygon_of[decoded_id(stored)]); }
 };
 
 EmitterTable make_emitter_table(const Scene& scene);

@@ -1,18 +1,29 @@
 #include "render/hemicube.h"
 
+#include <bit>
+
 #include "core/check.h"
 
 namespace hcrt {
 
 Rgb sum_delta_form_factors(const std::array<RasterTarget, 5>& faces, const EmitterTable& emitters,
                            const DeltaFormFactors& dff) {
+    // Emitters are the raster IDs below count(): stored IDs below 2 count() (kNoId is above).
+    const uint32_t limit = 2 * emitters.count();
     Rgb sum(0.0);
     for (int f = 0; f < 5; ++f) {
-        const std::vector<uint32_t>& ids = faces[f].id;
-        const std::vector<double>& weights = dff.face[f];
-        HCRT_DCHECK(ids.size() == weights.size());
-        for (size_t i = 0; i < ids.size(); ++i) {
-            if (const Rgb* e = emitters.intensity(ids[i])) sum += weights[i] * *e;
+        const uint32_t* ids = faces[f].id.data();
+        const double* weights = dff.face[f].data();
+        const size_t n = faces[f].id.size();
+        HCRT_DCHECK(n == dff.face[f].size() && n % 16 == 0);
+        for (size_t i = 0; i < n; i += 16) {
+            // Sixteen pixels at a time; almost all of them see no emitter.
+            uint32_t hit = 0;
+            for (int l = 0; l < 16; ++l) hit |= (ids[i + l] < limit ? 1u : 0u) << l;
+            for (; hit != 0; hit &= hit - 1) {
+                const size_t k = i + static_cast<size_t>(std::countr_zero(hit));
+                sum += weights[k] * emitters.intensity[ids[k]];
+            }
         }
     }
     return sum;

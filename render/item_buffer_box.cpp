@@ -41,7 +41,7 @@ std::optional<SurfaceHit> primary_hit(const RenderContext& ctx, const ItemBuffer
         ++stats.primary_item_buffer;
         const uint32_t stored = box.target->id_at(i, j);
         if (stored == kNoId) return std::nullopt;
-        if (auto hit = exact_surface(ctx, static_cast<int>(decoded_id(stored)), ray)) return hit;
+        if (auto hit = exact_surface(ctx, ctx.emitters.polygon(stored), ray)) return hit;
     } else {
         // The four lattice neighbours' polygons.
         const double u = (x - box.x0) / box.step, v = (y - box.y0) / box.step;
@@ -54,7 +54,7 @@ std::optional<SurfaceHit> primary_hit(const RenderContext& ctx, const ItemBuffer
                 const int cj = std::clamp(iv + dj, 0, box.height - 1);
                 const uint32_t stored = box.target->id_at(ci, cj);
                 if (stored == kNoId) continue;
-                const int p = static_cast<int>(decoded_id(stored));
+                const int p = ctx.emitters.polygon(stored);
                 if (std::find(candidates, candidates + count, p) == candidates + count)
                     candidates[count++] = p;
             }

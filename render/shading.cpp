@@ -12,10 +12,10 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     auto ctx = std::make_unique<RenderContext>(scene);
     ctx->settings = scene.render;
     ctx->camera = make_camera_frame(scene.camera);
-    ctx->raster = make_raster_scene(scene);
+    ctx->emitters = make_emitter_table(scene);
+    ctx->raster = make_raster_scene(scene, ctx->emitters.raster_id);
     ctx->vsp = vsp == VspKind::embree ? make_embree_vsp(ctx->raster)
                                       : std::make_unique<TileRasterizerVsp>(ctx->raster);
-    ctx->emitters = make_emitter_table(scene);
     ctx->dff = &shared_delta_form_factors(scene.render.hemicube, scene.render.form_factors);
     const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
     ctx->hemicube.n = scene.render.hemicube;
@@ -79,7 +79,7 @@ Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, co
         const Vec3 dir = frame.to_world(frustum.direction[q]);
         if (glm::dot(dir, n) <= 0.0) continue;  // below the surface: blocked
         SurfaceHit h;
-        if (!intersect_surface(ctx.scene, static_cast<int>(decoded_id(stored)), Ray{origin, dir},
+        if (!intersect_surface(ctx.scene, ctx.emitters.polygon(stored), Ray{origin, dir},
                                &h) ||
             !(h.t > 0.0)) {
             continue;
