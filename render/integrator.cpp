@@ -6,6 +6,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -256,6 +257,11 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     RenderResult result;
     result.image = make_image(width, height, image_channels(options.aovs));
     const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+    // More threads than cores is honoured (TBB otherwise caps its workers at the core count).
+    std::optional<tbb::global_control> allow;
+    if (threads > tbb::info::default_concurrency()) {
+        allow.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads));
+    }
     tbb::enumerable_thread_specific<ThreadState> states;
     std::atomic<size_t> done{0};
     std::atomic<bool> cancelled{false};

@@ -1,0 +1,83 @@
+// The integrator end to end: the Cornell box at 512 x 512, n = 32, x-y and orientation jitter,
+// adaptive supersampling to depth 2 (scenes/cornell-box.json), at 1 and 2 threads; and the
+// rasterizer alone on hemi-cubes placed where that render places them. Ends with the ratios
+// issue 4 asks for: the integrator's hemi-cube rate over the rasterizer's (its own overhead),
+// and the speed-up from 1 to 2 threads.
+
+#include <benchmark/benchmark.h>
+
+#include "core/random.h"
+#include "core/scene_loader.h"
+#include "ratio_reporter.h"
+#include "render/item_buffer_box.h"
+#include "render/shading.h"
+
+using namespace hcrt;
+
+namespace {
+
+const Scene& cornell() {
+    static const Scene scene = load_scene(std::string(HCRT_SOURCE_DIR) + "/scenes/cornell-box.json");
+    return scene;
+}
+
+void BM_CornellRender(benchmark::State& state) {
+    RenderOptions options;
+    options.threads = static_cast<int>(state.range(0));
+    RenderStats stats;
+    for (auto _ : state) {
+        const RenderResult r = render_image(cornell(), options);
+        stats = r.stats;
+        benchmark::DoNotOptimize(r.image.pixels.data());
+    }
+    state.counters["hemicubes"] = double(stats.hemicubes);
+    state.counters["hc/s"] = double(stats.hemicubes) / stats.wall_seconds;
+    state.counters["wall_s"] = stats.wall_seconds;
+    state.counters["spp"] = double(stats.samples) / double(stats.pixels);
+}
+
+// Hemi-cubes as the render makes them: at the surface points primary rays through random image
+// positions hit, turned by random angles.
+void BM_CornellHemicubesOnly(benchmark::State& state) {
+    const Scene& scene = cornell();
+    auto ctx = make_render_context(scene, VspKind::raster);
+    std::vector<MultiView> views;
+    Rng rng(5);
+    while (views.size() < 4096) {
+        const Ray ray = ctx->camera.ray(rng.uniform(0, scene.camera.width), rng.uniform(0, scene.camera.height));
+        const auto hit = ctx->caster.closest_hit(ray, 0, kInfinity);
+        if (!hit) continue;
+        SurfaceHit s;
+        if (!intersect_surface(scene, static_cast<int>(hit->polygon), ray, &s)) continue;
+        const Vec3 n = glm::dot(s.normal, ray.dir) > 0 ? -s.normal : s.normal;
+        const Frame f = rotate_about_normal(make_frame(n), rng.uniform(0, 2 * kPi));
+        views.push_back(make_hemicube_view(s.position + ctx->hemicube.offset * n, f, ctx->hemicube.n, ctx->hemicube.near));
+    }
+    HemicubeState hs;
+    RasterStats stats;
+    size_t i = 0;
+    for (auto _ : state) {
+        ctx->vsp->render(views[i++ % views.size()], hs.faces, hs.scratch, stats);
+        benchmark::DoNotOptimize(hs.faces[0].id.data());
+    }
+    state.counters["hc/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_CornellHemicubesOnly)->Name("cornell/hemicubes-only")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CornellRender)->Name("cornell/render/threads")->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
+int main(int argc, char** argv) {
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    hcrt::bench::RatioReporter reporter({
+        {"integrator hemi-cubes/s over the rasterizer alone (1 thread)", "cornell/render/threads/1/iterations:1/real_time",
+         "cornell/hemicubes-only", "hc/s"},
+        {"render speed-up from 1 to 2 threads", "cornell/render/threads/1/iterations:1/real_time",
+         "cornell/render/threads/2/iterations:1/real_time", ""},
+    });
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+    benchmark::Shutdown();
+    return 0;
+}

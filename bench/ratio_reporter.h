@@ -1,0 +1,75 @@
+#pragma once
+// A console reporter that ends with ratios between benchmarks of the same run: timings on
+// these machines drift between runs (the effective clock varies from 1.6 to 3.5 GHz), ratios
+// measured in one process do not.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace hcrt::bench {
+
+struct RatioSpec {
+    std::string label;
+    std::string numerator;    // benchmark name
+    std::string denominator;  // benchmark name
+    std::string counter;      // a counter's name, or "" for the real time per iteration
+};
+
+class RatioReporter : public benchmark::ConsoleReporter {
+public:
+    // Besides the specs, every "X/embree/Y" is compared with "X/raster/Y" (time ratio).
+    explicit RatioReporter(std::vector<RatioSpec> specs = {}) : m_specs(std::move(specs)) {}
+
+    void ReportRuns(const std::vector<Run>& runs) override {
+        ConsoleReporter::ReportRuns(runs);
+        for (const Run& r : runs) {
+            if (r.run_type != Run::RT_Iteration || r.iterations == 0) continue;
+            m_time[r.benchmark_name()] = r.GetAdjustedRealTime();
+            for (const auto& [name, c] : r.counters) m_counter[r.benchmark_name()][name] = c.value;
+        }
+    }
+
+    void Finalize() override {
+        ConsoleReporter::Finalize();
+        bool header = false;
+        auto line = [&](const std::string& label, double ratio) {
+            if (!header) {
+                std::printf("\n%-64s %10s\n", "ratios measured in this run", "ratio");
+                header = true;
+            }
+            std::printf("%-64s %9.2fx\n", label.c_str(), ratio);
+        };
+        for (const auto& [name, t] : m_time) {
+            const size_t at = name.find("/embree");
+            if (at == std::string::npos) continue;
+            std::string other = name;
+            other.replace(at, 7, "/raster");
+            auto it = m_time.find(other);
+            if (it != m_time.end()) line("tile rasterizer over Embree: " + other, t / it->second);
+        }
+        for (const RatioSpec& s : m_specs) {
+            double a = 0, b = 0;
+            if (s.counter.empty()) {
+                if (!m_time.count(s.numerator) || !m_time.count(s.denominator)) continue;
+                a = m_time[s.numerator];
+                b = m_time[s.denominator];
+            } else {
+                if (!m_counter[s.numerator].count(s.counter) || !m_counter[s.denominator].count(s.counter)) continue;
+                a = m_counter[s.numerator][s.counter];
+                b = m_counter[s.denominator][s.counter];
+            }
+            if (b != 0) line(s.label, a / b);
+        }
+    }
+
+private:
+    std::vector<RatioSpec> m_specs;
+    std::map<std::string, double> m_time;
+    std::map<std::string, std::map<std::string, double>> m_counter;
+};
+
+}  // namespace hcrt::bench
