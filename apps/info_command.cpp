@@ -38,7 +38,8 @@ int run_info(const InfoArgs& args) {
     const double pixels = double(scene.camera.width) * scene.camera.height;
     const double image = pixels * 15 * 4;
     const int per_pixel = r.adaptive_depth > 0 ? (r.grid << r.adaptive_depth) : r.grid;
-    const double lattice = double(r.box * per_pixel + 1) * (r.box * per_pixel + 1);
+    const int box = item_buffer_box_size(r);
+    const double lattice = double(box * per_pixel + 1) * (box * per_pixel + 1);
     const double per_thread = lattice * (8 + 25) + 3.0 * r.hemicube * r.hemicube * 8;
     const double mib = 1.0 / (1024 * 1024);
     std::printf("memory       about %.0f MiB: scene %.0f, image with AOVs %.0f, %.1f per thread\n",

@@ -143,13 +143,14 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         cluster_of_node[n] = static_cast<int>(rs.clusters.size());
         rs.clusters.push_back(c);
     }
-    // Batched loads read 16 triangles' indices at a time: pad past the last cluster.
-    for (int k = 0; k < 16; ++k) {
+    // Batched loads read 16 triangles' indices and IDs at a time: pad past the last cluster.
+    rs.triangles = rs.id.size();
+    for (int k = 0; k < kTrianglePadding; ++k) {
         rs.i0.push_back(0);
         rs.i1.push_back(0);
         rs.i2.push_back(0);
+        rs.id.push_back(0);
     }
-    rs.id.shrink_to_fit();
     rs.nodes.resize(bvh.nodes.size());
     for (size_t n = 0; n < bvh.nodes.size(); ++n) {
         const BvhNode& node = bvh.nodes[n];

@@ -21,6 +21,8 @@
 namespace hcrt {
 
 inline constexpr uint32_t kMaxClusterTriangles = 64;
+// Per-triangle arrays run this far past the last triangle, so 16-wide loads never leave them.
+inline constexpr int kTrianglePadding = 16;
 
 struct RasterCluster {
     Vec3f lo{0.0f}, hi{0.0f};   // bounds, relative to the scene centre
@@ -39,11 +41,12 @@ struct RasterNode {
 struct RasterScene {
     Vec3 centre{0.0};
     std::vector<float> vx, vy, vz;
-    std::vector<uint8_t> i0, i1, i2;  // cluster-local vertex indices
-    std::vector<uint32_t> id;         // per triangle
+    std::vector<uint8_t> i0, i1, i2;  // cluster-local vertex indices, padded
+    std::vector<uint32_t> id;         // per triangle, padded
+    size_t triangles = 0;
     std::vector<RasterCluster> clusters;
     std::vector<RasterNode> nodes;  // BVH over clusters, nodes[0] the root
-    size_t triangle_count() const { return id.size(); }
+    size_t triangle_count() const { return triangles; }
     size_t vertex_count() const { return vx.size(); }
 };
 

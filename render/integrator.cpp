@@ -206,6 +206,13 @@ void write_aovs(const RenderContext& ctx, int px, int py, float* out) {
 
 }  // namespace
 
+int item_buffer_box_size(const RenderSettings& s) {
+    // Keep a box's lattice (and its per-thread buffers) to about 1025 x 1025 points however
+    // fine the sampling: the box shrinks instead.
+    const int per_pixel = s.adaptive_depth > 0 ? (s.grid << s.adaptive_depth) : s.grid;
+    return std::clamp(1024 / per_pixel, 1, s.box);
+}
+
 RenderStats& RenderStats::operator+=(const RenderStats& o) {
     item_buffer_seconds += o.item_buffer_seconds;
     shading_seconds += o.shading_seconds;
@@ -245,7 +252,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     crop.y1 = std::clamp(crop.y1, crop.y0, height);
 
     // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
-    const int b = scene.render.box;
+    const int b = item_buffer_box_size(scene.render);
     std::vector<PixelRect> boxes;
     for (int by = crop.y0 / b; by * b < crop.y1; ++by) {
         for (int bx = crop.x0 / b; bx * b < crop.x1; ++bx) {

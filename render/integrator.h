@@ -76,6 +76,10 @@ class RenderCancelled : public std::runtime_error {
 
 RenderResult render_image(const Scene& scene, const RenderOptions& options);
 
+// The item-buffer box size a render uses: render.box, made smaller where the sampling is so
+// fine that a box's lattice would pass 1025 x 1025 points.
+int item_buffer_box_size(const RenderSettings& settings);
+
 // The channel names of a rendered image: R, G, B, then the AOVs if asked for.
 std::vector<std::string> image_channels(bool aovs);
 

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -19,9 +20,14 @@ struct Run {
     std::string out, err;
 };
 
+// One folder per process: CTest runs the test cases in parallel.
 fs::path work_folder() {
-    const fs::path p = fs::temp_directory_path() / "hcrt_test_cli";
-    fs::create_directories(p);
+    static const fs::path p = [] {
+        const fs::path folder = fs::temp_directory_path() / ("hcrt_test_cli_" + std::to_string(::getpid()));
+        fs::remove_all(folder);
+        fs::create_directories(folder);
+        return folder;
+    }();
     return p;
 }
 

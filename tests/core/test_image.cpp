@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "core/error.h"
@@ -10,8 +12,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// One folder per process: CTest runs the test cases in parallel.
 fs::path temp_folder() {
-    fs::path p = fs::temp_directory_path() / "hcrt_test_image";
+    const fs::path p = fs::temp_directory_path() / ("hcrt_test_image_" + std::to_string(::getpid()));
     fs::create_directories(p);
     return p;
 }
