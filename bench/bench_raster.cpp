@@ -71,9 +71,8 @@ BenchScene& scene(const std::string& kind, int64_t triangles) {
     return *slot;
 }
 
-void hemicube(benchmark::State& state, const std::string& kind, bool use_embree) {
-    BenchScene& s = scene(kind, state.range(0));
-    const int n = static_cast<int>(state.range(1));
+void hemicube(benchmark::State& state, const std::string& kind, bool use_embree, int64_t triangles, int n) {
+    BenchScene& s = scene(kind, triangles);
     const auto& views = n == 32 ? s.views32 : (n == 64 ? s.views64 : s.views128);
     const TileRasterizerVsp raster(s.raster);
     const VisibleSurfaceProcessor& vsp =
@@ -100,33 +99,27 @@ void hemicube(benchmark::State& state, const std::string& kind, bool use_embree)
     state.SetLabel(use_embree ? "embree rtcIntersect16" : simd::instruction_set());
 }
 
-void BM_Hemicube_room_raster(benchmark::State& s) {
-    hemicube(s, "room", false);
-}
-void BM_Hemicube_room_embree(benchmark::State& s) {
-    hemicube(s, "room", true);
-}
-void BM_Hemicube_soup_raster(benchmark::State& s) {
-    hemicube(s, "soup", false);
-}
-void BM_Hemicube_soup_embree(benchmark::State& s) {
-    hemicube(s, "soup", true);
-}
-
-void hemicube_args(benchmark::internal::Benchmark* b) {
-    for (int64_t t : {1000, 10000, 100000}) {
-        for (int64_t n : {32, 64, 128})
-            b->Args({t, n});
-    }
-    b->ArgNames({"tris", "n"})->Unit(benchmark::kMicrosecond);
-}
-
 }  // namespace
 
-BENCHMARK(BM_Hemicube_room_raster)->Apply(hemicube_args)->Name("hemicube/room/raster");
-BENCHMARK(BM_Hemicube_room_embree)->Apply(hemicube_args)->Name("hemicube/room/embree");
-BENCHMARK(BM_Hemicube_soup_raster)->Apply(hemicube_args)->Name("hemicube/soup/raster");
-BENCHMARK(BM_Hemicube_soup_embree)->Apply(hemicube_args)->Name("hemicube/soup/embree");
+// Registered in pairs, the tile rasterizer and Embree on the same placements one after the
+// other, so that each ratio compares timings taken at nearly the same moment.
+static const bool kRegistered = [] {
+    for (const char* kind : {"room", "soup"}) {
+        for (int64_t t : {1000, 10000, 100000}) {
+            for (int64_t n : {32, 64, 128}) {
+                for (bool embree : {false, true}) {
+                    const std::string name = std::string("hemicube/") + kind + (embree ? "/embree" : "/raster") +
+                                             "/tris:" + std::to_string(t) + "/n:" + std::to_string(n);
+                    const std::string k = kind;
+                    benchmark::RegisterBenchmark(name.c_str(), [k, embree, t, n](benchmark::State& st) {
+                        hemicube(st, k, embree, t, static_cast<int>(n));
+                    })->Unit(benchmark::kMicrosecond);
+                }
+            }
+        }
+    }
+    return true;
+}();
 
 namespace {
 
