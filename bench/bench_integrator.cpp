@@ -17,7 +17,8 @@ using namespace hcrt;
 namespace {
 
 const Scene& cornell() {
-    static const Scene scene = load_scene(std::string(HCRT_SOURCE_DIR) + "/scenes/cornell-box.json");
+    static const Scene scene =
+        load_scene(std::string(HCRT_SOURCE_DIR) + "/scenes/cornell-box.json");
     return scene;
 }
 
@@ -44,14 +45,16 @@ void BM_CornellHemicubesOnly(benchmark::State& state) {
     std::vector<MultiView> views;
     Rng rng(5);
     while (views.size() < 4096) {
-        const Ray ray = ctx->camera.ray(rng.uniform(0, scene.camera.width), rng.uniform(0, scene.camera.height));
+        const Ray ray = ctx->camera.ray(rng.uniform(0, scene.camera.width),
+                                        rng.uniform(0, scene.camera.height));
         const auto hit = ctx->caster.closest_hit(ray, 0, kInfinity);
         if (!hit) continue;
         SurfaceHit s;
         if (!intersect_surface(scene, static_cast<int>(hit->polygon), ray, &s)) continue;
         const Vec3 n = glm::dot(s.normal, ray.dir) > 0 ? -s.normal : s.normal;
         const Frame f = rotate_about_normal(make_frame(n), rng.uniform(0, 2 * kPi));
-        views.push_back(make_hemicube_view(s.position + ctx->hemicube.offset * n, f, ctx->hemicube.n, ctx->hemicube.near));
+        views.push_back(make_hemicube_view(s.position + ctx->hemicube.offset * n, f,
+                                           ctx->hemicube.n, ctx->hemicube.near));
     }
     HemicubeState hs;
     RasterStats stats;
@@ -60,20 +63,31 @@ void BM_CornellHemicubesOnly(benchmark::State& state) {
         ctx->vsp->render(views[i++ % views.size()], hs.faces, hs.scratch, stats);
         benchmark::DoNotOptimize(hs.faces[0].id.data());
     }
-    state.counters["hc/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["hc/s"] =
+        benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+    const double v = double(stats.views);
+    state.counters["setup/hc"] = double(stats.triangles_setup) / v;
+    state.counters["clipped/hc"] = double(stats.triangles_clipped) / v;
+    state.counters["tiles/hc"] = double(stats.tiles_touched) / v;
 }
 
 }  // namespace
 
 BENCHMARK(BM_CornellHemicubesOnly)->Name("cornell/hemicubes-only")->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_CornellRender)->Name("cornell/render/threads")->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_CornellRender)
+    ->Name("cornell/render/threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);
 
 int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     hcrt::bench::RatioReporter reporter({
-        {"integrator hemi-cubes/s over the rasterizer alone (1 thread)", "cornell/render/threads/1/iterations:1/real_time",
-         "cornell/hemicubes-only", "hc/s"},
+        {"integrator hemi-cubes/s over the rasterizer alone (1 thread)",
+         "cornell/render/threads/1/iterations:1/real_time", "cornell/hemicubes-only", "hc/s"},
         {"render speed-up from 1 to 2 threads", "cornell/render/threads/1/iterations:1/real_time",
          "cornell/render/threads/2/iterations:1/real_time", ""},
     });

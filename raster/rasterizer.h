@@ -6,7 +6,8 @@
 // are snapped to 1/256 pixel, edge functions are evaluated in integers, and a top-left style
 // rule gives a pixel centre on an edge shared by two triangles to exactly one of them, so
 // meshes are watertight. Triangles crossing the near plane or leaving a +-16384-pixel guard
-// band are clipped in homogeneous space. Depth ties go to the smaller stored ID.
+// band are clipped in homogeneous space (double precision). Depth ties go to the smaller
+// stored ID.
 //
 // Pipeline per view: cull cluster-BVH nodes against the faces; transform each vertex of a
 // visible cluster into the view's local frame once; classify triangles against all faces with
@@ -27,7 +28,7 @@ namespace hcrt {
 namespace detail {
 struct ProjectedVertices;
 struct TriangleQueue;
-}
+}  // namespace detail
 
 // Reusable per-thread memory, so that a view allocates nothing once warm.
 struct RasterScratch {
@@ -35,8 +36,8 @@ struct RasterScratch {
     ~RasterScratch();
     RasterScratch(RasterScratch&&) noexcept;
     RasterScratch& operator=(RasterScratch&&) noexcept;
-    std::vector<float> lx, ly, lz;    // local coordinates of a cluster's vertices
-    std::vector<uint64_t> outcode;    // per vertex
+    std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices
+    std::vector<uint64_t> outcode;  // per vertex
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
     std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face
@@ -44,7 +45,6 @@ struct RasterScratch {
 };
 
 inline constexpr int kSubpixelBits = 8;
-inline constexpr float kGuardBand = 16384.0f;  // pixels beyond the face's centre
 
 // Rasterizes `scene` into targets[0 .. view.face_count), which are resized and cleared.
 void rasterize(const RasterScene& scene, const MultiView& view, std::span<RasterTarget> targets,

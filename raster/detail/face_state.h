@@ -26,7 +26,6 @@ inline constexpr int32_t kHalfPixel = kSubpixel / 2;
 struct FaceState {
     const FaceView* face = nullptr;
     int sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
-    float cx = 0, cy = 0;  // the face's centre, for the guard band
     uint64_t outside = 0;
 };
 
@@ -37,8 +36,6 @@ inline FaceState make_face_state(const FaceView& face) {
     fs.sy0 = std::clamp(face.scissor.y0, 0, face.height);
     fs.sx1 = std::clamp(face.scissor.x1, fs.sx0, face.width);
     fs.sy1 = std::clamp(face.scissor.y1, fs.sy0, face.height);
-    fs.cx = 0.5f * static_cast<float>(face.width);
-    fs.cy = 0.5f * static_cast<float>(face.height);
     return fs;
 }
 

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "raster/detail/face_state.h"
+#include "raster/detail/small_triangle.h"
 
 namespace hcrt::detail {
 
@@ -35,27 +35,51 @@ struct WideTriangle {
     uint32_t stored_id;
 };
 
-// Rasterizes over the tiles its candidate pixels touch, with 64-bit edge functions.
+// Rasterizes over the tiles its candidate pixels touch. Tiles are classified exactly with
+// 64-bit edge values at their corners: empty, full, or crossed by some edges. Only the edges
+// that cross a tile are evaluated per pixel, and since their values there stay within
+// 7 (|step_x| + |step_y|), that is done in 32 bits whenever the steps allow (edges shorter than
+// about 4000 pixels), in 64 bits otherwise.
 inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget& target,
                         RasterStats& stats) {
+    bool narrow = true;
+    for (int k = 0; k < 3; ++k)
+        narrow &= (std::abs(t.step_x[k]) + std::abs(t.step_y[k])) * 8 < (int64_t{1} << 31);
     constexpr int kSub = kLanes / simd::kLanes64;  // int64 vectors per group
-    vl column64[kSub];
-    for (int s = 0; s < kSub; ++s) {
-        for (int l = 0; l < simd::kLanes64; ++l)
-            column64[s][l] = (s * simd::kLanes64 + l) % 8;
+    // Lane offsets from a group's first pixel, once per triangle: the loops below only add.
+    vi lane_offset32[3];
+    vl lane_offset64[kSub][3];
+    if (narrow) {
+        for (int k = 0; k < 3; ++k) {
+            lane_offset32[k] = simd::lane_column() * static_cast<int32_t>(t.step_x[k]) +
+                               simd::lane_row() * static_cast<int32_t>(t.step_y[k]);
+        }
+    } else {
+        for (int s = 0; s < kSub; ++s) {
+            vl column, row;
+            for (int l = 0; l < simd::kLanes64; ++l) {
+                column[l] = (s * simd::kLanes64 + l) % 8;
+                row[l] = (s * simd::kLanes64 + l) / 8;
+            }
+            for (int k = 0; k < 3; ++k)
+                lane_offset64[s][k] = column * t.step_x[k] + row * t.step_y[k];
+        }
     }
-    const vi lane_bit = simd::splat(1) << simd::lane_index();
     const vf z_lanes =
         simd::splat(static_cast<float>(t.depth.a)) *
             __builtin_convertvector(simd::lane_column(), vf) +
         simd::splat(static_cast<float>(t.depth.b)) * __builtin_convertvector(simd::lane_row(), vf);
     const vu idv = vu{} + t.stored_id;
+    const uint32_t all_lanes = (1u << kLanes) - 1;
+    uint64_t tiles = 0, pixels = 0;
     const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
     for (int ty = ty0; ty <= ty1; ++ty) {
         for (int tx = tx0; tx <= tx1; ++tx) {
             const int x0 = tx * 8, y0 = ty * 8;
             int64_t e_tile[3];
-            bool full = true, empty = false;
+            int crossing[3];
+            int crossings = 0;
+            bool empty = false;
             for (int k = 0; k < 3; ++k) {
                 e_tile[k] = t.e_origin[k] + t.step_x[k] * x0 + t.step_y[k] * y0;
                 const int64_t emax = e_tile[k] + 7 * std::max<int64_t>(t.step_x[k], 0) +
@@ -63,40 +87,45 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
                 const int64_t emin = e_tile[k] + 7 * std::min<int64_t>(t.step_x[k], 0) +
                                      7 * std::min<int64_t>(t.step_y[k], 0);
                 empty |= emax < 0;
-                full &= emin >= 0;
+                if (emin < 0) crossing[crossings++] = k;
             }
             if (empty) continue;
-            ++stats.tiles_touched;
+            ++tiles;
             const bool clip = !tile_inside_scissor(fs, x0, y0);
             const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
             const double z_tile = t.depth.a * (x0 + 0.5) + t.depth.b * (y0 + 0.5) + t.depth.c;
             for (int g = 0; g < kGroups; ++g) {
                 const int gx = simd::group_column(g), gy = simd::group_row(g);
-                vi cov = simd::splat(-1);
-                if (!full) {
-                    uint32_t bits = 0;
-                    for (int s = 0; s < kSub; ++s) {
-                        vl m = simd::splat(int64_t{-1});
-                        const int row = gy + (s * simd::kLanes64) / 8;
-                        for (int k = 0; k < 3; ++k) {
-                            const int64_t e = e_tile[k] + t.step_y[k] * row + t.step_x[k] * gx;
-                            m &= (simd::splat(e) + column64[s] * t.step_x[k]) >= 0;
+                uint32_t cov = all_lanes;
+                for (int c = 0; c < crossings; ++c) {
+                    const int k = crossing[c];
+                    const int64_t e = e_tile[k] + t.step_y[k] * gy + t.step_x[k] * gx;
+                    if (narrow) {
+                        cov &= simd::ge_zero_bits(simd::splat(static_cast<int32_t>(e)) +
+                                                  lane_offset32[k]);
+                    } else {
+                        uint32_t bits = 0;
+                        for (int s = 0; s < kSub; ++s) {
+                            bits |= simd::bitmask((simd::splat(e) + lane_offset64[s][k]) >= 0)
+                                    << (s * simd::kLanes64);
                         }
-                        bits |= simd::bitmask(m) << (s * simd::kLanes64);
+                        cov &= bits;
                     }
-                    cov = (simd::splat(static_cast<int32_t>(bits)) & lane_bit) != 0;
                 }
-                if (clip) cov &= scissor_lanes(fs, x0 + gx, y0 + gy);
-                if (simd::bitmask(cov) == 0) continue;
+                if (clip) cov &= simd::bitmask(scissor_lanes(fs, x0 + gx, y0 + gy));
+                if (cov == 0) continue;
                 const double zg = z_tile + t.depth.a * gx + t.depth.b * gy;
                 vf z = simd::splat(static_cast<float>(zg)) + z_lanes;
                 z = z < t.z_min ? simd::splat(t.z_min) : z;
                 const int offset = g * kLanes;
-                stats.pixels_written += static_cast<uint64_t>(std::popcount(simd::depth_update(
-                    simd::bitmask(cov), z, idv, target.depth.data() + base + offset, target.id.data() + base + offset)));
+                pixels += static_cast<uint64_t>(std::popcount(
+                    simd::depth_update(cov, z, idv, target.depth.data() + base + offset,
+                                       target.id.data() + base + offset)));
             }
         }
     }
+    stats.tiles_touched += tiles;
+    stats.pixels_written += pixels;
 }
 
 inline int32_t floor_div_subpixel(int64_t a) {
@@ -113,8 +142,9 @@ struct SnappedVertex {
 // shared by triangles on different paths lands on the same subpixel.
 inline SnappedVertex snap(const Vec3f& v) {
     const float rw = 1.0f / v.z;
-    return SnappedVertex{static_cast<int32_t>(std::lrint((v.x * rw) * static_cast<float>(kSubpixel))),
-                         static_cast<int32_t>(std::lrint((v.y * rw) * static_cast<float>(kSubpixel))), rw};
+    return SnappedVertex{
+        static_cast<int32_t>(std::lrint((v.x * rw) * static_cast<float>(kSubpixel))),
+        static_cast<int32_t>(std::lrint((v.y * rw) * static_cast<float>(kSubpixel))), rw};
 }
 
 // Sets up and rasterizes a triangle of snapped vertices.
@@ -167,9 +197,82 @@ inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id,
     raster_wide(t, fs, target, stats);
 }
 
+// Triangles reaching beyond this many pixels from their face's centre are clipped (the guard
+// band). It lies beyond kBatchRange, so every vertex the batched path keeps is inside it, and
+// an edge shared with a batched triangle is never cut: meshes stay watertight across paths.
+inline constexpr float kGuardBand = 16384.0f;
+
 inline bool inside_guard_band(const Vec3f& p, const FaceState& fs) {
-    return std::abs(p.x - fs.cx * p.z) <= kGuardBand * p.z &&
-           std::abs(p.y - fs.cy * p.z) <= kGuardBand * p.z;
+    const float cx = 0.5f * static_cast<float>(fs.face->width),
+                cy = 0.5f * static_cast<float>(fs.face->height);
+    return std::abs(p.x - cx * p.z) <= kGuardBand * p.z &&
+           std::abs(p.y - cy * p.z) <= kGuardBand * p.z;
+}
+
+// Sets up a triangle of snapped vertices for the small kernel, with the exact depth plane.
+inline void setup_small(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
+                        const FaceState& fs, RasterTarget& target, RasterStats& stats) {
+    int64_t area2 = static_cast<int64_t>(v[1].x - v[0].x) * (v[2].y - v[0].y) -
+                    static_cast<int64_t>(v[2].x - v[0].x) * (v[1].y - v[0].y);
+    if (area2 == 0 || (plane.a == 0 && plane.b == 0 && plane.c == 0)) {
+        ++stats.triangles_empty;
+        return;
+    }
+    // A front face (towards the eye) has negative area in pixel space; see raster/view.h.
+    const bool back = area2 > 0;
+    if ((cull == CullMode::back && back) || (cull == CullMode::front && !back)) {
+        ++stats.triangles_facing_culled;
+        return;
+    }
+    if (area2 < 0) std::swap(v[1], v[2]);
+    const int32_t xmin = std::min({v[0].x, v[1].x, v[2].x}),
+                  xmax = std::max({v[0].x, v[1].x, v[2].x});
+    const int32_t ymin = std::min({v[0].y, v[1].y, v[2].y}),
+                  ymax = std::max({v[0].y, v[1].y, v[2].y});
+    SmallTriangle t;
+    t.i0 = std::max(fs.sx0, (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits);
+    t.i1 = std::min(fs.sx1 - 1, (xmax - kHalfPixel) >> kSubpixelBits);
+    t.j0 = std::max(fs.sy0, (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits);
+    t.j1 = std::min(fs.sy1 - 1, (ymax - kHalfPixel) >> kSubpixelBits);
+    if (t.i0 > t.i1 || t.j0 > t.j1) {
+        ++stats.triangles_empty;
+        return;
+    }
+    t.ri = t.i0 & ~7;
+    t.rj = t.j0 & ~7;
+    // Edge functions as in setup_wide(), at the reference pixel's centre.
+    for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3;
+        const int64_t dx = v[k1].x - v[k].x, dy = v[k1].y - v[k].y;
+        const bool owns = dy > 0 || (dy == 0 && dx < 0);
+        const int64_t cx = int64_t{t.ri} * kSubpixel + kHalfPixel - v[k].x;
+        const int64_t cy = int64_t{t.rj} * kSubpixel + kHalfPixel - v[k].y;
+        t.e[k] = static_cast<int32_t>(dx * cy - dy * cx - (owns ? 0 : 1));
+        t.sx[k] = static_cast<int32_t>(-dy * kSubpixel);
+        t.sy[k] = static_cast<int32_t>(dx * kSubpixel);
+    }
+    t.z = static_cast<float>(plane.a * (t.ri + 0.5) + plane.b * (t.rj + 0.5) + plane.c);
+    t.zx = static_cast<float>(plane.a);
+    t.zy = static_cast<float>(plane.b);
+    t.z_min = std::min({v[0].z, v[1].z, v[2].z});
+    t.stored_id = encode_id(id, back);
+    ++stats.triangles_setup;
+    DrawCounts counts;
+    raster_small(t, fs, target, counts);
+    stats.tiles_touched += counts.tiles;
+    stats.pixels_written += counts.pixels;
+}
+
+// The small kernel where the snapped triangle fits it, else the wide one.
+inline void setup_snapped(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
+                          const FaceState& fs, RasterTarget& target, RasterStats& stats) {
+    const int32_t w = std::max({v[0].x, v[1].x, v[2].x}) - std::min({v[0].x, v[1].x, v[2].x});
+    const int32_t h = std::max({v[0].y, v[1].y, v[2].y}) - std::min({v[0].y, v[1].y, v[2].y});
+    if (w <= kSmallExtent && h <= kSmallExtent) {
+        setup_small(v, plane, id, cull, fs, target, stats);
+    } else {
+        setup_wide(v, plane, id, cull, fs, target, stats);
+    }
 }
 
 // Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman), in
@@ -185,7 +288,8 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
         Vec3 h;
         int original;  // index into `in`, or -1 for a vertex made by clipping
     };
-    const double cx = fs.cx, cy = fs.cy, g = kGuardBand, w_min = near;
+    const double cx = 0.5 * fs.face->width, cy = 0.5 * fs.face->height, g = kGuardBand,
+                 w_min = near;
     auto distance = [&](const Vec3& p, int plane) {
         switch (plane) {
             case 0:
@@ -242,7 +346,7 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
     }
     for (int k = 1; k + 1 < count; ++k) {
         SnappedVertex tri[3] = {snapped[0], snapped[k], snapped[k + 1]};
-        setup_wide(tri, depth, id, cull, fs, target, stats);
+        setup_snapped(tri, depth, id, cull, fs, target, stats);
     }
 }
 
@@ -262,7 +366,7 @@ inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float ne
         clip_and_setup(v, depth, id, cull, near, fs, target, stats);
     } else {
         SnappedVertex s[3] = {snap(v[0]), snap(v[1]), snap(v[2])};
-        setup_wide(s, depth, id, cull, fs, target, stats);
+        setup_snapped(s, depth, id, cull, fs, target, stats);
     }
 }
 

@@ -11,106 +11,8 @@
 
 namespace hcrt::detail {
 
-// Triangles up to this many pixels wide and high use 32-bit edge functions: every pixel
-// centre evaluated lies within 72 pixels of the vertices, so |E| <= 2 (64 * 256) (72 * 256)
-// < 2^30.
-inline constexpr int32_t kSmallExtent = 64 * kSubpixel;
 // The batched path keeps |u|, |v| below this (pixels) so snapping stays exact in float.
 inline constexpr float kBatchRange = 8192.0f;
-
-struct SmallTriangle {
-    int32_t e[3];   // edge functions at the centre of the reference pixel (ri, rj), bias included
-    int32_t sx[3];  // change per pixel to the right
-    int32_t sy[3];  // change per pixel down
-    float z, zx, zy, z_min;  // depth at the reference centre, its gradients, and its floor
-    int32_t i0, j0, i1, j1;  // candidate pixels, inclusive, inside the scissor
-    int32_t ri, rj;          // reference pixel: the first candidate tile's origin
-    uint32_t stored_id;
-};
-
-// Counts of one rasterization, kept in registers and added to the stats once per batch (a
-// shared counter in memory would chain every triangle to the one before).
-struct DrawCounts {
-    uint64_t tiles = 0;
-    uint64_t pixels = 0;
-};
-
-// Rasterizes a set-up triangle with two or more candidate pixels (those with one are tested in
-// setup_queued()). Tiles are visited in order, their edge values stepped, not recomputed.
-inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarget& target,
-                         DrawCounts& counts) {
-    // Edge and depth values of a group's lanes, relative to the group's first pixel.
-    vi lane_offset[3];
-    for (int k = 0; k < 3; ++k)
-        lane_offset[k] = simd::lane_column() * t.sx[k] + simd::lane_row() * t.sy[k];
-    const vf z_lanes = simd::splat(t.zx) * __builtin_convertvector(simd::lane_column(), vf) +
-                       simd::splat(t.zy) * __builtin_convertvector(simd::lane_row(), vf);
-    const vu idv = vu{} + t.stored_id;
-    const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
-    const bool single_tile = tx0 == tx1 && ty0 == ty1;
-    // A tile is empty for edge k when even its best corner has E < 0.
-    int32_t best_corner[3];
-    for (int k = 0; k < 3; ++k) best_corner[k] = 7 * std::max(t.sx[k], 0) + 7 * std::max(t.sy[k], 0);
-    const int di0 = tx0 * 8 - t.ri, dj0 = ty0 * 8 - t.rj;
-    int32_t e_row[3];
-    for (int k = 0; k < 3; ++k) e_row[k] = t.e[k] + t.sx[k] * di0 + t.sy[k] * dj0;
-    float z_row = t.z + t.zx * static_cast<float>(di0) + t.zy * static_cast<float>(dj0);
-    for (int ty = ty0; ty <= ty1; ++ty) {
-        const int y0 = ty * 8;
-        // Only the groups that hold candidate rows.
-        const int row_lo = std::max(t.j0 - y0, 0), row_hi = std::min(t.j1 - y0, 7);
-        const int g_lo = row_lo * 8 / kLanes, g_hi = (row_hi * 8 + 7) / kLanes;
-        const int gx0 = simd::group_column(g_lo), gy0 = simd::group_row(g_lo);
-        int32_t group_start[3];
-        for (int k = 0; k < 3; ++k) group_start[k] = t.sx[k] * gx0 + t.sy[k] * gy0;
-        const float z_group_start = t.zx * static_cast<float>(gx0) + t.zy * static_cast<float>(gy0);
-        int32_t e_tile[3] = {e_row[0], e_row[1], e_row[2]};
-        float z_tile = z_row;
-        for (int tx = tx0; tx <= tx1; ++tx, z_tile += 8.0f * t.zx) {
-            const int x0 = tx * 8;
-            const bool empty = !single_tile && (e_tile[0] + best_corner[0] < 0 || e_tile[1] + best_corner[1] < 0 ||
-                                                e_tile[2] + best_corner[2] < 0);
-            if (!empty) {
-                const bool clip = !tile_inside_scissor(fs, x0, y0);
-                const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
-                float* zp = target.depth.data() + base;
-                uint32_t* ip = target.id.data() + base;
-                vi e0 = simd::splat(e_tile[0] + group_start[0]) + lane_offset[0];
-                vi e1 = simd::splat(e_tile[1] + group_start[1]) + lane_offset[1];
-                vi e2 = simd::splat(e_tile[2] + group_start[2]) + lane_offset[2];
-                vf z = simd::splat(z_tile + z_group_start) + z_lanes;
-                uint32_t written = 0;
-                for (int g = g_lo; g <= g_hi; ++g) {
-                    uint32_t m = simd::ge_zero_bits(e0) & simd::ge_zero_bits(e1) & simd::ge_zero_bits(e2);
-                    if (clip)
-                        m &= simd::bitmask(scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g)));
-                    const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
-                    const uint32_t bits = simd::depth_update(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
-                    counts.pixels += static_cast<uint32_t>(std::popcount(bits));
-                    written |= bits;
-                    // On to the next group.
-                    if constexpr (kLanes >= 8) {
-                        constexpr int rows = kLanes / 8;
-                        e0 += t.sy[0] * rows;
-                        e1 += t.sy[1] * rows;
-                        e2 += t.sy[2] * rows;
-                        z += t.zy * static_cast<float>(rows);
-                    } else {
-                        const bool next_row = simd::group_column(g + 1) == 0;
-                        e0 += next_row ? t.sy[0] - 4 * t.sx[0] : 4 * t.sx[0];
-                        e1 += next_row ? t.sy[1] - 4 * t.sx[1] : 4 * t.sx[1];
-                        e2 += next_row ? t.sy[2] - 4 * t.sx[2] : 4 * t.sx[2];
-                        z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
-                    }
-                }
-                counts.tiles += written != 0;
-            }
-            for (int k = 0; k < 3; ++k) e_tile[k] += 8 * t.sx[k];
-        }
-        for (int k = 0; k < 3; ++k) e_row[k] += 8 * t.sy[k];
-        z_row += 8.0f * t.zy;
-    }
-}
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
 // live.
@@ -173,8 +75,8 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
         ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
-        const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) | ((Y > sy1 * W) & 8) |
-                        ((W < near) & 16);
+        const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) |
+                        ((Y > sy1 * W) & 8) | ((W < near) & 16);
         std::memcpy(out.code.data() + i, &code, sizeof code);
         std::memcpy(out.x.data() + i, &x, sizeof x);
         std::memcpy(out.y.data() + i, &y, sizeof y);
@@ -201,7 +103,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode 
 // triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
 // Returns the lanes for the general path.
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
-                           CullMode cull, TriangleQueue& q, RasterTarget& target, RasterStats& stats) {
+                           CullMode cull, TriangleQueue& q, RasterTarget& target,
+                           RasterStats& stats) {
     vi ok = simd::splat(-1);
     vi x[3], y[3];
     vf z[3];
@@ -235,8 +138,10 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
     const vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
     const vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
     const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-    const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0, i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
-    const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0, j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
+    const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0,
+             i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
+    const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0,
+             j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
     const vi nonempty = (i0c <= i1c) & (j0c <= j1c) & (area2 != 0);
     uint32_t bits = live_bits & simd::bitmask(nonempty);
     stats.triangles_empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
@@ -359,7 +264,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     const uint32_t single_bits = bits & simd::bitmask(single);
     if (single_bits != 0) {
         const vi di = i0 - ri, dj = j0 - rj;
-        const vi inside = ((e[0] + sx[0] * di + sy[0] * dj) >= 0) & ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
+        const vi inside = ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
+                          ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
                           ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
         vf zp = (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
         zp = zp < zmin ? zmin : zp;
@@ -402,7 +308,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         t.stored_id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
     }
     stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(single_bits));
-    for (int k = 0; k < count; ++k) raster_small(tri[k], fs, target, counts);
+    for (int k = 0; k < count; ++k)
+        raster_small(tri[k], fs, target, counts);
     stats.tiles_touched += counts.tiles;
     stats.pixels_written += counts.pixels;
 }
