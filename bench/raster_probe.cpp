@@ -70,5 +70,13 @@ int main(int argc, char** argv) {
         count, stats.triangles_submitted / v, stats.triangles_setup / v, stats.tiles_touched / v,
         stats.pixels_written / v, stats.triangles_clipped / v,
         static_cast<unsigned long long>(checksum));
+    std::printf(
+        "nodes %.0f  clusters %.0f  vertices %.0f  triangle-faces %.0f  outcode-culled %.0f  "
+        "empty %.0f\n",
+        stats.nodes_visited / v, stats.clusters_drawn / v, stats.vertices_transformed / v,
+        stats.triangle_faces / v, stats.triangles_culled / v, stats.triangles_empty / v);
+    int small = 0;
+    for (const RasterCluster& c : scene.clusters) small += c.vertex_count <= 64;
+    std::printf("clusters in scene %zu, with at most 64 vertices %d\n", scene.clusters.size(), small);
     return 0;
 }

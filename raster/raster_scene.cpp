@@ -3,6 +3,7 @@
 #include <climits>
 #include <cmath>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "core/bvh.h"
 #include "core/check.h"
@@ -25,6 +26,14 @@ Vec3f round_up(const Vec3& v) {
     }
     return f;
 }
+
+// Vertices are shared by position: the scene model keeps a copy per polygon.
+struct PositionHash {
+    size_t operator()(const Vec3& p) const {
+        return std::hash<double>()(p.x) ^ (std::hash<double>()(p.y) * 31) ^
+               (std::hash<double>()(p.z) * 1000003);
+    }
+};
 
 }  // namespace
 
@@ -58,6 +67,14 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
     // Children are always stored after their parent, so one pass in order rebuilds the top.
     std::vector<std::pair<uint32_t, uint32_t>> stack{{0u, 0u}};  // (fine node, new node)
     bvh.nodes.push_back(BvhNode{});
+    std::unordered_set<Vec3, PositionHash> seen;
+    auto distinct_positions = [&](const std::vector<uint32_t>& order, uint32_t lo, uint32_t hi) {
+        seen.clear();
+        for (uint32_t k = lo; k < hi; ++k)
+            for (uint32_t v : triangles[order[k]])
+                seen.insert(positions[v]);
+        return seen.size();
+    };
     while (!stack.empty()) {
         const auto [fn, nn] = stack.back();
         stack.pop_back();
@@ -78,9 +95,13 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
                     walk.push_back(w.first + 1);
                 }
             }
-            bvh.nodes[nn].first = lo;
-            bvh.nodes[nn].count = hi - lo;
-            continue;
+            // A cluster keeps its vertices in one 64-entry table (vector lookups, not
+            // gathers): a subtree with more distinct positions is cut further.
+            if (node.is_leaf() || distinct_positions(fine.order, lo, hi) <= kMaxClusterVertices) {
+                bvh.nodes[nn].first = lo;
+                bvh.nodes[nn].count = hi - lo;
+                continue;
+            }
         }
         const uint32_t left = static_cast<uint32_t>(bvh.nodes.size());
         bvh.nodes.push_back(BvhNode{});
@@ -92,13 +113,6 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
     }
     // Leaves become clusters, in BVH order.
     std::vector<int> cluster_of_node(bvh.nodes.size(), -1);
-    // Vertices are shared by position: the scene model keeps a copy per polygon.
-    struct PositionHash {
-        size_t operator()(const Vec3& p) const {
-            return std::hash<double>()(p.x) ^ (std::hash<double>()(p.y) * 31) ^
-                   (std::hash<double>()(p.z) * 1000003);
-        }
-    };
     std::unordered_map<Vec3, uint8_t, PositionHash> local;
     for (size_t n = 0; n < bvh.nodes.size(); ++n) {
         const BvhNode& node = bvh.nodes[n];
