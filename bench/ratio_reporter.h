@@ -1,10 +1,11 @@
 #pragma once
 // A console reporter that ends with ratios between benchmarks of the same run: timings on
 // these machines drift between runs (the effective clock varies from 1.6 to 3.5 GHz), ratios
-// measured in one process do not.
+// measured in one process do not. Ratio specs with a counter compare rates (higher is better).
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -20,7 +21,7 @@ struct RatioSpec {
 };
 
 class RatioReporter : public benchmark::ConsoleReporter {
-public:
+  public:
     // Besides the specs, every "X/embree/Y" is compared with "X/raster/Y" (time ratio).
     explicit RatioReporter(std::vector<RatioSpec> specs = {}) : m_specs(std::move(specs)) {}
 
@@ -28,8 +29,16 @@ public:
         ConsoleReporter::ReportRuns(runs);
         for (const Run& r : runs) {
             if (r.run_type != Run::RT_Iteration || r.iterations == 0) continue;
-            m_time[r.benchmark_name()] = r.GetAdjustedRealTime();
-            for (const auto& [name, c] : r.counters) m_counter[r.benchmark_name()][name] = c.value;
+            // With --benchmark_repetitions (best with --benchmark_enable_random_interleaving),
+            // the least disturbed repetition counts: the shortest time, the highest rate.
+            const std::string name = r.benchmark_name();
+            const double t = r.GetAdjustedRealTime();
+            if (!m_time.count(name) || t < m_time[name]) m_time[name] = t;
+            for (const auto& [counter, c] : r.counters) {
+                auto [it, fresh] = m_counter[name].try_emplace(counter, c.value);
+                if (!fresh) it->second = std::max(it->second, c.value);
+            }
+            ++m_runs[name];
         }
     }
 
@@ -38,7 +47,14 @@ public:
         bool header = false;
         auto line = [&](const std::string& label, double ratio) {
             if (!header) {
-                std::printf("\n%-64s %10s\n", "ratios measured in this run", "ratio");
+                int reps = 0;
+                for (const auto& [name, n] : m_runs)
+                    reps = std::max(reps, n);
+                std::printf("\n%-64s %10s\n",
+                            ("ratios measured in this run (best of " + std::to_string(reps) +
+                             " repetitions)")
+                                .c_str(),
+                            "ratio");
                 header = true;
             }
             std::printf("%-64s %9.2fx\n", label.c_str(), ratio);
@@ -58,7 +74,9 @@ public:
                 a = m_time[s.numerator];
                 b = m_time[s.denominator];
             } else {
-                if (!m_counter[s.numerator].count(s.counter) || !m_counter[s.denominator].count(s.counter)) continue;
+                if (!m_counter[s.numerator].count(s.counter) ||
+                    !m_counter[s.denominator].count(s.counter))
+                    continue;
                 a = m_counter[s.numerator][s.counter];
                 b = m_counter[s.denominator][s.counter];
             }
@@ -66,10 +84,11 @@ public:
         }
     }
 
-private:
+  private:
     std::vector<RatioSpec> m_specs;
     std::map<std::string, double> m_time;
-    std::map<std::string, std::map<std::string, double>> m_counter;
+    std::map<std::string, std::map<std::string, double>> m_counter;  // rates: the highest
+    std::map<std::string, int> m_runs;
 };
 
 }  // namespace hcrt::bench
