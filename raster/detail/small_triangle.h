@@ -28,7 +28,7 @@ struct DrawCounts {
     uint64_t pixels = 0;
 };
 
-// Rasterizes a set-up triangle with two or more candidate pixels (those with one are tested in
+// Rasterizes a set-up triangle with more than 2 x 2 candidate pixels (smaller ones are tested in
 // setup_queued()). Tiles are visited in order, their edge values stepped, not recomputed.
 inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarget& target,
                          DrawCounts& counts) {

@@ -257,33 +257,42 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     const vf zmin01 = z[0] < z1 ? z[0] : z1;
     const vf zmin = zmin01 < z2 ? zmin01 : z2;
 
-    // Triangles with a single candidate pixel (most of those smaller than a pixel): that
-    // pixel is tested in all lanes at once, as raster_small() would test it alone.
+    // Triangles with at most 2 x 2 candidate pixels (most of those about a pixel in size):
+    // the candidates are tested in all lanes at once, as raster_small() would test them
+    // alone, and only covered pixels are visited. Depth updates commute (the nearest wins,
+    // ties go to the smaller ID), so their order does not matter.
     DrawCounts counts;
-    const vi single = (i0 == i1) & (j0 == j1);
-    const uint32_t single_bits = bits & simd::bitmask(single);
-    if (single_bits != 0) {
-        const vi di = i0 - ri, dj = j0 - rj;
-        const vi inside = ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
-                          ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
-                          ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
-        vf zp = (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
-        zp = zp < zmin ? zmin : zp;
-        for (uint32_t m = single_bits & simd::bitmask(inside); m != 0; m &= m - 1) {
-            const int l = std::countr_zero(m);
-            const size_t i = RasterTarget::index(target.tiles_x, i0[l], j0[l]);
-            const float z = zp[l];
-            const uint32_t id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
-            float& zb = target.depth[i];
-            uint32_t& ib = target.id[i];
-            if (z > zb || (z == zb && id < ib)) {
-                zb = z;
-                ib = id;
-                ++counts.pixels;
+    const vi few = (i1 - i0 <= 1) & (j1 - j0 <= 1);
+    const uint32_t few_bits = bits & simd::bitmask(few);
+    if (few_bits != 0) {
+        for (int c = 0; c < 4; ++c) {
+            const int ci = c & 1, cj = c >> 1;
+            const vi pi = i0 + ci, pj = j0 + cj;
+            const vi di = pi - ri, dj = pj - rj;
+            const vi inside = (pi <= i1) & (pj <= j1) & ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
+                              ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
+                              ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
+            const uint32_t hit = few_bits & simd::bitmask(inside);
+            if (hit == 0) continue;
+            vf zp =
+                (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
+            zp = zp < zmin ? zmin : zp;
+            for (uint32_t m = hit; m != 0; m &= m - 1) {
+                const int l = std::countr_zero(m);
+                const size_t i = RasterTarget::index(target.tiles_x, pi[l], pj[l]);
+                const float z = zp[l];
+                const uint32_t id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
+                float& zb = target.depth[i];
+                uint32_t& ib = target.id[i];
+                if (z > zb || (z == zb && id < ib)) {
+                    zb = z;
+                    ib = id;
+                    ++counts.pixels;
+                }
+                ++counts.tiles;
             }
-            ++counts.tiles;
         }
-        bits &= ~single_bits;
+        bits &= ~few_bits;
     }
     SmallTriangle tri[kLanes];
     int count = 0;
@@ -307,7 +316,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         t.rj = rj[l];
         t.stored_id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
     }
-    stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(single_bits));
+    stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(few_bits));
     for (int k = 0; k < count; ++k)
         raster_small(tri[k], fs, target, counts);
     stats.tiles_touched += counts.tiles;
