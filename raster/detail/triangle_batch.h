@@ -13,6 +13,8 @@ namespace hcrt::detail {
 
 // The batched path keeps |u|, |v| below this (pixels) so snapping stays exact in float.
 inline constexpr float kBatchRange = 8192.0f;
+// Triangles with at most kFew x kFew candidate pixels are tested across lanes in setup.
+inline constexpr int kFew = 2;
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
 // live.
@@ -262,11 +264,11 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     // alone, and only covered pixels are visited. Depth updates commute (the nearest wins,
     // ties go to the smaller ID), so their order does not matter.
     DrawCounts counts;
-    const vi few = (i1 - i0 <= 1) & (j1 - j0 <= 1);
+    const vi few = (i1 - i0 <= kFew - 1) & (j1 - j0 <= kFew - 1);
     const uint32_t few_bits = bits & simd::bitmask(few);
     if (few_bits != 0) {
-        for (int c = 0; c < 4; ++c) {
-            const int ci = c & 1, cj = c >> 1;
+        for (int c = 0; c < kFew * kFew; ++c) {
+            const int ci = c % kFew, cj = c / kFew;
             const vi pi = i0 + ci, pj = j0 + cj;
             const vi di = pi - ri, dj = pj - rj;
             const vi inside = (pi <= i1) & (pj <= j1) & ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
