@@ -125,6 +125,7 @@ int run_plate2(const Plate2Args& args) {
     const int row = marked_row(thin);
 
     int threads_used = 0;
+    double compared = 0;  // pixels in the error mask (the same for every configuration)
     std::string table =
         "| plate | configuration | n | time (s) | hemi-cubes | samples/pixel | RMSE | max error | "
         "mean rel. error |\n"
@@ -161,6 +162,7 @@ int run_plate2(const Plate2Args& args) {
                 static_cast<unsigned long long>(result.stats.hemicubes),
                 double(result.stats.samples) / result.stats.pixels, e.rmse, e.max_abs, e.mean_rel);
             table += line;
+            compared = e.pixels;
             PlotSeries series{
                 "n = " + std::to_string(n), n == 32 ? "#d04020" : "#2060c0", {}, {}, false};
             series.y = row_luminance(result.image, row);
@@ -176,10 +178,9 @@ int run_plate2(const Plate2Args& args) {
                         render_svg(plot));
     }
     write_text_file((out / "plate2.md").string(),
-                    "Errors on the grey polygon (pixels whose neighbours all show it) against the "
-                    "exact integrator "
-                    "(16 jittered samples per pixel), "
-                    "row " +
+                    "Errors on the grey polygon (the " + std::to_string(int(compared)) +
+                        " pixels whose neighbours all show it; R, G, B) against the exact "
+                        "integrator (16 jittered samples per pixel), row " +
                         std::to_string(row) + " plotted in plate2-*-scanline.svg. " +
                         std::to_string(width) + "x" + std::to_string(height) + " pixels, " +
                         std::to_string(threads_used) + " threads.\n\n" + table);
