@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <type_traits>
 
 namespace hcrt {
 namespace {
@@ -54,30 +55,62 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
     return best;
 }
 
-nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
-    try {
-        return nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        // Turn the byte offset into a line and column.
-        const size_t byte = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-        size_t line = 1, column = 1;
-        for (size_t i = 0; i < byte; ++i) {
-            if (text[i] == '\n') {
-                ++line;
-                column = 1;
-            } else {
-                ++column;
-            }
+namespace {
+
+// "line L, column C" of a byte offset into text.
+std::string text_position(const std::string& text, size_t byte) {
+    byte = std::min(byte, text.size());
+    size_t line = 1, column = 1;
+    for (size_t i = 0; i < byte; ++i) {
+        if (text[i] == '\n') {
+            ++line;
+            column = 1;
+        } else {
+            ++column;
         }
-        std::string what = e.what();
-        // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5:
-        // syntax error while parsing ... - invalid literal; last read: 'x'". Keep the reason.
-        const size_t colon = what.find("syntax error");
-        if (colon != std::string::npos) what = what.substr(colon);
-        throw InputError(file,
-                         "line " + std::to_string(line) + ", column " + std::to_string(column),
-                         "JSON " + what);
     }
+    return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+// nlohmann's own DOM builder, except that an error keeps the place where the parser met it:
+// the DOM parser throws a number too large for a double (1e999) without one.
+class PlacedDomParser : public nlohmann::detail::json_sax_dom_parser<nlohmann::json> {
+  public:
+    explicit PlacedDomParser(nlohmann::json& root)
+        : nlohmann::detail::json_sax_dom_parser<nlohmann::json>(root, false) {}
+    template <class Exception>
+    bool parse_error(size_t position, const std::string& token, const Exception& e) {
+        m_position = position;
+        m_token = token;
+        m_what = e.what();
+        m_overflow = std::is_same_v<Exception, nlohmann::detail::out_of_range>;
+        return false;
+    }
+    size_t m_position = 0;
+    std::string m_token, m_what;
+    bool m_overflow = false;
+};
+
+}  // namespace
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
+    nlohmann::json root;
+    PlacedDomParser parser(root);
+    if (nlohmann::json::sax_parse(text, &parser)) return root;
+    if (parser.m_overflow) {
+        // The position is just past the number.
+        const size_t end = parser.m_position;
+        const size_t begin = end >= parser.m_token.size() ? end - parser.m_token.size() : 0;
+        throw InputError(file, text_position(text, begin),
+                         "the number " + parser.m_token + " is too large for a double");
+    }
+    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5:
+    // syntax error while parsing ... - invalid literal; last read: 'x'". Keep the reason.
+    std::string what = parser.m_what;
+    const size_t colon = what.find("syntax error");
+    if (colon != std::string::npos) what = what.substr(colon);
+    throw InputError(file, text_position(text, parser.m_position > 0 ? parser.m_position - 1 : 0),
+                     "JSON " + what);
 }
 
 void JsonReader::fail(const std::string& what) const {

@@ -610,6 +610,8 @@ void apply_override(json& root, const SceneOverride& o) {
         value = json::parse(o.value);
     } catch (const json::parse_error&) {
         value = o.value;  // a bare word is a string
+    } catch (const json::out_of_range&) {
+        throw InputError("", where, "the number " + o.value + " is too large for a double");
     }
     if (!root.is_object()) return;  // reported by the loader
     if (!root.contains(section)) root[section] = json::object();

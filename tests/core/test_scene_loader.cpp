@@ -328,6 +328,18 @@ TEST_CASE("bad input: JSON syntax errors give a line and column") {
     CHECK(error_of_text("").find("test.json: line 1") != std::string::npos);
 }
 
+TEST_CASE("bad input: a number too large for a double (infinite) gives its line and column") {
+    const std::string message = error_of_text("{\n  \"camera\": {\"fov\": 1e999}\n}");
+    CHECK_MESSAGE(message.find("test.json: line 2, column 21: the number 1e999 is too large") !=
+                      std::string::npos,
+                  message);
+    const std::vector<SceneOverride> huge = {{"camera.fov", "-1e400"}};
+    const std::string m2 = error_of(minimal_scene(), huge);
+    CHECK_MESSAGE(
+        m2.find("--set camera.fov=-1e400: the number -1e400 is too large") != std::string::npos,
+        m2);
+}
+
 TEST_CASE("bad input: OBJ problems name the OBJ file and line") {
     json j = minimal_scene();
     j["objects"].push_back(
