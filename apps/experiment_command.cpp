@@ -48,7 +48,12 @@ Scene load(const fs::path& folder, bool large, int width, int height) {
     const std::vector<SceneOverride> o = {
         {"camera.resolution", "[" + std::to_string(width) + "," + std::to_string(height) + "]",
          "--resolution"}};
-    return load_scene(folder / (large ? "plate2-large.json" : "plate2-thin.json"), o);
+    const fs::path file = folder / (large ? "plate2-large.json" : "plate2-thin.json");
+    if (!fs::exists(file))
+        throw InputError(file.string(), "",
+                         "the scene file does not exist (run from the repository root, or pass "
+                         "--scenes FOLDER)");
+    return load_scene(file, o);
 }
 
 // The image row through world point (0, 0, 0), the centre of the occluder's shadow.
@@ -91,17 +96,20 @@ std::vector<double> row_luminance(const Image& image, int row) {
 }  // namespace
 
 int run_plate2(const Plate2Args& args) {
-    const fs::path out = args.output;
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (!fs::is_directory(out))
-        throw InputError(args.output, "", "cannot create the output folder");
     int width = 256, height = 256;
     if (!args.resolution.empty() &&
         std::sscanf(args.resolution.c_str(), "%dx%d", &width, &height) != 2) {
         throw InputError("", "--resolution " + args.resolution,
                          "expected WIDTHxHEIGHT, e.g. 256x256");
     }
+    // Both scenes load (and the resolution is checked) before anything is written.
+    const Scene thin = load(args.scenes, false, width, height);
+    load(args.scenes, true, width, height);
+    const fs::path out = args.output;
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    if (!fs::is_directory(out))
+        throw InputError(args.output, "", "cannot create the output folder");
     auto say = [&](const std::string& s) {
         if (!args.quiet) std::fprintf(stderr, "%s\n", s.c_str());
     };
@@ -121,7 +129,6 @@ int run_plate2(const Plate2Args& args) {
         write_image(out / (std::string("plate2-exact-") + (large ? "large" : "thin") + ".png"),
                     exact[large]);
     }
-    const Scene thin = load(args.scenes, false, width, height);
     const int row = marked_row(thin);
 
     int threads_used = 0;

@@ -23,7 +23,8 @@ struct Run {
 // One folder per process: CTest runs the test cases in parallel.
 fs::path work_folder() {
     static const fs::path p = [] {
-        const fs::path folder = fs::temp_directory_path() / ("hcrt_test_cli_" + std::to_string(::getpid()));
+        const fs::path folder =
+            fs::temp_directory_path() / ("hcrt_test_cli_" + std::to_string(::getpid()));
         fs::remove_all(folder);
         fs::create_directories(folder);
         return folder;
@@ -110,6 +111,28 @@ TEST_CASE("good input renders, describes and reports its version") {
     const Run line = hcrt("render good.json -o line.png -q --scanline 8=row.csv");
     CHECK(line.status == 0);
     CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
+}
+
+TEST_CASE("plate2 writes every image, plot and the table, and nothing without its scenes") {
+    const fs::path out = work_folder() / "plate2";
+    fs::remove_all(out);
+    const Run bad = hcrt("plate2 -o plate2 --scenes nowhere --quiet");
+    CHECK(bad.status == 2);
+    CHECK(bad.err.find("plate2-thin.json: the scene file does not exist") != std::string::npos);
+    CHECK(!fs::exists(out));
+    const Run r = hcrt("plate2 -o plate2 --quiet --threads 2 --resolution 12x12 --scenes '" +
+                       std::string(HCRT_SOURCE_DIR) + "/scenes'");
+    CHECK(r.status == 0);
+    int png = 0, svg = 0;
+    for (const fs::directory_entry& e : fs::directory_iterator(out)) {
+        png += e.path().extension() == ".png";
+        svg += e.path().extension() == ".svg";
+    }
+    CHECK(png == 18);  // a-h at n = 32 and 64, and the two exact references
+    CHECK(svg == 8);
+    const std::string table = slurp(out / "plate2.md");
+    CHECK(table.find("| h | larger light, no anti-aliasing | 64 |") != std::string::npos);
+    CHECK(table.find("12x12 pixels") != std::string::npos);
 }
 
 TEST_CASE("bad input: one message, exit status 2, no output file") {
