@@ -83,7 +83,7 @@ TEST_CASE("every scene file loads") {
     CHECK(count == 6);
 }
 
-TEST_CASE("plate 2: the occluder's shadow is darker than the lit floor; the light is brightest") {
+TEST_CASE("plate 2: the occluder's shadow is darker than the lit floor, the light is brightest") {
     for (const char* name : {"plate2-thin.json", "plate2-large.json"}) {
         CAPTURE(name);
         Scene s = tiny(name, 32, 32);
@@ -95,7 +95,7 @@ TEST_CASE("plate 2: the occluder's shadow is darker than the lit floor; the ligh
     }
 }
 
-TEST_CASE("room: the table shades the floor under it; the ceiling lights are brightest") {
+TEST_CASE("room: the table shades the floor under it, the ceiling lights are brightest") {
     const Scene s = tiny("room.json");
     check_light_brightest(s, render(s));
     const double under = light_at(s, Vec3(0.0, 0.0, 0.6), Vec3(0, 1, 0));
@@ -126,7 +126,7 @@ TEST_CASE("Sierpinski room: level-4 pyramid, and the mirrors show the gold pyram
     CHECK(gold > 5);
 }
 
-TEST_CASE("Cornell box: the tall block shadows the floor behind it; the light is brightest") {
+TEST_CASE("Cornell box: the tall block shadows the floor behind it, the light is brightest") {
     const Scene s = tiny("cornell-box.json", 32, 32);
     check_light_brightest(s, render(s));
     CHECK(light_at(s, Vec3(500, 0, 520), Vec3(0, 1, 0)) == 0.0);  // in the umbra of the tall block
