@@ -71,7 +71,8 @@ BenchScene& scene(const std::string& kind, int64_t triangles) {
     return *slot;
 }
 
-void hemicube(benchmark::State& state, const std::string& kind, bool use_embree, int64_t triangles, int n) {
+void hemicube(benchmark::State& state, const std::string& kind, bool use_embree, int64_t triangles,
+              int n) {
     BenchScene& s = scene(kind, triangles);
     const auto& views = n == 32 ? s.views32 : (n == 64 ? s.views64 : s.views128);
     const TileRasterizerVsp raster(s.raster);
@@ -108,10 +109,12 @@ static const bool kRegistered = [] {
         for (int64_t t : {1000, 10000, 100000}) {
             for (int64_t n : {32, 64, 128}) {
                 for (bool embree : {false, true}) {
-                    const std::string name = std::string("hemicube/") + kind + (embree ? "/embree" : "/raster") +
-                                             "/tris:" + std::to_string(t) + "/n:" + std::to_string(n);
+                    const std::string name =
+                        std::string("hemicube/") + kind + (embree ? "/embree" : "/raster") +
+                        "/tris:" + std::to_string(t) + "/n:" + std::to_string(n);
                     const std::string k = kind;
-                    benchmark::RegisterBenchmark(name.c_str(), [k, embree, t, n](benchmark::State& st) {
+                    benchmark::RegisterBenchmark(name.c_str(), [k, embree, t,
+                                                                n](benchmark::State& st) {
                         hemicube(st, k, embree, t, static_cast<int>(n));
                     })->Unit(benchmark::kMicrosecond);
                 }
@@ -168,12 +171,22 @@ void BM_Throughput(benchmark::State& state) {
         rasterize(s.raster, s.view, target, scratch, stats);
         benchmark::DoNotOptimize(target[0].id.data());
     }
-    state.counters["Mtris/s"] = benchmark::Counter(double(s.triangles) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
-    state.counters["Gpix/s"] = benchmark::Counter(double(stats.pixels_written) / 1e9, benchmark::Counter::kIsRate);
-    state.counters["px/tri"] = double(stats.pixels_written) / (double(s.triangles) * state.iterations());
+    state.counters["Mtris/s"] = benchmark::Counter(double(s.triangles) * state.iterations() / 1e6,
+                                                   benchmark::Counter::kIsRate);
+    state.counters["Gpix/s"] =
+        benchmark::Counter(double(stats.pixels_written) / 1e9, benchmark::Counter::kIsRate);
+    state.counters["px/tri"] =
+        double(stats.pixels_written) / (double(s.triangles) * state.iterations());
     state.SetLabel(simd::instruction_set());
 }
 
 }  // namespace
 
-BENCHMARK(BM_Throughput)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->ArgName("px")->Unit(benchmark::kMicrosecond)->Name("throughput/512x512");
+BENCHMARK(BM_Throughput)
+    ->Arg(1)
+    ->Arg(10)
+    ->Arg(100)
+    ->Arg(1000)
+    ->ArgName("px")
+    ->Unit(benchmark::kMicrosecond)
+    ->Name("throughput/512x512");

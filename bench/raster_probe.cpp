@@ -76,7 +76,9 @@ int main(int argc, char** argv) {
         stats.nodes_visited / v, stats.clusters_drawn / v, stats.vertices_transformed / v,
         stats.triangle_faces / v, stats.triangles_culled / v, stats.triangles_empty / v);
     int small = 0;
-    for (const RasterCluster& c : scene.clusters) small += c.vertex_count <= 64;
-    std::printf("clusters in scene %zu, with at most 64 vertices %d\n", scene.clusters.size(), small);
+    for (const RasterCluster& c : scene.clusters)
+        small += c.vertex_count <= 64;
+    std::printf("clusters in scene %zu, with at most 64 vertices %d\n", scene.clusters.size(),
+                small);
     return 0;
 }

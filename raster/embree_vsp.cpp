@@ -93,7 +93,8 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
                     for (int l = 0; l < 16; ++l) {
                         const int x = xs + l;
                         valid[l] = x < x1 ? -1 : 0;
-                        const Vec3f d = d00 + static_cast<float>(x) * du + static_cast<float>(y) * dv;
+                        const Vec3f d =
+                            d00 + static_cast<float>(x) * du + static_cast<float>(y) * dv;
                         rh.ray.org_x[l] = org.x;
                         rh.ray.org_y[l] = org.y;
                         rh.ray.org_z[l] = org.z;

@@ -195,7 +195,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             std::memcpy(&x, px + i, sizeof x);
             std::memcpy(&y, py + i, sizeof y);
             std::memcpy(&z, pz + i, sizeof z);
-            const vf dx = (x - eye.x) - eye_lo.x, dy = (y - eye.y) - eye_lo.y, dz = (z - eye.z) - eye_lo.z;
+            const vf dx = (x - eye.x) - eye_lo.x, dy = (y - eye.y) - eye_lo.y,
+                     dz = (z - eye.z) - eye_lo.z;
             const vf ox = (r0.x * dx + r0.y * dy) + r0.z * dz;
             const vf oy = (r1.x * dx + r1.y * dy) + r1.z * dz;
             const vf oz = (r2.x * dx + r2.y * dy) + r2.z * dz;
@@ -240,7 +241,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         // Each face the cluster may touch gets its vertices projected once.
         for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
             const int f = std::countr_zero(fm);
-            project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near, scratch.projected[f]);
+            project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
+                             scratch.projected[f]);
         }
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
             const uint32_t first = cl.first_triangle + t0;
@@ -262,25 +264,31 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
                 const std::vector<int32_t>& codes = scratch.projected[f].code;
-                const vi code = batch.small_table
-                                    ? simd::lookup64(codes.data(), batch.a) & simd::lookup64(codes.data(), batch.b) &
-                                          simd::lookup64(codes.data(), batch.c)
-                                    : simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.a) &
-                                          simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.b) &
-                                          simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.c);
+                const vi code =
+                    batch.small_table
+                        ? simd::lookup64(codes.data(), batch.a) &
+                              simd::lookup64(codes.data(), batch.b) &
+                              simd::lookup64(codes.data(), batch.c)
+                        : simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.a) &
+                              simd::gather(reinterpret_cast<const uint32_t*>(codes.data()),
+                                           batch.b) &
+                              simd::gather(reinterpret_cast<const uint32_t*>(codes.data()),
+                                           batch.c);
                 batch.lanes = valid & simd::bitmask(code == 0);
                 if (batch.lanes == 0) continue;
                 any |= batch.lanes;
                 stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));
                 const uint32_t general =
-                    cull_batch(batch, scratch.projected[f], faces[f], view.cull, scratch.queues[f], targets[f], stats);
+                    cull_batch(batch, scratch.projected[f], faces[f], view.cull, scratch.queues[f],
+                               targets[f], stats);
                 for (uint32_t m = general; m != 0; m &= m - 1)
                     draw_general(first + std::countr_zero(m), f);
             }
             stats.triangles_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
         }
     }
-    for (int f = 0; f < view.face_count; ++f) flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
+    for (int f = 0; f < view.face_count; ++f)
+        flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
 }
 
 }  // namespace hcrt

@@ -145,7 +145,8 @@ inline void compress_store(int32_t* dst, uint32_t bits, vi v) {
 #if defined(__AVX512F__)
     _mm512_mask_compressstoreu_epi32(dst, static_cast<__mmask16>(bits), bits_as<__m512i>(v));
 #else
-    for (; bits != 0; bits &= bits - 1) *dst++ = v[__builtin_ctz(bits)];
+    for (; bits != 0; bits &= bits - 1)
+        *dst++ = v[__builtin_ctz(bits)];
 #endif
 }
 inline void compress_store(float* dst, uint32_t bits, vf v) {
@@ -197,7 +198,8 @@ inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip)
     const __m512i ib = _mm512_loadu_si512(ip);
     const __mmask16 c = static_cast<__mmask16>(cov);
     const __mmask16 nearer = _mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_GT_OQ);
-    const __mmask16 tie = _mm512_mask_cmplt_epu32_mask(_mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_EQ_OQ), iv, ib);
+    const __mmask16 tie =
+        _mm512_mask_cmplt_epu32_mask(_mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_EQ_OQ), iv, ib);
     const __mmask16 k = nearer | tie;
     _mm512_mask_storeu_ps(zp, k, zv);
     _mm512_mask_storeu_epi32(ip, k, iv);

@@ -19,7 +19,8 @@ Rgb sum_delta_form_factors(const std::array<RasterTarget, 5>& faces, const Emitt
         for (size_t i = 0; i < n; i += 16) {
             // Sixteen pixels at a time; almost all of them see no emitter.
             uint32_t hit = 0;
-            for (int l = 0; l < 16; ++l) hit |= (ids[i + l] < limit ? 1u : 0u) << l;
+            for (int l = 0; l < 16; ++l)
+                hit |= (ids[i + l] < limit ? 1u : 0u) << l;
             for (; hit != 0; hit &= hit - 1) {
                 const size_t k = i + static_cast<size_t>(std::countr_zero(hit));
                 sum += weights[k] * emitters.intensity[ids[k]];

@@ -79,8 +79,7 @@ Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, co
         const Vec3 dir = frame.to_world(frustum.direction[q]);
         if (glm::dot(dir, n) <= 0.0) continue;  // below the surface: blocked
         SurfaceHit h;
-        if (!intersect_surface(ctx.scene, ctx.emitters.polygon(stored), Ray{origin, dir},
-                               &h) ||
+        if (!intersect_surface(ctx.scene, ctx.emitters.polygon(stored), Ray{origin, dir}, &h) ||
             !(h.t > 0.0)) {
             continue;
         }

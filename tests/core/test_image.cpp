@@ -14,7 +14,8 @@ namespace {
 
 // One folder per process: CTest runs the test cases in parallel.
 fs::path temp_folder() {
-    const fs::path p = fs::temp_directory_path() / ("hcrt_test_image_" + std::to_string(::getpid()));
+    const fs::path p =
+        fs::temp_directory_path() / ("hcrt_test_image_" + std::to_string(::getpid()));
     fs::create_directories(p);
     return p;
 }

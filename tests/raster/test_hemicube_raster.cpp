@@ -217,11 +217,13 @@ TEST_CASE("regression: the batched and the general path snap a shared vertex ide
     for (int f = 0; f < 5; ++f) {
         const detail::FaceState fs = detail::make_face_state(view.faces[f]);
         detail::ProjectedVertices pv;
-        detail::project_vertices(lx.data(), ly.data(), lz.data(), static_cast<uint32_t>(lx.size()), fs, view.near, pv);
+        detail::project_vertices(lx.data(), ly.data(), lz.data(), static_cast<uint32_t>(lx.size()),
+                                 fs, view.near, pv);
         for (size_t i = 0; i < lx.size(); ++i) {
             if (!pv.ok[i]) continue;
             const FaceView& face = view.faces[f];
-            const Vec3f h(detail::face_coord(face.mx, lx[i], ly[i], lz[i]), detail::face_coord(face.my, lx[i], ly[i], lz[i]),
+            const Vec3f h(detail::face_coord(face.mx, lx[i], ly[i], lz[i]),
+                          detail::face_coord(face.my, lx[i], ly[i], lz[i]),
                           detail::face_coord(face.mw, lx[i], ly[i], lz[i]));
             const detail::SnappedVertex s = detail::snap(h);
             REQUIRE(s.x == pv.x[i]);
@@ -277,12 +279,13 @@ TEST_CASE("regression: triangles on the batched and the general path share verti
                 if (k == 3) i = 0, j = m - s;
                 side.push_back(grid[j * (m + 1) + i]);
             }
-            for (int s = 0; s < m; ++s) tris.push_back({side[s], far[k], side[s + 1]});
+            for (int s = 0; s < m; ++s)
+                tris.push_back({side[s], far[k], side[s + 1]});
             tris.push_back({corner[k1], far[k], far[k1]});
         }
         const int n = 32;
-        const MultiView view = make_hemicube_view(Vec3(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0.0),
-                                                  Frame{}, n, 1e-6);
+        const MultiView view = make_hemicube_view(
+            Vec3(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0.0), Frame{}, n, 1e-6);
         std::vector<int> count(n * n, 0);
         RasterScratch scratch;
         RasterStats stats;
@@ -292,10 +295,12 @@ TEST_CASE("regression: triangles on the batched and the general path share verti
             one.add_triangle(t[0], t[1], t[2], 1);
             rasterize(raster_scene(one), view, targets, scratch, stats);
             for (int y = 0; y < n; ++y) {
-                for (int x = 0; x < n; ++x) count[y * n + x] += targets[0].id_at(x, y) != kNoId;
+                for (int x = 0; x < n; ++x)
+                    count[y * n + x] += targets[0].id_at(x, y) != kNoId;
             }
         }
         CHECK(stats.triangles_clipped > 0);
-        for (int p = 0; p < n * n; ++p) REQUIRE(count[p] == 1);
+        for (int p = 0; p < n * n; ++p)
+            REQUIRE(count[p] == 1);
     }
 }
