@@ -147,36 +147,54 @@ inline SnappedVertex snap(const Vec3f& v) {
         static_cast<int32_t>(std::lrint((v.y * rw) * static_cast<float>(kSubpixel))), rw};
 }
 
-// Sets up and rasterizes a triangle of snapped vertices.
-inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
-                       const FaceState& fs, RasterTarget& target, RasterStats& stats) {
-    int64_t area2 = static_cast<int64_t>(v[1].x - v[0].x) * (v[2].y - v[0].y) -
-                    static_cast<int64_t>(v[2].x - v[0].x) * (v[1].y - v[0].y);
+// What setup_wide() and setup_small() share: empty and culled triangles are dropped (and
+// counted), the vertices put in counter-clockwise order, and the candidate pixels found.
+struct Candidates {
+    int32_t i0, i1, j0, j1;  // inclusive, inside the scissor
+    bool back;
+};
+inline bool find_candidates(SnappedVertex v[3], const DepthPlane& plane, CullMode cull,
+                            const FaceState& fs, RasterStats& stats, Candidates& c) {
+    const int64_t area2 = static_cast<int64_t>(v[1].x - v[0].x) * (v[2].y - v[0].y) -
+                          static_cast<int64_t>(v[2].x - v[0].x) * (v[1].y - v[0].y);
     if (area2 == 0 || (plane.a == 0 && plane.b == 0 && plane.c == 0)) {
         ++stats.triangles_empty;
-        return;
+        return false;
     }
     // A front face (towards the eye) has negative area in pixel space; see raster/view.h.
-    const bool back = area2 > 0;
-    if ((cull == CullMode::back && back) || (cull == CullMode::front && !back)) {
+    c.back = area2 > 0;
+    if ((cull == CullMode::back && c.back) || (cull == CullMode::front && !c.back)) {
         ++stats.triangles_facing_culled;
-        return;
+        return false;
     }
     if (area2 < 0) std::swap(v[1], v[2]);
     const int32_t xmin = std::min({v[0].x, v[1].x, v[2].x}),
                   xmax = std::max({v[0].x, v[1].x, v[2].x});
     const int32_t ymin = std::min({v[0].y, v[1].y, v[2].y}),
                   ymax = std::max({v[0].y, v[1].y, v[2].y});
-    WideTriangle t;
     // Pixel i is a candidate when its centre 256 i + 128 lies in [xmin, xmax].
-    t.i0 = std::max(fs.sx0, floor_div_subpixel(int64_t{xmin} - kHalfPixel + kSubpixel - 1));
-    t.i1 = std::min(fs.sx1 - 1, floor_div_subpixel(int64_t{xmax} - kHalfPixel));
-    t.j0 = std::max(fs.sy0, floor_div_subpixel(int64_t{ymin} - kHalfPixel + kSubpixel - 1));
-    t.j1 = std::min(fs.sy1 - 1, floor_div_subpixel(int64_t{ymax} - kHalfPixel));
-    if (t.i0 > t.i1 || t.j0 > t.j1) {
+    c.i0 = std::max(fs.sx0, floor_div_subpixel(int64_t{xmin} - kHalfPixel + kSubpixel - 1));
+    c.i1 = std::min(fs.sx1 - 1, floor_div_subpixel(int64_t{xmax} - kHalfPixel));
+    c.j0 = std::max(fs.sy0, floor_div_subpixel(int64_t{ymin} - kHalfPixel + kSubpixel - 1));
+    c.j1 = std::min(fs.sy1 - 1, floor_div_subpixel(int64_t{ymax} - kHalfPixel));
+    if (c.i0 > c.i1 || c.j0 > c.j1) {
         ++stats.triangles_empty;
-        return;
+        return false;
     }
+    return true;
+}
+
+// Sets up and rasterizes a triangle of snapped vertices.
+inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
+                       const FaceState& fs, RasterTarget& target, RasterStats& stats) {
+    Candidates c;
+    if (!find_candidates(v, plane, cull, fs, stats, c)) return;
+    const bool back = c.back;
+    WideTriangle t;
+    t.i0 = c.i0;
+    t.i1 = c.i1;
+    t.j0 = c.j0;
+    t.j1 = c.j1;
     // Edge k runs from vertex k to vertex k+1; inside is E >= 0 with
     // E(p) = dx (p.y - y_k) - dy (p.x - x_k) - bias. A centre exactly on an edge belongs to the
     // triangle that owns the edge (dy > 0, or dy == 0 and dx < 0): of two triangles sharing an
@@ -212,32 +230,14 @@ inline bool inside_guard_band(const Vec3f& p, const FaceState& fs) {
 // Sets up a triangle of snapped vertices for the small kernel, with the exact depth plane.
 inline void setup_small(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
                         const FaceState& fs, RasterTarget& target, RasterStats& stats) {
-    int64_t area2 = static_cast<int64_t>(v[1].x - v[0].x) * (v[2].y - v[0].y) -
-                    static_cast<int64_t>(v[2].x - v[0].x) * (v[1].y - v[0].y);
-    if (area2 == 0 || (plane.a == 0 && plane.b == 0 && plane.c == 0)) {
-        ++stats.triangles_empty;
-        return;
-    }
-    // A front face (towards the eye) has negative area in pixel space; see raster/view.h.
-    const bool back = area2 > 0;
-    if ((cull == CullMode::back && back) || (cull == CullMode::front && !back)) {
-        ++stats.triangles_facing_culled;
-        return;
-    }
-    if (area2 < 0) std::swap(v[1], v[2]);
-    const int32_t xmin = std::min({v[0].x, v[1].x, v[2].x}),
-                  xmax = std::max({v[0].x, v[1].x, v[2].x});
-    const int32_t ymin = std::min({v[0].y, v[1].y, v[2].y}),
-                  ymax = std::max({v[0].y, v[1].y, v[2].y});
+    Candidates c;
+    if (!find_candidates(v, plane, cull, fs, stats, c)) return;
+    const bool back = c.back;
     SmallTriangle t;
-    t.i0 = std::max(fs.sx0, (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits);
-    t.i1 = std::min(fs.sx1 - 1, (xmax - kHalfPixel) >> kSubpixelBits);
-    t.j0 = std::max(fs.sy0, (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits);
-    t.j1 = std::min(fs.sy1 - 1, (ymax - kHalfPixel) >> kSubpixelBits);
-    if (t.i0 > t.i1 || t.j0 > t.j1) {
-        ++stats.triangles_empty;
-        return;
-    }
+    t.i0 = c.i0;
+    t.i1 = c.i1;
+    t.j0 = c.j0;
+    t.j1 = c.j1;
     t.ri = t.i0 & ~7;
     t.rj = t.j0 & ~7;
     // Edge functions as in setup_wide(), at the reference pixel's centre.
