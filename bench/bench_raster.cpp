@@ -6,18 +6,13 @@
 #include <map>
 #include <memory>
 
-#include "core/procedural.h"
+#include "bench/workloads.h"
 #include "raster/simd.h"
 #include "raster/visible_surface_processor.h"
 
 using namespace hcrt;
 
 namespace {
-
-// Rooms of about 1k, 10k and 100k triangles (12 m^2): m = 9, 29, 91.
-int room_grid(int64_t triangles) {
-    return triangles <= 1000 ? 9 : (triangles <= 10000 ? 29 : 91);
-}
 
 struct BenchScene {
     TriangleSoup soup;
@@ -26,47 +21,19 @@ struct BenchScene {
     std::vector<MultiView> views32, views64, views128;
 };
 
-// Random points inside the room, random normals: the placements both processors see.
-std::vector<MultiView> placements(int n, uint64_t seed) {
-    Rng rng(seed);
-    std::vector<MultiView> views;
-    for (int i = 0; i < 256; ++i) {
-        Vec3 p;
-        for (int k = 0; k < 3; ++k)
-            p[k] = rng.uniform(0.05, 9.95);
-        Vec3 dir;
-        do {
-            for (int k = 0; k < 3; ++k)
-                dir[k] = rng.uniform(-1, 1);
-        } while (glm::length(dir) < 0.1 || glm::length(dir) > 1.0);
-        const Frame f = rotate_about_normal(make_frame(glm::normalize(dir)), rng.uniform(0, 6.28));
-        views.push_back(make_hemicube_view(p, f, n, 1e-6));
-    }
-    return views;
-}
-
 BenchScene& scene(const std::string& kind, int64_t triangles) {
     static std::map<std::string, std::unique_ptr<BenchScene>> cache;
     const std::string key = kind + std::to_string(triangles);
     auto& slot = cache[key];
     if (!slot) {
         slot = std::make_unique<BenchScene>();
-        if (kind == "room") {
-            slot->soup = closed_room(10.0, room_grid(triangles));
-        } else {
-            // A random soup inside a closed 1k-triangle room.
-            slot->soup = closed_room(10.0, 9);
-            Rng rng(77);
-            const double size = 2.0 / std::sqrt(double(triangles) / 1000.0);
-            add_random_triangles(slot->soup, static_cast<int>(triangles) - 972, Vec3(0.5),
-                                 Vec3(9.5), size, 100, rng);
-        }
+        slot->soup = bench_soup(kind, triangles);
         slot->raster =
             make_raster_scene(slot->soup.positions, slot->soup.triangles, slot->soup.ids);
         slot->embree = make_embree_vsp(slot->raster);
-        slot->views32 = placements(32, 1);
-        slot->views64 = placements(64, 1);
-        slot->views128 = placements(128, 1);
+        slot->views32 = random_placements(256, 32, 1);
+        slot->views64 = random_placements(256, 64, 1);
+        slot->views128 = random_placements(256, 128, 1);
     }
     return *slot;
 }

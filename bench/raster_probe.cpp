@@ -8,39 +8,21 @@
 #include <cstdlib>
 #include <string>
 
-#include "core/procedural.h"
+#include "bench/workloads.h"
 #include "raster/rasterizer.h"
 
 using namespace hcrt;
 
 int main(int argc, char** argv) {
-    if (argc != 5) {
+    if (argc != 5 || (std::string(argv[1]) != "room" && std::string(argv[1]) != "soup")) {
         std::fprintf(stderr, "usage: raster_probe room|soup TRIANGLES N COUNT\n");
         return 2;
     }
     const std::string kind = argv[1];
     const int triangles = std::atoi(argv[2]), n = std::atoi(argv[3]), count = std::atoi(argv[4]);
-    const int m = triangles <= 1000 ? 9 : (triangles <= 10000 ? 29 : 91);
-    TriangleSoup soup = closed_room(10.0, kind == "room" ? m : 9);
-    if (kind == "soup") {
-        Rng rng(77);
-        add_random_triangles(soup, triangles - 972, Vec3(0.5), Vec3(9.5),
-                             2.0 / std::sqrt(triangles / 1000.0), 100, rng);
-    }
+    const TriangleSoup soup = bench_soup(kind, triangles);
     const RasterScene scene = make_raster_scene(soup.positions, soup.triangles, soup.ids);
-    Rng rng(1);
-    std::vector<MultiView> views;
-    for (int i = 0; i < count; ++i) {
-        Vec3 p, dir;
-        for (int k = 0; k < 3; ++k)
-            p[k] = rng.uniform(0.05, 9.95);
-        do {
-            for (int k = 0; k < 3; ++k)
-                dir[k] = rng.uniform(-1, 1);
-        } while (glm::length(dir) < 0.1 || glm::length(dir) > 1.0);
-        const Frame f = rotate_about_normal(make_frame(glm::normalize(dir)), rng.uniform(0, 6.28));
-        views.push_back(make_hemicube_view(p, f, n, 1e-6));
-    }
+    const std::vector<MultiView> views = random_placements(count, n, 1);
     RasterScratch scratch;
     RasterStats stats;
     RasterTarget targets[5];
