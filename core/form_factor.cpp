@@ -18,14 +18,14 @@ double polygon_form_factor(const Vec3& p, const Vec3& n, std::span<const Vec3> p
     return sum / (2.0 * kPi);
 }
 
-std::vector<Vec3> clip_polygon_to_halfspace(std::span<const Vec3> polygon, const Vec3& p,
-                                            const Vec3& n) {
+std::vector<Vec3> clip_polygon_to_plane(std::span<const Vec3> polygon, const Vec3& normal,
+                                        double offset) {
     std::vector<Vec3> out;
     const size_t count = polygon.size();
     for (size_t i = 0; i < count; ++i) {
         const Vec3& a = polygon[i];
         const Vec3& b = polygon[(i + 1) % count];
-        const double da = glm::dot(n, a - p), db = glm::dot(n, b - p);
+        const double da = glm::dot(normal, a) - offset, db = glm::dot(normal, b) - offset;
         if (da >= 0.0) out.push_back(a);
         if ((da >= 0.0) != (db >= 0.0)) {
             // From the inside end, so shared edges clip identically.
@@ -33,12 +33,16 @@ std::vector<Vec3> clip_polygon_to_halfspace(std::span<const Vec3> polygon, const
             const Vec3& in = a_in ? a : b;
             const Vec3& outside = a_in ? b : a;
             const double din = a_in ? da : db, dout = a_in ? db : da;
-            Vec3 x = in + (din / (din - dout)) * (outside - in);
-            out.push_back(x);
+            out.push_back(in + (din / (din - dout)) * (outside - in));
         }
     }
     if (out.size() < 3) out.clear();
     return out;
+}
+
+std::vector<Vec3> clip_polygon_to_halfspace(std::span<const Vec3> polygon, const Vec3& p,
+                                            const Vec3& n) {
+    return clip_polygon_to_plane(polygon, n, glm::dot(n, p));
 }
 
 double corner_rectangle_form_factor(double a, double b, double h) {

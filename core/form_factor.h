@@ -18,7 +18,12 @@ namespace hcrt {
 // The signed contour sum; |result| is the form factor of a polygon above the tangent plane.
 double polygon_form_factor(const Vec3& p, const Vec3& n, std::span<const Vec3> polygon);
 
-// The part of a planar polygon on the positive side of the plane dot(n, x - p) = 0.
+// The part of a convex planar polygon where dot(normal, x) >= offset (Sutherland-Hodgman);
+// empty when less than a triangle is left.
+std::vector<Vec3> clip_polygon_to_plane(std::span<const Vec3> polygon, const Vec3& normal,
+                                        double offset);
+
+// The part of a convex planar polygon on the positive side of the plane dot(n, x - p) = 0.
 std::vector<Vec3> clip_polygon_to_halfspace(std::span<const Vec3> polygon, const Vec3& p,
                                             const Vec3& n);
 

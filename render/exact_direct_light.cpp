@@ -9,27 +9,6 @@ namespace {
 
 namespace cl = ClipperLib;
 
-// Sutherland-Hodgman clip of a convex 3-D polygon to dot(normal, x) >= offset. Intersections are
-// computed from the inside end of an edge, so shared edges clip identically.
-std::vector<Vec3> clip_convex(const std::vector<Vec3>& poly, const Vec3& normal, double offset) {
-    std::vector<Vec3> out;
-    const size_t n = poly.size();
-    for (size_t i = 0; i < n; ++i) {
-        const Vec3& a = poly[i];
-        const Vec3& b = poly[(i + 1) % n];
-        const double da = glm::dot(normal, a) - offset, db = glm::dot(normal, b) - offset;
-        if (da >= 0.0) out.push_back(a);
-        if ((da >= 0.0) != (db >= 0.0)) {
-            const bool a_in = da >= 0.0;
-            const Vec3& in = a_in ? a : b;
-            const Vec3& outside = a_in ? b : a;
-            const double din = a_in ? da : db, dout = a_in ? db : da;
-            out.push_back(in + (din / (din - dout)) * (outside - in));
-        }
-    }
-    return out;
-}
-
 // The emitter's plane in 2-D, and the fixed-point grid Clipper computes on: coordinates relative
 // to `centre`, scaled so the region of interest spans about +-2^40 (exact 64-bit integer
 // booleans, 1e-12 of the emitter's size).
@@ -170,7 +149,7 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
     if (!all_above) {
         std::vector<Vec3> below = {grid.to3d(full_lo), grid.to3d(Vec2(full_hi.x, full_lo.y)),
                                    grid.to3d(full_hi), grid.to3d(Vec2(full_lo.x, full_hi.y))};
-        below = clip_convex(below, -n, -horizon);
+        below = clip_polygon_to_plane(below, -n, -horizon);
         if (below.size() >= 3) hidden.push_back(grid.path(below));
     }
     uint32_t stack[128];
@@ -202,10 +181,11 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
                                        m_scene.positions[tri.v[2]]};
             // 0 <= s <= sp with s = dot(plane_n, x) - plane_offset; the end planes themselves add
             // nothing (zero-area shadows) and are dropped below.
-            piece = clip_convex(piece, plane_n, plane_offset);
-            if (piece.size() >= 3) piece = clip_convex(piece, -plane_n, -(plane_offset + sp));
+            piece = clip_polygon_to_plane(piece, plane_n, plane_offset);
+            if (piece.size() >= 3)
+                piece = clip_polygon_to_plane(piece, -plane_n, -(plane_offset + sp));
             for (int k = 0; k < 4 && piece.size() >= 3; ++k)
-                piece = clip_convex(piece, side_n[k], glm::dot(side_n[k], p));
+                piece = clip_polygon_to_plane(piece, side_n[k], glm::dot(side_n[k], p));
             if (piece.size() < 3) continue;
             std::vector<Vec3> shadow;
             for (const Vec3& x : piece) {
