@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include "bench/workloads.h"
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
     RasterScratch scratch;
     RasterStats stats;
     RasterTarget targets[5];
-    uint64_t checksum = 0;
+    uint64_t checksum = 14695981039346656037ull;
     // The best of five passes: the least disturbed by the machine (one under valgrind, where
     // HCRT_PROBE_PASSES=1 keeps instruction counts to one pass).
     const char* passes_env = std::getenv("HCRT_PROBE_PASSES");
@@ -36,9 +37,15 @@ int main(int argc, char** argv) {
         const auto start = std::chrono::steady_clock::now();
         for (const MultiView& view : views) {
             rasterize(scene, view, targets, scratch, stats);
-            if (pass == 0)
-                for (const RasterTarget& t : targets)
-                    checksum += t.id[t.id.size() / 3];
+            if (pass == 0)  // every ID and depth bit of every face, so any change shows
+                for (const RasterTarget& t : targets) {
+                    for (size_t i = 0; i < t.id.size(); ++i) {
+                        uint32_t depth_bits;
+                        std::memcpy(&depth_bits, &t.depth[i], sizeof depth_bits);
+                        checksum = (checksum ^ t.id[i]) * 1099511628211ull;
+                        checksum = (checksum ^ depth_bits) * 1099511628211ull;
+                    }
+                }
         }
         best = std::min(best, std::chrono::duration<double, std::micro>(
                                   std::chrono::steady_clock::now() - start)
@@ -53,10 +60,12 @@ int main(int argc, char** argv) {
         stats.pixels_written / v, stats.triangles_clipped / v,
         static_cast<unsigned long long>(checksum));
     std::printf(
-        "nodes %.0f  clusters %.0f  vertices %.0f  triangle-faces %.0f  outcode-culled %.0f  "
+        "nodes %.0f  clusters %.0f  vertices %.0f  projected %.0f  triangle-faces %.0f  "
+        "outcode-culled %.0f  "
         "empty %.0f\n",
         stats.nodes_visited / v, stats.clusters_drawn / v, stats.vertices_transformed / v,
-        stats.triangle_faces / v, stats.triangles_culled / v, stats.triangles_empty / v);
+        stats.vertices_projected / v, stats.triangle_faces / v, stats.triangles_culled / v,
+        stats.triangles_empty / v);
     int small = 0;
     for (const RasterCluster& c : scene.clusters)
         small += c.vertex_count <= 64;

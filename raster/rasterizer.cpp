@@ -243,17 +243,14 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             const int f = std::countr_zero(fm);
             project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
                              scratch.projected[f]);
+            stats.vertices_projected += cl.vertex_count;
         }
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
             const uint32_t first = cl.first_triangle + t0;
-            simd::vb a8, b8, c8;
-            std::memcpy(&a8, &scene.i0[first], sizeof a8);
-            std::memcpy(&b8, &scene.i1[first], sizeof b8);
-            std::memcpy(&c8, &scene.i2[first], sizeof c8);
             Batch batch;
-            batch.a = __builtin_convertvector(a8, vi);
-            batch.b = __builtin_convertvector(b8, vi);
-            batch.c = __builtin_convertvector(c8, vi);
+            batch.a = simd::load_u8(&scene.i0[first]);
+            batch.b = simd::load_u8(&scene.i1[first]);
+            batch.c = simd::load_u8(&scene.i2[first]);
             batch.ids = scene.id.data();
             batch.first = first;
             batch.small_table = cl.vertex_count <= 64;
@@ -263,18 +260,20 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             uint32_t any = 0;
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
-                const std::vector<int32_t>& codes = scratch.projected[f].code;
-                const vi code =
-                    batch.small_table
-                        ? simd::lookup64(codes.data(), batch.a) &
-                              simd::lookup64(codes.data(), batch.b) &
-                              simd::lookup64(codes.data(), batch.c)
-                        : simd::gather(reinterpret_cast<const uint32_t*>(codes.data()), batch.a) &
-                              simd::gather(reinterpret_cast<const uint32_t*>(codes.data()),
-                                           batch.b) &
-                              simd::gather(reinterpret_cast<const uint32_t*>(codes.data()),
-                                           batch.c);
-                batch.lanes = valid & simd::bitmask(code == 0);
+                const int32_t* codes = scratch.projected[f].code.data();
+                vi ca, cb, cc;
+                if (batch.small_table) {
+                    ca = simd::lookup64(codes, batch.a);
+                    cb = simd::lookup64(codes, batch.b);
+                    cc = simd::lookup64(codes, batch.c);
+                } else {
+                    const uint32_t* table = reinterpret_cast<const uint32_t*>(codes);
+                    ca = simd::gather(table, batch.a);
+                    cb = simd::gather(table, batch.b);
+                    cc = simd::gather(table, batch.c);
+                }
+                batch.lanes = valid & simd::bitmask((ca & cb & cc & kOutside) == 0);
+                batch.batchable = simd::bitmask(((ca | cb | cc) & kNotBatchable) == 0);
                 if (batch.lanes == 0) continue;
                 any |= batch.lanes;
                 stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));

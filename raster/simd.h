@@ -29,7 +29,6 @@ using vf = float __attribute__((vector_size(4 * kLanes)));
 using vi = int32_t __attribute__((vector_size(4 * kLanes)));
 using vu = uint32_t __attribute__((vector_size(4 * kLanes)));
 using vl = int64_t __attribute__((vector_size(4 * kLanes)));  // kLanes64 lanes
-using vb = uint8_t __attribute__((vector_size(kLanes)));
 
 // The instruction set the kernels were compiled for, for reports.
 inline const char* instruction_set() {
@@ -151,6 +150,29 @@ inline void compress_store(int32_t* dst, uint32_t bits, vi v) {
 }
 inline void compress_store(float* dst, uint32_t bits, vf v) {
     compress_store(reinterpret_cast<int32_t*>(dst), bits, bits_as<vi>(v));
+}
+
+// Lanes l = p[l], bytes widened to int32. (GCC 12 scalarizes __builtin_convertvector from a
+// byte vector: about 190 instructions for 16 lanes, where this is one.)
+inline vi load_u8(const uint8_t* p) {
+#if defined(__AVX512F__)
+    // (The maskz form: the plain one trips a false -Wmaybe-uninitialized in GCC 12.)
+    return bits_as<vi>(
+        _mm512_maskz_cvtepu8_epi32(0xFFFF, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p))));
+#elif defined(__AVX2__)
+    return bits_as<vi>(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+#elif defined(__SSE2__)
+    int32_t word;
+    std::memcpy(&word, p, sizeof word);
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i bytes = _mm_cvtsi32_si128(word);
+    return bits_as<vi>(_mm_unpacklo_epi16(_mm_unpacklo_epi8(bytes, zero), zero));
+#else
+    vi r;
+    for (int l = 0; l < kLanes; ++l)
+        r[l] = p[l];
+    return r;
+#endif
 }
 
 // Round to nearest, ties to even, exactly as std::lrint in the default rounding mode, for

@@ -21,6 +21,7 @@ inline constexpr int kFew = 2;
 struct Batch {
     vi a, b, c;
     uint32_t lanes = 0;       // bit l: lane l holds a triangle for this face
+    uint32_t batchable = 0;   // bit l: no vertex of lane l has kNotBatchable in its code
     const uint32_t* ids = 0;  // stored IDs come from ids[first + l]
     uint32_t first = 0;
     bool small_table = false;  // the cluster has at most 64 vertices: lookups, not gathers
@@ -36,14 +37,17 @@ inline vi max3(vi a, vi b, vi c) {
 }
 
 // A cluster's vertices projected into one face, once for all the triangles that use them:
-// snapped subpixel position (x, y), depth 1/W, and whether the batched path can take them
-// (W >= near and within kBatchRange of the face). The arithmetic is that of snap() in
+// snapped subpixel position (x, y) and depth 1/W. The arithmetic is that of snap() in
 // scalar_triangle.h, so both paths put a shared vertex on the same subpixel.
-// `code` holds the vertex's outcode against this face's frustum (bits: X < x0 W, X > x1 W,
-// Y < y0 W, Y > y1 W, W < near, with [x0, x1] x [y0, y1] the scissor): a triangle whose three
-// codes share a bit lies outside the face. The numbers are the ones projection needs anyway.
+// `code` holds the vertex's outcode against this face's frustum (bits kOutside: X < x0 W,
+// X > x1 W, Y < y0 W, Y > y1 W, W < near, with [x0, x1] x [y0, y1] the scissor): a triangle
+// whose three codes share one of those bits lies outside the face. Bit kNotBatchable is set
+// where the batched path cannot take the vertex (W < near, or beyond kBatchRange of the face);
+// its x and y are then 0. The numbers are the ones projection needs anyway.
+inline constexpr int32_t kOutside = 31;
+inline constexpr int32_t kNotBatchable = 32;
 struct ProjectedVertices {
-    std::vector<int32_t> x, y, ok, code;
+    std::vector<int32_t> x, y, code;
     std::vector<float> z;
 };
 
@@ -55,7 +59,6 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
     if (out.x.size() < size) {
         out.x.resize(size);
         out.y.resize(size);
-        out.ok.resize(size);
         out.code.resize(size);
         out.z.resize(size);
     }
@@ -78,11 +81,10 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
         const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) |
-                        ((Y > sy1 * W) & 8) | ((W < near) & 16);
+                        ((Y > sy1 * W) & 8) | ((W < near) & 16) | (~ok & kNotBatchable);
         std::memcpy(out.code.data() + i, &code, sizeof code);
         std::memcpy(out.x.data() + i, &x, sizeof x);
         std::memcpy(out.y.data() + i, &y, sizeof y);
-        std::memcpy(out.ok.data() + i, &ok, sizeof ok);
         std::memcpy(out.z.data() + i, &z, sizeof z);
     }
 }
@@ -107,7 +109,6 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode 
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
                            CullMode cull, TriangleQueue& q, RasterTarget& target,
                            RasterStats& stats) {
-    vi ok = simd::splat(-1);
     vi x[3], y[3];
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
@@ -116,30 +117,27 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
             x[k] = simd::lookup64(pv.x.data(), *index[k]);
             y[k] = simd::lookup64(pv.y.data(), *index[k]);
             z[k] = simd::lookup64(pv.z.data(), *index[k]);
-            ok &= simd::lookup64(pv.ok.data(), *index[k]);
         } else {
             x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
             y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
             z[k] = simd::gather(pv.z.data(), *index[k]);
-            ok &= simd::gather(reinterpret_cast<const uint32_t*>(pv.ok.data()), *index[k]);
         }
     }
+    // Every |x|, |y| is below 2^22 (kBatchRange), so differences and comparisons are exact;
+    // products can wrap only in lanes wider than kSmallExtent, which go to the general path.
     const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
     const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
-    ok &= (xmax - xmin <= kSmallExtent) & (ymax - ymin <= kSmallExtent);
-    // Dead lanes get zeros so that no 32-bit product below can overflow.
-    for (int k = 0; k < 3; ++k) {
-        x[k] = ok ? x[k] : simd::splat(0);
-        y[k] = ok ? y[k] : simd::splat(0);
-    }
-    const uint32_t live_bits = simd::bitmask(ok) & batch.lanes;
+    const vi small = (xmax - xmin <= kSmallExtent) & (ymax - ymin <= kSmallExtent);
+    const uint32_t live_bits = simd::bitmask(small) & batch.batchable & batch.lanes;
     const uint32_t general = batch.lanes & ~live_bits;
     // Some pixel centre 256 i + 128 inside the box [min, max], inside the scissor.
     const vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
     const vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
     const vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
     const vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
-    const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+    const vi area2 =
+        simd::bits_as<vi>(simd::bits_as<vu>(x[1] - x[0]) * simd::bits_as<vu>(y[2] - y[0]) -
+                          simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
     const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0,
              i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
     const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0,
@@ -155,15 +153,17 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
         bits &= ~culled;
     }
     if (bits == 0) return general;
+    // (The count in a local: stores through the queue's arrays could alias q.count.)
+    const int count = q.count;
     for (int k = 0; k < 3; ++k) {
-        simd::compress_store(q.x[k] + q.count, bits, x[k]);
-        simd::compress_store(q.y[k] + q.count, bits, y[k]);
-        simd::compress_store(q.z[k] + q.count, bits, z[k]);
+        simd::compress_store(q.x[k] + count, bits, x[k]);
+        simd::compress_store(q.y[k] + count, bits, y[k]);
+        simd::compress_store(q.z[k] + count, bits, z[k]);
     }
     vi ids;
     std::memcpy(&ids, batch.ids + batch.first, sizeof ids);
-    simd::compress_store(q.id + q.count, bits, ids);
-    q.count += std::popcount(bits);
+    simd::compress_store(q.id + count, bits, ids);
+    q.count = count + std::popcount(bits);
     if (q.count >= kLanes) {
         setup_queued(q, kLanes, fs, cull, target, stats);
         // Fewer than kLanes remain: move one whole vector each (the queue holds two).

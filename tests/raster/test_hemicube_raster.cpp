@@ -220,7 +220,11 @@ TEST_CASE("regression: the batched and the general path snap a shared vertex ide
         detail::project_vertices(lx.data(), ly.data(), lz.data(), static_cast<uint32_t>(lx.size()),
                                  fs, view.near, pv);
         for (size_t i = 0; i < lx.size(); ++i) {
-            if (!pv.ok[i]) continue;
+            if (pv.code[i] & detail::kNotBatchable) {
+                REQUIRE(pv.x[i] == 0);
+                REQUIRE(pv.y[i] == 0);
+                continue;
+            }
             const FaceView& face = view.faces[f];
             const Vec3f h(detail::face_coord(face.mx, lx[i], ly[i], lz[i]),
                           detail::face_coord(face.my, lx[i], ly[i], lz[i]),
