@@ -60,12 +60,13 @@ int main(int argc, char** argv) {
         stats.pixels_written / v, stats.triangles_clipped / v,
         static_cast<unsigned long long>(checksum));
     std::printf(
-        "nodes %.0f  clusters %.0f  vertices %.0f  projected %.0f  triangle-faces %.0f  "
+        "nodes %.0f  clusters %.0f (inside %.0f)  vertices %.0f  projected %.0f  triangle-faces "
+        "%.0f  "
         "outcode-culled %.0f  "
         "empty %.0f\n",
-        stats.nodes_visited / v, stats.clusters_drawn / v, stats.vertices_transformed / v,
-        stats.vertices_projected / v, stats.triangle_faces / v, stats.triangles_culled / v,
-        stats.triangles_empty / v);
+        stats.nodes_visited / v, stats.clusters_drawn / v, stats.clusters_inside / v,
+        stats.vertices_transformed / v, stats.vertices_projected / v, stats.triangle_faces / v,
+        stats.triangles_culled / v, stats.triangles_empty / v);
     int small = 0;
     for (const RasterCluster& c : scene.clusters)
         small += c.vertex_count <= 64;

@@ -178,6 +178,23 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         out.leaf = node.is_leaf();
         out.first = out.leaf ? static_cast<uint32_t>(cluster_of_node[n]) : node.first;
     }
+    HCRT_CHECK_LT(rs.clusters.size(), size_t{1} << 26);  // the rasterizer's cluster entries
+    // Children come after their parent, so one backward pass gives every subtree's clusters.
+    for (size_t n = rs.nodes.size(); n-- > 0;) {
+        RasterNode& node = rs.nodes[n];
+        if (node.leaf) {
+            node.clusters_begin = node.first;
+            node.clusters_end = node.first + 1;
+        } else {
+            const RasterNode& a = rs.nodes[node.first];
+            const RasterNode& b = rs.nodes[node.first + 1];
+            node.clusters_begin = std::min(a.clusters_begin, b.clusters_begin);
+            node.clusters_end = std::max(a.clusters_end, b.clusters_end);
+            HCRT_CHECK_EQ(
+                node.clusters_end - node.clusters_begin,
+                (a.clusters_end - a.clusters_begin) + (b.clusters_end - b.clusters_begin));
+        }
+    }
     if (triangles.empty()) rs.nodes.clear();
     return rs;
 }

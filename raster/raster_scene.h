@@ -36,6 +36,9 @@ struct RasterCluster {
 struct RasterNode {
     Vec3f lo{0.0f}, hi{0.0f};
     uint32_t first = 0;  // inner: children first, first + 1; leaf: the cluster index
+    // The clusters of the subtree, which are numbered contiguously: a view that sees the whole
+    // node inside one face takes them without visiting the subtree.
+    uint32_t clusters_begin = 0, clusters_end = 0;
     bool leaf = false;
 };
 

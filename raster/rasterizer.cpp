@@ -124,6 +124,25 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
     }
     const uint32_t all_faces = (1u << view.face_count) - 1;
+    // A node inside one face's frustum has all its clusters drawn into that face without
+    // further tests, and their triangles skip the outcode test: every vertex is inside. That
+    // also needs every vertex to pass the batched path's W >= near, which is checked with
+    // a margin far above float rounding, and faces small enough that kBatchRange holds.
+    Vec3f w_dir[kMaxFaces];
+    bool inside_allowed[kMaxFaces];
+    for (int f = 0; f < view.face_count; ++f) {
+        const Vec3f& mw = view.faces[f].mw;
+        w_dir[f] = mw.x * r0 + mw.y * r1 + mw.z * r2;
+        inside_allowed[f] = view.faces[f].width <= 4096 && view.faces[f].height <= 4096;
+    }
+    auto clearly_in_front = [&](int f, Vec3f c, Vec3f h) {
+        const Vec3f& w = w_dir[f];
+        const float centre = glm::dot(w, c);
+        const float reach = std::abs(w.x) * h.x + std::abs(w.y) * h.y + std::abs(w.z) * h.z;
+        const float scale = (std::abs(w.x) + std::abs(w.y) + std::abs(w.z)) *
+                            (std::abs(c.x) + std::abs(c.y) + std::abs(c.z) + h.x + h.y + h.z);
+        return centre - reach - 1e-5f * scale > view.near;
+    };
     scratch.visible_clusters.clear();
     scratch.node_stack.clear();
     scratch.node_stack.push_back(0);
@@ -132,6 +151,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         scratch.node_stack.pop_back();
         ++stats.nodes_visited;
         uint32_t touched = all_faces;
+        bool inside = false;
         if (planes.count <= 16) {
             const Vec3f c = 0.5f * (node.lo + node.hi) - eye;
             const Vec3f h = 0.5f * (node.hi - node.lo);
@@ -150,6 +170,12 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 if ((negative & face_negative[f]) | (positive & face_positive[f]))
                     touched &= ~(1u << f);
             }
+            if (std::has_single_bit(touched)) {
+                const int f = std::countr_zero(touched);
+                inside = inside_allowed[f] && (positive & face_negative[f]) == face_negative[f] &&
+                         (negative & face_positive[f]) == face_positive[f] &&
+                         clearly_in_front(f, c, h);
+            }
         } else {
             uint64_t all = ~uint64_t{0};
             for (int c = 0; c < 8; ++c) {
@@ -164,8 +190,11 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             ++stats.clusters_culled;
             continue;
         }
-        if (node.leaf) {
-            scratch.visible_clusters.push_back(node.first | (touched << 27));
+        if (inside) {
+            for (uint32_t c = node.clusters_begin; c < node.clusters_end; ++c)
+                scratch.visible_clusters.push_back(c | (touched << 26) | (1u << 31));
+        } else if (node.leaf) {
+            scratch.visible_clusters.push_back(node.first | (touched << 26));
         } else {
             scratch.node_stack.push_back(node.first + 1);
             scratch.node_stack.push_back(node.first);
@@ -176,8 +205,10 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     std::vector<float>& ly = scratch.ly;
     std::vector<float>& lz = scratch.lz;
     for (uint32_t entry : scratch.visible_clusters) {
-        const RasterCluster& cl = scene.clusters[entry & ((1u << 27) - 1)];
-        const uint32_t cluster_faces = entry >> 27;
+        const RasterCluster& cl = scene.clusters[entry & ((1u << 26) - 1)];
+        const uint32_t cluster_faces = (entry >> 26) & 31;
+        const bool cluster_inside = (entry >> 31) != 0;
+        stats.clusters_inside += cluster_inside;
         ++stats.clusters_drawn;
         const uint32_t nv = (cl.vertex_count + 15) & ~15u;
         if (lx.size() < nv) {
@@ -262,7 +293,9 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 const int f = std::countr_zero(fm);
                 const int32_t* codes = scratch.projected[f].code.data();
                 vi ca, cb, cc;
-                if (batch.small_table) {
+                if (cluster_inside) {
+                    ca = cb = cc = simd::splat(0);
+                } else if (batch.small_table) {
                     ca = simd::lookup64(codes, batch.a);
                     cb = simd::lookup64(codes, batch.b);
                     cc = simd::lookup64(codes, batch.c);

@@ -12,6 +12,7 @@ struct RasterStats {
     uint64_t nodes_visited = 0;    // cluster-BVH nodes tested against the view
     uint64_t clusters_culled = 0;  // whole clusters (or subtrees' clusters) rejected
     uint64_t clusters_drawn = 0;
+    uint64_t clusters_inside = 0;  // drawn ones seen whole inside one face: no outcode tests
     uint64_t vertices_transformed = 0;
     uint64_t vertices_projected = 0;   // (vertex, face) pairs of the batched path
     uint64_t triangles_submitted = 0;  // triangles of drawn clusters
@@ -30,6 +31,7 @@ struct RasterStats {
         nodes_visited += o.nodes_visited;
         clusters_culled += o.clusters_culled;
         clusters_drawn += o.clusters_drawn;
+        clusters_inside += o.clusters_inside;
         vertices_transformed += o.vertices_transformed;
         vertices_projected += o.vertices_projected;
         triangles_submitted += o.triangles_submitted;
