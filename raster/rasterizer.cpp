@@ -272,8 +272,12 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         // Each face the cluster may touch gets its vertices projected once.
         for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
             const int f = std::countr_zero(fm);
-            project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
-                             scratch.projected[f]);
+            if (cluster_inside)
+                project_vertices<true>(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
+                                       scratch.projected[f]);
+            else
+                project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
+                                 scratch.projected[f]);
             stats.vertices_projected += cl.vertex_count;
         }
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {

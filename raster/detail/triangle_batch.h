@@ -7,6 +7,7 @@
 
 #include <vector>
 
+#include "core/check.h"
 #include "raster/detail/scalar_triangle.h"
 
 namespace hcrt::detail {
@@ -51,6 +52,10 @@ struct ProjectedVertices {
     std::vector<float> z;
 };
 
+// With kInside (a cluster the view sees whole inside this face, so every vertex has W >= near
+// and lies within the face: see rasterize()) the codes are not needed and not written, and the
+// range tests are known to pass; x, y and z come out the same.
+template <bool kInside = false>
 inline void project_vertices(const float* lx, const float* ly, const float* lz, uint32_t count,
                              const FaceState& fs, float near, ProjectedVertices& out) {
     const FaceView& face = *fs.face;
@@ -73,6 +78,16 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
         const vf X = face_coord(face.mx, lxv, lyv, lzv);
         const vf Y = face_coord(face.my, lxv, lyv, lzv);
         const vf W = face_coord(face.mw, lxv, lyv, lzv);
+        if constexpr (kInside) {
+            HCRT_DCHECK(simd::bitmask(W >= near) == (1u << kLanes) - 1);
+            const vf z = simd::splat(1.0f) / W;
+            const vi x = simd::round_to_int((X * z) * static_cast<float>(kSubpixel));
+            const vi y = simd::round_to_int((Y * z) * static_cast<float>(kSubpixel));
+            std::memcpy(out.x.data() + i, &x, sizeof x);
+            std::memcpy(out.y.data() + i, &y, sizeof y);
+            std::memcpy(out.z.data() + i, &z, sizeof z);
+            continue;
+        }
         vi ok = W >= near;
         const vf safe_w = ok ? W : simd::splat(1.0f);
         const vf z = simd::splat(1.0f) / safe_w;
