@@ -242,6 +242,29 @@ inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip)
 #endif
 }
 
+// depth_update() on a group held in registers.
+inline uint32_t depth_update_reg(uint32_t cov, vf z, vu id, vf& zb, vu& ib) {
+#if defined(__AVX512F__)
+    const __m512 zv = bits_as<__m512>(z), zbv = bits_as<__m512>(zb);
+    const __m512i iv = bits_as<__m512i>(id), ibv = bits_as<__m512i>(ib);
+    const __mmask16 c = static_cast<__mmask16>(cov);
+    const __mmask16 nearer = _mm512_mask_cmp_ps_mask(c, zv, zbv, _CMP_GT_OQ);
+    const __mmask16 tie =
+        _mm512_mask_cmplt_epu32_mask(_mm512_mask_cmp_ps_mask(c, zv, zbv, _CMP_EQ_OQ), iv, ibv);
+    const __mmask16 k = nearer | tie;
+    zb = bits_as<vf>(_mm512_mask_blend_ps(k, zbv, zv));
+    ib = bits_as<vu>(_mm512_mask_blend_epi32(k, ibv, iv));
+    return k;
+#else
+    const vi lane_bit = splat(1) << lane_index();
+    const vi covv = (splat(static_cast<int32_t>(cov)) & lane_bit) != 0;
+    const vi m = covv & ((z > zb) | ((z == zb) & (id < ib)));
+    zb = m ? z : zb;
+    ib = m ? id : ib;
+    return bitmask(m);
+#endif
+}
+
 // Tiles are 8 x 8 pixels, stored row by row; a tile is kGroups groups of kLanes consecutive
 // pixels. Lane l of a group is column (l % 8) and row (l / 8) from the group's first pixel.
 inline constexpr int kGroups = 64 / kLanes;

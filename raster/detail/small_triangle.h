@@ -114,4 +114,78 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
     }
 }
 
+// A tile's depth and IDs held in registers while a run of triangles that each lie in that one
+// tile is rasterized into it. Updating a group in memory makes the next triangle's update of
+// the same group wait for the store (about 17 cycles on Zen 5), and neighbouring triangles of
+// a mesh mostly share groups; in registers the chain is a compare and a blend. The updates and
+// their order are those of raster_small(), so the buffers come out the same.
+struct TileCache {
+    int tile = -1;  // cached tile (index into the target's tiles), or -1
+    vf z[kGroups];
+    vu id[kGroups];
+};
+
+inline void flush_tile(TileCache& cache, RasterTarget& target) {
+    if (cache.tile < 0) return;
+    const size_t base = static_cast<size_t>(cache.tile) * 64;
+    for (int g = 0; g < kGroups; ++g) {
+        std::memcpy(target.depth.data() + base + g * kLanes, &cache.z[g], sizeof cache.z[g]);
+        std::memcpy(target.id.data() + base + g * kLanes, &cache.id[g], sizeof cache.id[g]);
+    }
+    cache.tile = -1;
+}
+
+// Rasterizes a set-up triangle whose candidate pixels lie in one tile, inside the scissor.
+inline void raster_in_tile(const SmallTriangle& t, int tile, TileCache& cache, RasterTarget& target,
+                           DrawCounts& counts) {
+    if (cache.tile != tile) {
+        flush_tile(cache, target);
+        const size_t base = static_cast<size_t>(tile) * 64;
+        for (int g = 0; g < kGroups; ++g) {
+            std::memcpy(&cache.z[g], target.depth.data() + base + g * kLanes, sizeof cache.z[g]);
+            std::memcpy(&cache.id[g], target.id.data() + base + g * kLanes, sizeof cache.id[g]);
+        }
+        cache.tile = tile;
+    }
+    // Edge and depth values stepped group by group from the first candidate group, with
+    // raster_small()'s arithmetic (depths must round the same).
+    const int di = (t.i0 & ~7) - t.ri, dj = (t.j0 & ~7) - t.rj;
+    const int g_lo = (t.j0 & 7) * 8 / kLanes, g_hi = ((t.j1 & 7) * 8 + 7) / kLanes;
+    const int gx0 = simd::group_column(g_lo), gy0 = simd::group_row(g_lo);
+    vi e[3];
+    for (int k = 0; k < 3; ++k)
+        e[k] = simd::splat(t.e[k] + t.sx[k] * di + t.sy[k] * dj + (t.sx[k] * gx0 + t.sy[k] * gy0)) +
+               (simd::lane_column() * t.sx[k] + simd::lane_row() * t.sy[k]);
+    const float z_tile = t.z + t.zx * static_cast<float>(di) + t.zy * static_cast<float>(dj);
+    const float z_group_start = t.zx * static_cast<float>(gx0) + t.zy * static_cast<float>(gy0);
+    const vf z_lanes = simd::splat(t.zx) * __builtin_convertvector(simd::lane_column(), vf) +
+                       simd::splat(t.zy) * __builtin_convertvector(simd::lane_row(), vf);
+    vf z = simd::splat(z_tile + z_group_start) + z_lanes;
+    const vu idv = vu{} + t.stored_id;
+    constexpr int rows = kLanes >= 8 ? kLanes / 8 : 1;
+    uint32_t written = 0;
+    // Every group index is a constant, so the tile stays in registers; only the groups that
+    // hold candidate rows are touched.
+    for (int g = 0; g < kGroups; ++g) {
+        if (g < g_lo || g > g_hi) continue;
+        const uint32_t m =
+            simd::ge_zero_bits(e[0]) & simd::ge_zero_bits(e[1]) & simd::ge_zero_bits(e[2]);
+        const vf zc = z < t.z_min ? simd::splat(t.z_min) : z;
+        const uint32_t bits = simd::depth_update_reg(m, zc, idv, cache.z[g], cache.id[g]);
+        counts.pixels += static_cast<uint32_t>(std::popcount(bits));
+        written |= bits;
+        if constexpr (kLanes >= 8) {
+            for (int k = 0; k < 3; ++k)
+                e[k] += t.sy[k] * rows;
+            z += t.zy * static_cast<float>(rows);
+        } else {
+            const bool next_row = simd::group_column(g + 1) == 0;
+            for (int k = 0; k < 3; ++k)
+                e[k] += next_row ? t.sy[k] - 4 * t.sx[k] : 4 * t.sx[k];
+            z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
+        }
+    }
+    counts.tiles += written != 0;
+}
+
 }  // namespace hcrt::detail

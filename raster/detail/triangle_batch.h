@@ -334,8 +334,19 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         t.stored_id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
     }
     stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(few_bits));
-    for (int k = 0; k < count; ++k)
-        raster_small(tri[k], fs, target, counts);
+    // Runs of triangles in one tile (neighbours in a mesh) keep that tile in registers.
+    TileCache cache;
+    for (int k = 0; k < count; ++k) {
+        const SmallTriangle& t = tri[k];
+        const int tx = t.i0 >> 3, ty = t.j0 >> 3;
+        if (tx == (t.i1 >> 3) && ty == (t.j1 >> 3) && tile_inside_scissor(fs, tx * 8, ty * 8)) {
+            raster_in_tile(t, ty * target.tiles_x + tx, cache, target, counts);
+        } else {
+            flush_tile(cache, target);
+            raster_small(t, fs, target, counts);
+        }
+    }
+    flush_tile(cache, target);
     stats.tiles_touched += counts.tiles;
     stats.pixels_written += counts.pixels;
 }
