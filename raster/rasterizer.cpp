@@ -171,7 +171,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                     touched &= ~(1u << f);
             }
             if (std::has_single_bit(touched)) {
-                const int f = std::countr_zero(touched);
+                const int f = std::countr_zero(touched) % kMaxFaces;  // (% for the compiler)
                 inside = inside_allowed[f] && (positive & face_negative[f]) == face_negative[f] &&
                          (negative & face_positive[f]) == face_positive[f] &&
                          clearly_in_front(f, c, h);
