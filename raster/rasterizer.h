@@ -9,12 +9,14 @@
 // band are clipped in homogeneous space (double precision). Depth ties go to the smaller
 // stored ID.
 //
-// Pipeline per view: cull cluster-BVH nodes against all faces with one set of plane tests;
-// transform each vertex of a visible cluster into the view's local frame once; per face the
-// cluster may touch, project its vertices (with a 5-bit outcode each) and reject triangles
-// whose three codes share a bit; set up the rest (clip, snap, edges, depth plane) and
-// rasterize them over 8 x 8 tiles, SIMD over pixels. (Views of more than 16 distinct planes
-// classify each triangle with one shared outcode per vertex instead.)
+// Pipeline per view: cull cluster-BVH nodes against all faces with one set of plane tests (a
+// node seen whole inside one face hands over all its clusters untested); transform each
+// vertex of a visible cluster into the view's local frame once; per face the cluster may
+// touch, project its vertices (with a 5-bit outcode each) and reject triangles whose three
+// codes share a bit (clusters inside the face skip this); set up the rest (clip, snap, edges,
+// depth plane) and rasterize them over 8 x 8 tiles, SIMD over pixels, a run of triangles in
+// one tile with that tile in registers. (Views of more than 16 distinct planes classify each
+// triangle with one shared outcode per vertex instead.)
 
 #include <memory>
 #include <span>
