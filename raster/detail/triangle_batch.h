@@ -282,6 +282,15 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     const vi few = (i1 - i0 <= kFew - 1) & (j1 - j0 <= kFew - 1);
     const uint32_t few_bits = bits & simd::bitmask(few);
     if (few_bits != 0) {
+        // All candidates' hits in one mask (bit c kLanes + l: candidate c of lane l), visited
+        // in one loop, with each candidate's pixel index and depth computed in all lanes.
+        static_assert(kFew * kFew * kLanes <= 64);
+        alignas(64) int32_t pixel[kFew * kFew][kLanes];
+        alignas(64) float depth[kFew * kFew][kLanes];
+        alignas(64) uint32_t stored[kLanes];
+        const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
+        std::memcpy(stored, &stored_ids, sizeof stored);
+        uint64_t hits = 0;
         for (int c = 0; c < kFew * kFew; ++c) {
             const int ci = c % kFew, cj = c / kFew;
             const vi pi = i0 + ci, pj = j0 + cj;
@@ -289,25 +298,30 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
             const vi inside = (pi <= i1) & (pj <= j1) & ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
                               ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
                               ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
-            const uint32_t hit = few_bits & simd::bitmask(inside);
-            if (hit == 0) continue;
+            hits |= uint64_t{few_bits & simd::bitmask(inside)} << (c * kLanes);
             vf zp =
                 (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
             zp = zp < zmin ? zmin : zp;
-            for (uint32_t m = hit; m != 0; m &= m - 1) {
-                const int l = std::countr_zero(m);
-                const size_t i = RasterTarget::index(target.tiles_x, pi[l], pj[l]);
-                const float z = zp[l];
-                const uint32_t id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
-                float& zb = target.depth[i];
-                uint32_t& ib = target.id[i];
-                if (z > zb || (z == zb && id < ib)) {
-                    zb = z;
-                    ib = id;
-                    ++counts.pixels;
-                }
-                ++counts.tiles;
+            // RasterTarget::index() in all lanes.
+            const vi index =
+                (((pj >> 3) * target.tiles_x + (pi >> 3)) << 6) + ((pj & 7) << 3) + (pi & 7);
+            std::memcpy(pixel[c], &index, sizeof index);
+            std::memcpy(depth[c], &zp, sizeof zp);
+        }
+        for (uint64_t m = hits; m != 0; m &= m - 1) {
+            const int b = std::countr_zero(m);
+            const int c = b / kLanes, l = b % kLanes;
+            const size_t i = static_cast<size_t>(pixel[c][l]);
+            const float z = depth[c][l];
+            const uint32_t id = stored[l];
+            float& zb = target.depth[i];
+            uint32_t& ib = target.id[i];
+            if (z > zb || (z == zb && id < ib)) {
+                zb = z;
+                ib = id;
+                ++counts.pixels;
             }
+            ++counts.tiles;
         }
         bits &= ~few_bits;
     }
