@@ -291,13 +291,17 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
         std::memcpy(stored, &stored_ids, sizeof stored);
         uint64_t hits = 0;
+        // Edge values at the first candidate; the others step from it (exact integers).
+        vi e0[3];
+        for (int k = 0; k < 3; ++k)
+            e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
         for (int c = 0; c < kFew * kFew; ++c) {
             const int ci = c % kFew, cj = c / kFew;
             const vi pi = i0 + ci, pj = j0 + cj;
             const vi di = pi - ri, dj = pj - rj;
-            const vi inside = (pi <= i1) & (pj <= j1) & ((e[0] + sx[0] * di + sy[0] * dj) >= 0) &
-                              ((e[1] + sx[1] * di + sy[1] * dj) >= 0) &
-                              ((e[2] + sx[2] * di + sy[2] * dj) >= 0);
+            vi inside = (pi <= i1) & (pj <= j1);
+            for (int k = 0; k < 3; ++k)
+                inside &= (e0[k] + sx[k] * ci + sy[k] * cj) >= 0;
             hits |= uint64_t{few_bits & simd::bitmask(inside)} << (c * kLanes);
             vf zp =
                 (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
