@@ -15,7 +15,7 @@ namespace hcrt::detail {
 // The batched path keeps |u|, |v| below this (pixels) so snapping stays exact in float.
 inline constexpr float kBatchRange = 8192.0f;
 // Triangles with at most kFew x kFew candidate pixels are tested across lanes in setup.
-inline constexpr int kFew = 2;
+inline constexpr int kFew = 4;
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
 // live.
@@ -274,9 +274,9 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     const vf zmin01 = z[0] < z1 ? z[0] : z1;
     const vf zmin = zmin01 < z2 ? zmin01 : z2;
 
-    // Triangles with at most 2 x 2 candidate pixels (most of those about a pixel in size):
-    // the candidates are tested in all lanes at once, as raster_small() would test them
-    // alone, and only covered pixels are visited. Depth updates commute (the nearest wins,
+    // Triangles with at most kFew x kFew candidate pixels (most of them about a pixel in
+    // size): the candidates are tested in all lanes at once, as raster_small() would test
+    // them alone, and only covered pixels are visited. Depth updates commute (the nearest wins,
     // ties go to the smaller ID), so their order does not matter.
     DrawCounts counts;
     const vi few = (i1 - i0 <= kFew - 1) & (j1 - j0 <= kFew - 1);
@@ -284,49 +284,59 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     if (few_bits != 0) {
         // All candidates' hits in one mask (bit c kLanes + l: candidate c of lane l), visited
         // in one loop, with each candidate's pixel index and depth computed in all lanes.
-        static_assert(kFew * kFew * kLanes <= 64);
-        alignas(64) int32_t pixel[kFew * kFew][kLanes];
-        alignas(64) float depth[kFew * kFew][kLanes];
+        // Triangles with at most 2 x 2 candidates (most) take a pass of 4 candidates, the
+        // others one of kFew x kFew.
         alignas(64) uint32_t stored[kLanes];
         const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
         std::memcpy(stored, &stored_ids, sizeof stored);
-        uint64_t hits = 0;
         // Edge values at the first candidate; the others step from it (exact integers).
         vi e0[3];
         for (int k = 0; k < 3; ++k)
             e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
-        for (int c = 0; c < kFew * kFew; ++c) {
-            const int ci = c % kFew, cj = c / kFew;
-            const vi pi = i0 + ci, pj = j0 + cj;
-            const vi di = pi - ri, dj = pj - rj;
-            vi inside = (pi <= i1) & (pj <= j1);
-            for (int k = 0; k < 3; ++k)
-                inside &= (e0[k] + sx[k] * ci + sy[k] * cj) >= 0;
-            hits |= uint64_t{few_bits & simd::bitmask(inside)} << (c * kLanes);
-            vf zp =
-                (zr + zx * __builtin_convertvector(di, vf)) + zy * __builtin_convertvector(dj, vf);
-            zp = zp < zmin ? zmin : zp;
-            // RasterTarget::index() in all lanes.
-            const vi index =
-                (((pj >> 3) * target.tiles_x + (pi >> 3)) << 6) + ((pj & 7) << 3) + (pi & 7);
-            std::memcpy(pixel[c], &index, sizeof index);
-            std::memcpy(depth[c], &zp, sizeof zp);
-        }
-        for (uint64_t m = hits; m != 0; m &= m - 1) {
-            const int b = std::countr_zero(m);
-            const int c = b / kLanes, l = b % kLanes;
-            const size_t i = static_cast<size_t>(pixel[c][l]);
-            const float z = depth[c][l];
-            const uint32_t id = stored[l];
-            float& zb = target.depth[i];
-            uint32_t& ib = target.id[i];
-            if (z > zb || (z == zb && id < ib)) {
-                zb = z;
-                ib = id;
-                ++counts.pixels;
+        auto candidates = [&]<int K>(uint32_t lanes) {
+            constexpr int kWords = (K * K * kLanes + 63) / 64;
+            alignas(64) int32_t pixel[K * K][kLanes];
+            alignas(64) float depth[K * K][kLanes];
+            uint64_t hits[kWords] = {};
+            for (int c = 0; c < K * K; ++c) {
+                const int ci = c % K, cj = c / K;
+                const vi pi = i0 + ci, pj = j0 + cj;
+                const vi di = pi - ri, dj = pj - rj;
+                vi inside = (pi <= i1) & (pj <= j1);
+                for (int k = 0; k < 3; ++k)
+                    inside &= (e0[k] + sx[k] * ci + sy[k] * cj) >= 0;
+                hits[c * kLanes / 64] |= uint64_t{lanes & simd::bitmask(inside)}
+                                         << (c * kLanes % 64);
+                vf zp = (zr + zx * __builtin_convertvector(di, vf)) +
+                        zy * __builtin_convertvector(dj, vf);
+                zp = zp < zmin ? zmin : zp;
+                // RasterTarget::index() in all lanes.
+                const vi index =
+                    (((pj >> 3) * target.tiles_x + (pi >> 3)) << 6) + ((pj & 7) << 3) + (pi & 7);
+                std::memcpy(pixel[c], &index, sizeof index);
+                std::memcpy(depth[c], &zp, sizeof zp);
             }
-            ++counts.tiles;
-        }
+            for (int w = 0; w < kWords; ++w) {
+                for (uint64_t m = hits[w]; m != 0; m &= m - 1) {
+                    const int b = w * 64 + std::countr_zero(m);
+                    const int c = b / kLanes, l = b % kLanes;
+                    const size_t i = static_cast<size_t>(pixel[c][l]);
+                    const float z = depth[c][l];
+                    const uint32_t id = stored[l];
+                    float& zb = target.depth[i];
+                    uint32_t& ib = target.id[i];
+                    if (z > zb || (z == zb && id < ib)) {
+                        zb = z;
+                        ib = id;
+                        ++counts.pixels;
+                    }
+                    ++counts.tiles;
+                }
+            }
+        };
+        const uint32_t tiny = few_bits & simd::bitmask((i1 - i0 <= 1) & (j1 - j0 <= 1));
+        if (tiny != 0) candidates.template operator()<2>(tiny);
+        if (few_bits & ~tiny) candidates.template operator()<kFew>(few_bits & ~tiny);
         bits &= ~few_bits;
     }
     SmallTriangle tri[kLanes];
