@@ -298,6 +298,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
             alignas(64) int32_t pixel[K * K][kLanes];
             alignas(64) float depth[K * K][kLanes];
             uint64_t hits[kWords] = {};
+            uint32_t lanes_written = 0;  // for the tiles counter (see raster/stats.h)
             for (int c = 0; c < K * K; ++c) {
                 const int ci = c % K, cj = c / K;
                 const vi pi = i0 + ci, pj = j0 + cj;
@@ -329,10 +330,11 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
                         zb = z;
                         ib = id;
                         ++counts.pixels;
+                        lanes_written |= 1u << l;
                     }
-                    ++counts.tiles;
                 }
             }
+            counts.tiles += static_cast<uint32_t>(std::popcount(lanes_written));
         };
         const uint32_t tiny = few_bits & simd::bitmask((i1 - i0 <= 1) & (j1 - j0 <= 1));
         if (tiny != 0) candidates.template operator()<2>(tiny);
