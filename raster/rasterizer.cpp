@@ -201,6 +201,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
     }
 
+    BatchCounts batch_counts;
+    uint64_t batch_faces = 0, batch_culled = 0;  // the batched path's, added once at the end
     std::vector<float>& lx = scratch.lx;
     std::vector<float>& ly = scratch.ly;
     std::vector<float>& lz = scratch.lz;
@@ -313,18 +315,22 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 batch.batchable = simd::bitmask(((ca | cb | cc) & kNotBatchable) == 0);
                 if (batch.lanes == 0) continue;
                 any |= batch.lanes;
-                stats.triangle_faces += static_cast<uint64_t>(std::popcount(batch.lanes));
+                batch_faces += static_cast<uint64_t>(std::popcount(batch.lanes));
                 const uint32_t general =
                     cull_batch(batch, scratch.projected[f], faces[f], view.cull, scratch.queues[f],
-                               targets[f], stats);
+                               targets[f], stats, batch_counts);
                 for (uint32_t m = general; m != 0; m &= m - 1)
                     draw_general(first + std::countr_zero(m), f);
             }
-            stats.triangles_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
+            batch_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
         }
     }
     for (int f = 0; f < view.face_count; ++f)
         flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
+    stats.triangle_faces += batch_faces;
+    stats.triangles_culled += batch_culled;
+    stats.triangles_empty += batch_counts.empty;
+    stats.triangles_facing_culled += batch_counts.facing_culled;
 }
 
 }  // namespace hcrt

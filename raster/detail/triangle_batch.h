@@ -121,9 +121,15 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode 
 // Stage 1 for a batch in one face: vertices looked up, the batched path's conditions checked,
 // triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
 // Returns the lanes for the general path.
+// Counters of cull_batch(), kept by the caller in registers and added to the stats once per
+// view (a counter in memory makes each batch's update wait for the previous one's).
+struct BatchCounts {
+    uint64_t empty = 0, facing_culled = 0;
+};
+
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
                            CullMode cull, TriangleQueue& q, RasterTarget& target,
-                           RasterStats& stats) {
+                           RasterStats& stats, BatchCounts& counts) {
     vi x[3], y[3];
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
@@ -159,12 +165,12 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
              j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
     const vi nonempty = (i0c <= i1c) & (j0c <= j1c) & (area2 != 0);
     uint32_t bits = live_bits & simd::bitmask(nonempty);
-    stats.triangles_empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
+    counts.empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
     // A front face has negative area in pixel space (raster/view.h).
     if (cull != CullMode::none) {
         const uint32_t back = simd::bitmask(area2 > 0);
         const uint32_t culled = bits & (cull == CullMode::back ? back : ~back);
-        stats.triangles_facing_culled += static_cast<uint64_t>(std::popcount(culled));
+        counts.facing_culled += static_cast<uint64_t>(std::popcount(culled));
         bits &= ~culled;
     }
     if (bits == 0) return general;
