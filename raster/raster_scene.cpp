@@ -129,7 +129,7 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
                 const Vec3& world = positions[triangles[t][j]];
                 auto it = local.find(world);
                 if (it == local.end()) {
-                    HCRT_CHECK_LT(local.size(), 256u);
+                    HCRT_CHECK_LT(local.size(), kMaxClusterVertices);  // (the cut above sees to it)
                     it = local.emplace(world, static_cast<uint8_t>(local.size())).first;
                     const Vec3 p = world - rs.centre;
                     rs.vx.push_back(static_cast<float>(p.x));

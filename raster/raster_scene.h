@@ -21,6 +21,7 @@
 namespace hcrt {
 
 inline constexpr uint32_t kMaxClusterTriangles = 64;
+// A cluster's vertices fit one 64-entry table (vector lookups by permutes, not gathers).
 inline constexpr uint32_t kMaxClusterVertices = 64;
 // Per-triangle arrays run this far past the last triangle, so 16-wide loads never leave them.
 inline constexpr int kTrianglePadding = 16;

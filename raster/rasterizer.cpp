@@ -290,7 +290,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             batch.c = simd::load_u8(&scene.i2[first]);
             batch.ids = scene.id.data();
             batch.first = first;
-            batch.small_table = cl.vertex_count <= 64;
+            batch.small_table = cl.vertex_count <= kMaxClusterVertices;
             const uint32_t remaining = cl.triangle_count - t0;
             const uint32_t valid =
                 remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);

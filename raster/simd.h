@@ -209,40 +209,8 @@ inline uint32_t ge_zero_bits(vi v) {
 #endif
 }
 
-// The depth test of one group: lanes in `cov` where z is nearer than the stored depth (or as
-// near, with a smaller stored ID) take z and id. Returns the lanes written. With AVX-512 the
-// whole test runs on mask registers with masked stores.
-inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip) {
-#if defined(__AVX512F__)
-    const __m512 zv = bits_as<__m512>(z);
-    const __m512i iv = bits_as<__m512i>(id);
-    const __m512 zb = _mm512_loadu_ps(zp);
-    const __m512i ib = _mm512_loadu_si512(ip);
-    const __mmask16 c = static_cast<__mmask16>(cov);
-    const __mmask16 nearer = _mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_GT_OQ);
-    const __mmask16 tie =
-        _mm512_mask_cmplt_epu32_mask(_mm512_mask_cmp_ps_mask(c, zv, zb, _CMP_EQ_OQ), iv, ib);
-    const __mmask16 k = nearer | tie;
-    _mm512_mask_storeu_ps(zp, k, zv);
-    _mm512_mask_storeu_epi32(ip, k, iv);
-    return k;
-#else
-    const vi lane_bit = splat(1) << lane_index();
-    const vi covv = (splat(static_cast<int32_t>(cov)) & lane_bit) != 0;
-    vf zb;
-    vu ib;
-    std::memcpy(&zb, zp, sizeof zb);
-    std::memcpy(&ib, ip, sizeof ib);
-    const vi m = covv & ((z > zb) | ((z == zb) & (id < ib)));
-    zb = m ? z : zb;
-    ib = m ? id : ib;
-    std::memcpy(zp, &zb, sizeof zb);
-    std::memcpy(ip, &ib, sizeof ib);
-    return bitmask(m);
-#endif
-}
-
-// depth_update() on a group held in registers.
+// The depth test of one group held in registers: lanes in `cov` where z is nearer than the
+// stored depth (or as near, with a smaller stored ID) take z and id. Returns the lanes written.
 inline uint32_t depth_update_reg(uint32_t cov, vf z, vu id, vf& zb, vu& ib) {
 #if defined(__AVX512F__)
     const __m512 zv = bits_as<__m512>(z), zbv = bits_as<__m512>(zb);
@@ -263,6 +231,23 @@ inline uint32_t depth_update_reg(uint32_t cov, vf z, vu id, vf& zb, vu& ib) {
     ib = m ? id : ib;
     return bitmask(m);
 #endif
+}
+
+// depth_update_reg() on a group in memory. With AVX-512 only the written lanes are stored.
+inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip) {
+    vf zb;
+    vu ib;
+    std::memcpy(&zb, zp, sizeof zb);
+    std::memcpy(&ib, ip, sizeof ib);
+    const uint32_t k = depth_update_reg(cov, z, id, zb, ib);
+#if defined(__AVX512F__)
+    _mm512_mask_storeu_ps(zp, static_cast<__mmask16>(k), bits_as<__m512>(z));
+    _mm512_mask_storeu_epi32(ip, static_cast<__mmask16>(k), bits_as<__m512i>(id));
+#else
+    std::memcpy(zp, &zb, sizeof zb);
+    std::memcpy(ip, &ib, sizeof ib);
+#endif
+    return k;
 }
 
 // Tiles are 8 x 8 pixels, stored row by row; a tile is kGroups groups of kLanes consecutive

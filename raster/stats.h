@@ -18,7 +18,7 @@ struct RasterStats {
     uint64_t triangles_submitted = 0;  // triangles of drawn clusters
     uint64_t triangles_culled = 0;     // rejected by outcodes for every face
     uint64_t triangle_faces = 0;       // (triangle, face) pairs that passed the outcodes
-    uint64_t triangles_clipped = 0;    // needed near-plane or clip-band clipping
+    uint64_t triangles_clipped = 0;    // needed near-plane or guard-band clipping
     uint64_t triangles_facing_culled = 0;
     uint64_t triangles_empty = 0;  // degenerate, or covering no pixel centre
     uint64_t triangles_setup = 0;  // set up and rasterized

@@ -184,6 +184,23 @@ inline bool find_candidates(SnappedVertex v[3], const DepthPlane& plane, CullMod
     return true;
 }
 
+// Edge k of a triangle of snapped vertices (counter-clockwise), from vertex k to vertex k+1;
+// inside is E >= 0 with E(p) = dx (p.y - y_k) - dy (p.x - x_k) - bias. A centre exactly on an
+// edge belongs to the triangle that owns the edge (dy > 0, or dy == 0 and dx < 0): of two
+// triangles sharing an edge, which run it in opposite directions, exactly one owns it.
+struct EdgeFunction {
+    int64_t value;           // E at the subpixel point asked for, bias included
+    int64_t step_x, step_y;  // change per pixel right and down
+};
+
+inline EdgeFunction edge_function(const SnappedVertex v[3], int k, int64_t px, int64_t py) {
+    const int k1 = (k + 1) % 3;
+    const int64_t dx = v[k1].x - v[k].x, dy = v[k1].y - v[k].y;
+    const bool owns = dy > 0 || (dy == 0 && dx < 0);
+    return {dx * (py - v[k].y) - dy * (px - v[k].x) - (owns ? 0 : 1), -dy * kSubpixel,
+            dx * kSubpixel};
+}
+
 // Sets up and rasterizes a triangle of snapped vertices.
 inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id, CullMode cull,
                        const FaceState& fs, RasterTarget& target, RasterStats& stats) {
@@ -195,17 +212,11 @@ inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id,
     t.i1 = c.i1;
     t.j0 = c.j0;
     t.j1 = c.j1;
-    // Edge k runs from vertex k to vertex k+1; inside is E >= 0 with
-    // E(p) = dx (p.y - y_k) - dy (p.x - x_k) - bias. A centre exactly on an edge belongs to the
-    // triangle that owns the edge (dy > 0, or dy == 0 and dx < 0): of two triangles sharing an
-    // edge, which run it in opposite directions, exactly one owns it.
-    for (int k = 0; k < 3; ++k) {
-        const int k1 = (k + 1) % 3;
-        const int64_t dx = v[k1].x - v[k].x, dy = v[k1].y - v[k].y;
-        const bool owns = dy > 0 || (dy == 0 && dx < 0);
-        t.e_origin[k] = dx * (kHalfPixel - v[k].y) - dy * (kHalfPixel - v[k].x) - (owns ? 0 : 1);
-        t.step_x[k] = -dy * kSubpixel;
-        t.step_y[k] = dx * kSubpixel;
+    for (int k = 0; k < 3; ++k) {  // at the centre of pixel (0, 0)
+        const EdgeFunction e = edge_function(v, k, kHalfPixel, kHalfPixel);
+        t.e_origin[k] = e.value;
+        t.step_x[k] = e.step_x;
+        t.step_y[k] = e.step_y;
     }
     t.depth = plane;
     // Rounding must never push a depth to 0 (nothing) or below.
@@ -240,16 +251,13 @@ inline void setup_small(SnappedVertex v[3], const DepthPlane& plane, uint32_t id
     t.j1 = c.j1;
     t.ri = t.i0 & ~7;
     t.rj = t.j0 & ~7;
-    // Edge functions as in setup_wide(), at the reference pixel's centre.
-    for (int k = 0; k < 3; ++k) {
-        const int k1 = (k + 1) % 3;
-        const int64_t dx = v[k1].x - v[k].x, dy = v[k1].y - v[k].y;
-        const bool owns = dy > 0 || (dy == 0 && dx < 0);
-        const int64_t cx = int64_t{t.ri} * kSubpixel + kHalfPixel - v[k].x;
-        const int64_t cy = int64_t{t.rj} * kSubpixel + kHalfPixel - v[k].y;
-        t.e[k] = static_cast<int32_t>(dx * cy - dy * cx - (owns ? 0 : 1));
-        t.sx[k] = static_cast<int32_t>(-dy * kSubpixel);
-        t.sy[k] = static_cast<int32_t>(dx * kSubpixel);
+    for (int k = 0; k < 3;
+         ++k) {  // at the reference pixel's centre (32 bits suffice: kSmallExtent)
+        const EdgeFunction e = edge_function(v, k, int64_t{t.ri} * kSubpixel + kHalfPixel,
+                                             int64_t{t.rj} * kSubpixel + kHalfPixel);
+        t.e[k] = static_cast<int32_t>(e.value);
+        t.sx[k] = static_cast<int32_t>(e.step_x);
+        t.sy[k] = static_cast<int32_t>(e.step_y);
     }
     t.z = static_cast<float>(plane.a * (t.ri + 0.5) + plane.b * (t.rj + 0.5) + plane.c);
     t.zx = static_cast<float>(plane.a);

@@ -28,8 +28,25 @@ struct DrawCounts {
     uint64_t pixels = 0;
 };
 
-// Rasterizes a set-up triangle with more than 2 x 2 candidate pixels (smaller ones are tested in
-// setup_queued()). Tiles are visited in order, their edge values stepped, not recomputed.
+// Steps a group's edge values and depths from group g of a tile to group g + 1.
+inline void next_group(const SmallTriangle& t, int g, vi (&e)[3], vf& z) {
+    if constexpr (kLanes >= 8) {
+        constexpr int rows = kLanes / 8;
+        for (int k = 0; k < 3; ++k)
+            e[k] += t.sy[k] * rows;
+        z += t.zy * static_cast<float>(rows);
+    } else {
+        const bool next_row = simd::group_column(g + 1) == 0;
+        for (int k = 0; k < 3; ++k)
+            e[k] += next_row ? t.sy[k] - 4 * t.sx[k] : 4 * t.sx[k];
+        z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
+    }
+}
+
+// Rasterizes a set-up triangle over the tiles of its candidate pixels (triangles of the
+// batched path with at most kFew x kFew candidates are tested in setup_queued() instead, and
+// runs of one-tile triangles go to raster_in_tile()). Tiles are visited in order, their edge
+// values stepped, not recomputed.
 inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarget& target,
                          DrawCounts& counts) {
     // Edge and depth values of a group's lanes, relative to the group's first pixel.
@@ -72,14 +89,14 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                 const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
                 float* zp = target.depth.data() + base;
                 uint32_t* ip = target.id.data() + base;
-                vi e0 = simd::splat(e_tile[0] + group_start[0]) + lane_offset[0];
-                vi e1 = simd::splat(e_tile[1] + group_start[1]) + lane_offset[1];
-                vi e2 = simd::splat(e_tile[2] + group_start[2]) + lane_offset[2];
+                vi e[3];
+                for (int k = 0; k < 3; ++k)
+                    e[k] = simd::splat(e_tile[k] + group_start[k]) + lane_offset[k];
                 vf z = simd::splat(z_tile + z_group_start) + z_lanes;
                 uint32_t written = 0;
                 for (int g = g_lo; g <= g_hi; ++g) {
-                    uint32_t m =
-                        simd::ge_zero_bits(e0) & simd::ge_zero_bits(e1) & simd::ge_zero_bits(e2);
+                    uint32_t m = simd::ge_zero_bits(e[0]) & simd::ge_zero_bits(e[1]) &
+                                 simd::ge_zero_bits(e[2]);
                     if (clip)
                         m &= simd::bitmask(
                             scissor_lanes(fs, x0 + simd::group_column(g), y0 + simd::group_row(g)));
@@ -88,20 +105,7 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                         simd::depth_update(m, zc, idv, zp + g * kLanes, ip + g * kLanes);
                     counts.pixels += static_cast<uint32_t>(std::popcount(bits));
                     written |= bits;
-                    // On to the next group.
-                    if constexpr (kLanes >= 8) {
-                        constexpr int rows = kLanes / 8;
-                        e0 += t.sy[0] * rows;
-                        e1 += t.sy[1] * rows;
-                        e2 += t.sy[2] * rows;
-                        z += t.zy * static_cast<float>(rows);
-                    } else {
-                        const bool next_row = simd::group_column(g + 1) == 0;
-                        e0 += next_row ? t.sy[0] - 4 * t.sx[0] : 4 * t.sx[0];
-                        e1 += next_row ? t.sy[1] - 4 * t.sx[1] : 4 * t.sx[1];
-                        e2 += next_row ? t.sy[2] - 4 * t.sx[2] : 4 * t.sx[2];
-                        z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
-                    }
+                    next_group(t, g, e, z);
                 }
                 counts.tiles += written != 0;
             }
@@ -162,7 +166,6 @@ inline void raster_in_tile(const SmallTriangle& t, int tile, TileCache& cache, R
                        simd::splat(t.zy) * __builtin_convertvector(simd::lane_row(), vf);
     vf z = simd::splat(z_tile + z_group_start) + z_lanes;
     const vu idv = vu{} + t.stored_id;
-    constexpr int rows = kLanes >= 8 ? kLanes / 8 : 1;
     uint32_t written = 0;
     // Every group index is a constant, so the tile stays in registers; only the groups that
     // hold candidate rows are touched.
@@ -174,16 +177,7 @@ inline void raster_in_tile(const SmallTriangle& t, int tile, TileCache& cache, R
         const uint32_t bits = simd::depth_update_reg(m, zc, idv, cache.z[g], cache.id[g]);
         counts.pixels += static_cast<uint32_t>(std::popcount(bits));
         written |= bits;
-        if constexpr (kLanes >= 8) {
-            for (int k = 0; k < 3; ++k)
-                e[k] += t.sy[k] * rows;
-            z += t.zy * static_cast<float>(rows);
-        } else {
-            const bool next_row = simd::group_column(g + 1) == 0;
-            for (int k = 0; k < 3; ++k)
-                e[k] += next_row ? t.sy[k] - 4 * t.sx[k] : 4 * t.sx[k];
-            z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
-        }
+        next_group(t, g, e, z);
     }
     counts.tiles += written != 0;
 }

@@ -3,7 +3,7 @@
 // one face at once, SIMD over triangles: vertices gathered from the cluster's transformed
 // coordinates, projected, snapped, bounded and given 32-bit edge functions and a depth plane.
 // Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
-// lie far outside the face or are larger than 64 pixels go to the general path.
+// lie far outside the face or are larger than kSmallExtent (96 pixels) go to the general path.
 
 #include <vector>
 
@@ -25,7 +25,10 @@ struct Batch {
     uint32_t batchable = 0;   // bit l: no vertex of lane l has kNotBatchable in its code
     const uint32_t* ids = 0;  // stored IDs come from ids[first + l]
     uint32_t first = 0;
-    bool small_table = false;  // the cluster has at most 64 vertices: lookups, not gathers
+    // The cluster has at most 64 vertices: lookups, not gathers. The cluster builder sees to
+    // that (kMaxClusterVertices), but the gather branch stays: without it GCC 12 schedules the
+    // batch loop about 35% slower at 100k triangles (measured).
+    bool small_table = false;
 };
 
 inline vi min3(vi a, vi b, vi c) {
@@ -118,15 +121,15 @@ struct TriangleQueue {
 inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode cull,
                          RasterTarget& target, RasterStats& stats);
 
-// Stage 1 for a batch in one face: vertices looked up, the batched path's conditions checked,
-// triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
-// Returns the lanes for the general path.
 // Counters of cull_batch(), kept by the caller in registers and added to the stats once per
 // view (a counter in memory makes each batch's update wait for the previous one's).
 struct BatchCounts {
     uint64_t empty = 0, facing_culled = 0;
 };
 
+// Stage 1 for a batch in one face: vertices looked up, the batched path's conditions checked,
+// triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
+// Returns the lanes for the general path.
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
                            CullMode cull, TriangleQueue& q, RasterTarget& target,
                            RasterStats& stats, BatchCounts& counts) {
@@ -243,6 +246,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     uint32_t bits = lanes;
     vi queued_ids;
     std::memcpy(&queued_ids, q.id, sizeof queued_ids);
+    // encode_id() in all lanes.
+    const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
 
     // Counter-clockwise order (positive area): swap vertices 1 and 2 where needed.
     const vi swap = area2 < 0;
@@ -255,7 +260,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     for (int k = 0; k < 3; ++k) {
         const int k1 = (k + 1) % 3;
         const vi dx = xs[k1] - xs[k], dy = ys[k1] - ys[k];
-        // Edge ownership as in setup_wide(): dy > 0, or dy == 0 and dx < 0.
+        // Edge ownership as in edge_function(): dy > 0, or dy == 0 and dx < 0.
         const vi owns = (dy > 0) | ((dy == 0) & (dx < 0));
         const vi cx = (ri << kSubpixelBits) + kHalfPixel - xs[k];
         const vi cy = (rj << kSubpixelBits) + kHalfPixel - ys[k];
@@ -293,13 +298,12 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         // Triangles with at most 2 x 2 candidates (most) take a pass of 4 candidates, the
         // others one of kFew x kFew.
         alignas(64) uint32_t stored[kLanes];
-        const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
         std::memcpy(stored, &stored_ids, sizeof stored);
         // Edge values at the first candidate; the others step from it (exact integers).
         vi e0[3];
         for (int k = 0; k < 3; ++k)
             e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
-        auto candidates = [&]<int K>(uint32_t lanes) {
+        auto candidates = [&]<int K>(uint32_t which) {
             constexpr int kWords = (K * K * kLanes + 63) / 64;
             alignas(64) int32_t pixel[K * K][kLanes];
             alignas(64) float depth[K * K][kLanes];
@@ -312,7 +316,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
                 vi inside = (pi <= i1) & (pj <= j1);
                 for (int k = 0; k < 3; ++k)
                     inside &= (e0[k] + sx[k] * ci + sy[k] * cj) >= 0;
-                hits[c * kLanes / 64] |= uint64_t{lanes & simd::bitmask(inside)}
+                hits[c * kLanes / 64] |= uint64_t{which & simd::bitmask(inside)}
                                          << (c * kLanes % 64);
                 vf zp = (zr + zx * __builtin_convertvector(di, vf)) +
                         zy * __builtin_convertvector(dj, vf);
@@ -367,7 +371,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         t.j1 = j1[l];
         t.ri = ri[l];
         t.rj = rj[l];
-        t.stored_id = encode_id(static_cast<uint32_t>(queued_ids[l]), back[l] != 0);
+        t.stored_id = stored_ids[l];
     }
     stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(few_bits));
     // Runs of triangles in one tile (neighbours in a mesh) keep that tile in registers.
