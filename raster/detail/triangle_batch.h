@@ -305,37 +305,55 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
             e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
         auto candidates = [&]<int K>(uint32_t which) {
             constexpr int kWords = (K * K * kLanes + 63) / 64;
-            alignas(64) int32_t pixel[K * K][kLanes];
-            alignas(64) float depth[K * K][kLanes];
+            // Candidate c of lane l at c kLanes + l, the bit of its hit.
+            alignas(64) int32_t pixel[K * K * kLanes];
+            alignas(64) float depth[K * K * kLanes];
             uint64_t hits[kWords] = {};
             uint32_t lanes_written = 0;  // for the tiles counter (see raster/stats.h)
+            // Per column and per row: whether the candidate is in the box, its part of the
+            // pixel index (RasterTarget::index() in all lanes) and of the depth, whose
+            // arithmetic is (zr + zx di) + zy dj in every candidate.
+            uint32_t col_ok[K], row_ok[K];
+            vi col_index[K], row_index[K];
+            vf col_z[K], row_z[K];
+            for (int d = 0; d < K; ++d) {
+                const vi pi = i0 + d, pj = j0 + d;
+                col_ok[d] = simd::bitmask(pi <= i1);
+                row_ok[d] = which & simd::bitmask(pj <= j1);
+                col_index[d] = ((pi >> 3) << 6) + (pi & 7);
+                row_index[d] = (((pj >> 3) * target.tiles_x) << 6) + ((pj & 7) << 3);
+                col_z[d] = zr + zx * __builtin_convertvector(pi - ri, vf);
+                row_z[d] = zy * __builtin_convertvector(pj - rj, vf);
+            }
+            vi row_e[3] = {e0[0], e0[1], e0[2]};
+#pragma GCC unroll 16
             for (int c = 0; c < K * K; ++c) {
                 const int ci = c % K, cj = c / K;
-                const vi pi = i0 + ci, pj = j0 + cj;
-                const vi di = pi - ri, dj = pj - rj;
-                vi inside = (pi <= i1) & (pj <= j1);
-                for (int k = 0; k < 3; ++k)
-                    inside &= (e0[k] + sx[k] * ci + sy[k] * cj) >= 0;
-                hits[c * kLanes / 64] |= uint64_t{which & simd::bitmask(inside)}
-                                         << (c * kLanes % 64);
-                vf zp = (zr + zx * __builtin_convertvector(di, vf)) +
-                        zy * __builtin_convertvector(dj, vf);
+                const vi e_c[3] = {row_e[0] + sx[0] * ci, row_e[1] + sx[1] * ci,
+                                   row_e[2] + sx[2] * ci};
+                const uint32_t inside = row_ok[cj] & col_ok[ci] & simd::ge_zero_bits(e_c[0]) &
+                                        simd::ge_zero_bits(e_c[1]) & simd::ge_zero_bits(e_c[2]);
+                hits[c * kLanes / 64] |= uint64_t{inside} << (c * kLanes % 64);
+                vf zp = col_z[ci] + row_z[cj];
                 zp = zp < zmin ? zmin : zp;
-                // RasterTarget::index() in all lanes.
-                const vi index =
-                    (((pj >> 3) * target.tiles_x + (pi >> 3)) << 6) + ((pj & 7) << 3) + (pi & 7);
-                std::memcpy(pixel[c], &index, sizeof index);
-                std::memcpy(depth[c], &zp, sizeof zp);
+                const vi index = row_index[cj] + col_index[ci];
+                std::memcpy(pixel + c * kLanes, &index, sizeof index);
+                std::memcpy(depth + c * kLanes, &zp, sizeof zp);
+                if (ci == K - 1)
+                    for (int k = 0; k < 3; ++k)
+                        row_e[k] += sy[k];
             }
+            float* const target_depth = target.depth.data();
+            uint32_t* const target_id = target.id.data();
             for (int w = 0; w < kWords; ++w) {
                 for (uint64_t m = hits[w]; m != 0; m &= m - 1) {
-                    const int b = w * 64 + std::countr_zero(m);
-                    const int c = b / kLanes, l = b % kLanes;
-                    const size_t i = static_cast<size_t>(pixel[c][l]);
-                    const float z = depth[c][l];
+                    const unsigned b = static_cast<unsigned>(w * 64 + std::countr_zero(m));
+                    const unsigned l = b % kLanes;
+                    const size_t i = static_cast<uint32_t>(pixel[b]);
+                    const float z = depth[b];
                     const uint32_t id = stored[l];
-                    float& zb = target.depth[i];
-                    uint32_t& ib = target.id[i];
+                    float& zb = target_depth[i];
+                    uint32_t& ib = target_id[i];
                     if (z > zb || (z == zb && id < ib)) {
                         zb = z;
                         ib = id;
