@@ -152,6 +152,21 @@ inline void compress_store(float* dst, uint32_t bits, vf v) {
     compress_store(reinterpret_cast<int32_t*>(dst), bits, bits_as<vi>(v));
 }
 
+// Stores the lanes of v selected by `bits` contiguously at dst, and may write anything to the
+// rest of dst[0, kLanes): a register compress and a whole store with AVX-512 (the memory form
+// of vpcompressd is microcoded on Zen), compress_store() elsewhere.
+inline void compress_store_whole(int32_t* dst, uint32_t bits, vi v) {
+#if defined(__AVX512F__)
+    _mm512_storeu_si512(
+        dst, _mm512_maskz_compress_epi32(static_cast<__mmask16>(bits), bits_as<__m512i>(v)));
+#else
+    compress_store(dst, bits, v);
+#endif
+}
+inline void compress_store_whole(float* dst, uint32_t bits, vf v) {
+    compress_store_whole(reinterpret_cast<int32_t*>(dst), bits, bits_as<vi>(v));
+}
+
 // Lanes l = p[l], bytes widened to int32. (GCC 12 scalarizes __builtin_convertvector from a
 // byte vector: about 190 instructions for 16 lanes, where this is one.)
 inline vi load_u8(const uint8_t* p) {

@@ -23,7 +23,8 @@ struct RasterStats {
     uint64_t triangles_empty = 0;  // degenerate, or covering no pixel centre
     uint64_t triangles_setup = 0;  // set up and rasterized
     // (triangle, 8 x 8 tile) pairs that wrote a pixel; a triangle of at most 4 x 4 candidate
-    // pixels (rasterized across lanes, not by tiles) counts once if it wrote any.
+    // pixels (rasterized across lanes, not by tiles) counts once if it covers a pixel centre,
+    // whether or not the depth test let it write.
     uint64_t tiles_touched = 0;
     uint64_t pixels_written = 0;
 

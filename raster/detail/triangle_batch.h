@@ -297,19 +297,18 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
         // in one loop, with each candidate's pixel index and depth computed in all lanes.
         // Triangles with at most 2 x 2 candidates (most) take a pass of 4 candidates, the
         // others one of kFew x kFew.
-        alignas(64) uint32_t stored[kLanes];
-        std::memcpy(stored, &stored_ids, sizeof stored);
         // Edge values at the first candidate; the others step from it (exact integers).
         vi e0[3];
         for (int k = 0; k < 3; ++k)
             e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
         auto candidates = [&]<int K>(uint32_t which) {
-            constexpr int kWords = (K * K * kLanes + 63) / 64;
-            // Candidate c of lane l at c kLanes + l, the bit of its hit.
-            alignas(64) int32_t pixel[K * K * kLanes];
-            alignas(64) float depth[K * K * kLanes];
-            uint64_t hits[kWords] = {};
-            uint32_t lanes_written = 0;  // for the tiles counter (see raster/stats.h)
+            // The covered candidates' pixel indices, depths and stored IDs, listed.
+            constexpr int kMax = K * K * kLanes + kLanes;
+            alignas(64) int32_t pixel[kMax];
+            alignas(64) float depth[kMax];
+            alignas(64) int32_t ids[kMax];
+            int n = 0;
+            uint32_t lanes_hit = 0;  // for the tiles counter (see raster/stats.h)
             // Per column and per row: whether the candidate is in the box, its part of the
             // pixel index (RasterTarget::index() in all lanes) and of the depth, whose
             // arithmetic is (zr + zx di) + zy dj in every candidate.
@@ -333,36 +332,33 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
                                    row_e[2] + sx[2] * ci};
                 const uint32_t inside = row_ok[cj] & col_ok[ci] & simd::ge_zero_bits(e_c[0]) &
                                         simd::ge_zero_bits(e_c[1]) & simd::ge_zero_bits(e_c[2]);
-                hits[c * kLanes / 64] |= uint64_t{inside} << (c * kLanes % 64);
                 vf zp = col_z[ci] + row_z[cj];
                 zp = zp < zmin ? zmin : zp;
                 const vi index = row_index[cj] + col_index[ci];
-                std::memcpy(pixel + c * kLanes, &index, sizeof index);
-                std::memcpy(depth + c * kLanes, &zp, sizeof zp);
+                simd::compress_store_whole(pixel + n, inside, index);
+                simd::compress_store_whole(depth + n, inside, zp);
+                simd::compress_store_whole(ids + n, inside, simd::bits_as<vi>(stored_ids));
+                n += std::popcount(inside);
+                lanes_hit |= inside;
                 if (ci == K - 1)
                     for (int k = 0; k < 3; ++k)
                         row_e[k] += sy[k];
             }
             float* const target_depth = target.depth.data();
             uint32_t* const target_id = target.id.data();
-            for (int w = 0; w < kWords; ++w) {
-                for (uint64_t m = hits[w]; m != 0; m &= m - 1) {
-                    const unsigned b = static_cast<unsigned>(w * 64 + std::countr_zero(m));
-                    const unsigned l = b % kLanes;
-                    const size_t i = static_cast<uint32_t>(pixel[b]);
-                    const float z = depth[b];
-                    const uint32_t id = stored[l];
-                    float& zb = target_depth[i];
-                    uint32_t& ib = target_id[i];
-                    if (z > zb || (z == zb && id < ib)) {
-                        zb = z;
-                        ib = id;
-                        ++counts.pixels;
-                        lanes_written |= 1u << l;
-                    }
+            for (int h = 0; h < n; ++h) {
+                const size_t i = static_cast<uint32_t>(pixel[h]);
+                const float z = depth[h];
+                const uint32_t id = static_cast<uint32_t>(ids[h]);
+                float& zb = target_depth[i];
+                uint32_t& ib = target_id[i];
+                if (z > zb || (z == zb && id < ib)) {
+                    zb = z;
+                    ib = id;
+                    ++counts.pixels;
                 }
             }
-            counts.tiles += static_cast<uint32_t>(std::popcount(lanes_written));
+            counts.tiles += static_cast<uint32_t>(std::popcount(lanes_hit));
         };
         const uint32_t tiny = few_bits & simd::bitmask((i1 - i0 <= 1) & (j1 - j0 <= 1));
         if (tiny != 0) candidates.template operator()<2>(tiny);
