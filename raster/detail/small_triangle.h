@@ -3,6 +3,7 @@
 // 32-bit edge functions, 16 pixels at a time. Both the batched path and the general path (for
 // the pieces of clipped triangles) end here.
 
+#include "core/check.h"
 #include "raster/detail/face_state.h"
 
 namespace hcrt::detail {
@@ -62,11 +63,10 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
     int32_t best_corner[3];
     for (int k = 0; k < 3; ++k)
         best_corner[k] = 7 * std::max(t.sx[k], 0) + 7 * std::max(t.sy[k], 0);
-    const int di0 = tx0 * 8 - t.ri, dj0 = ty0 * 8 - t.rj;
-    int32_t e_row[3];
-    for (int k = 0; k < 3; ++k)
-        e_row[k] = t.e[k] + t.sx[k] * di0 + t.sy[k] * dj0;
-    float z_row = t.z + t.zx * static_cast<float>(di0) + t.zy * static_cast<float>(dj0);
+    // The reference pixel is the first candidate tile's origin.
+    HCRT_DCHECK(t.ri == tx0 * 8 && t.rj == ty0 * 8);
+    int32_t e_row[3] = {t.e[0], t.e[1], t.e[2]};
+    float z_row = t.z;
     for (int ty = ty0; ty <= ty1; ++ty) {
         const int y0 = ty * 8;
         // Only the groups that hold candidate rows.
