@@ -23,12 +23,10 @@ inline constexpr int kLanes = 8;
 #else
 inline constexpr int kLanes = 4;
 #endif
-inline constexpr int kLanes64 = kLanes / 2;
 
 using vf = float __attribute__((vector_size(4 * kLanes)));
 using vi = int32_t __attribute__((vector_size(4 * kLanes)));
 using vu = uint32_t __attribute__((vector_size(4 * kLanes)));
-using vl = int64_t __attribute__((vector_size(4 * kLanes)));  // kLanes64 lanes
 
 // The instruction set the kernels were compiled for, for reports.
 inline const char* instruction_set() {
@@ -63,22 +61,6 @@ inline uint32_t bitmask(vi m) {
 #else
     uint32_t bits = 0;
     for (int l = 0; l < kLanes; ++l)
-        bits |= (m[l] != 0 ? 1u : 0u) << l;
-    return bits;
-#endif
-}
-
-inline uint32_t bitmask(vl m) {
-#if defined(__AVX512F__)
-    const __m512i v = bits_as<__m512i>(m);
-    return _mm512_test_epi64_mask(v, v);
-#elif defined(__AVX2__)
-    return static_cast<uint32_t>(_mm256_movemask_pd(bits_as<__m256d>(m)));
-#elif defined(__SSE2__)
-    return static_cast<uint32_t>(_mm_movemask_pd(bits_as<__m128d>(m)));
-#else
-    uint32_t bits = 0;
-    for (int l = 0; l < kLanes64; ++l)
         bits |= (m[l] != 0 ? 1u : 0u) << l;
     return bits;
 #endif
@@ -153,14 +135,18 @@ inline void compress_store(float* dst, uint32_t bits, vf v) {
 }
 
 // Stores the lanes of v selected by `bits` contiguously at dst, and may write anything to the
-// rest of dst[0, kLanes): a register compress and a whole store with AVX-512 (the memory form
-// of vpcompressd is microcoded on Zen), compress_store() elsewhere.
+// rest of dst[0, kLanes): packed in a register and stored whole (with AVX-512 by vpcompressd
+// into a register: its memory form is microcoded on Zen).
 inline void compress_store_whole(int32_t* dst, uint32_t bits, vi v) {
 #if defined(__AVX512F__)
     _mm512_storeu_si512(
         dst, _mm512_maskz_compress_epi32(static_cast<__mmask16>(bits), bits_as<__m512i>(v)));
 #else
-    compress_store(dst, bits, v);
+    vi packed{};
+    int n = 0;
+    for (; bits != 0; bits &= bits - 1)
+        packed[n++] = v[__builtin_ctz(bits)];
+    std::memcpy(dst, &packed, sizeof packed);
 #endif
 }
 inline void compress_store_whole(float* dst, uint32_t bits, vf v) {
@@ -203,9 +189,6 @@ inline vi splat(int32_t v) {
 }
 inline vf splat(float v) {
     return vf{} + v;
-}
-inline vl splat(int64_t v) {
-    return vl{} + v;
 }
 
 inline vi lane_index() {

@@ -15,7 +15,6 @@ using simd::kGroups;
 using simd::kLanes;
 using simd::vf;
 using simd::vi;
-using simd::vl;
 using simd::vu;
 
 inline constexpr int32_t kSubpixel = 1 << kSubpixelBits;

@@ -25,10 +25,15 @@ inline DepthPlane make_depth_plane(const Vec3f h[3]) {
     return DepthPlane{n.x / d, n.y / d, n.z / d};
 }
 
+// Edge functions over pixel centres in units of a pixel step: with E = 256 G + C at the
+// centre of pixel (i, j) (G = dx j - dy i an integer, C the value at pixel (0, 0)), E >= 0
+// exactly where F = G + floor(C / 256) >= 0, since 0 <= C - 256 floor(C / 256) < 256. F steps
+// by -dy and dx, 256 times less than E: inside the guard band |dx|, |dy| <= 2^23 + 1, so F
+// varies by less than 2^28 across a tile and every per-pixel value fits 32 bits.
 struct WideTriangle {
-    int64_t e_origin[3];  // edge function at the centre of pixel (0, 0), bias included
-    int64_t step_x[3];    // change per pixel to the right
-    int64_t step_y[3];    // change per pixel down
+    int64_t e_origin[3];  // F at pixel (0, 0), bias included
+    int32_t step_x[3];    // change of F per pixel to the right
+    int32_t step_y[3];    // change of F per pixel down
     DepthPlane depth;
     float z_min;
     int i0, j0, i1, j1;  // candidate pixels, inclusive, inside the scissor
@@ -37,33 +42,15 @@ struct WideTriangle {
 
 // Rasterizes over the tiles its candidate pixels touch. Tiles are classified exactly with
 // 64-bit edge values at their corners: empty, full, or crossed by some edges. Only the edges
-// that cross a tile are evaluated per pixel, and since their values there stay within
-// 7 (|step_x| + |step_y|), that is done in 32 bits whenever the steps allow (edges shorter than
-// about 4000 pixels), in 64 bits otherwise.
+// that cross a tile are evaluated per pixel, in 32 bits: their values there stay within
+// 7 (|step_x| + |step_y|) < 2^28.
 inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget& target,
                         RasterStats& stats) {
-    bool narrow = true;
-    for (int k = 0; k < 3; ++k)
-        narrow &= (std::abs(t.step_x[k]) + std::abs(t.step_y[k])) * 8 < (int64_t{1} << 31);
-    constexpr int kSub = kLanes / simd::kLanes64;  // int64 vectors per group
     // Lane offsets from a group's first pixel, once per triangle: the loops below only add.
-    vi lane_offset32[3];
-    vl lane_offset64[kSub][3];
-    if (narrow) {
-        for (int k = 0; k < 3; ++k) {
-            lane_offset32[k] = simd::lane_column() * static_cast<int32_t>(t.step_x[k]) +
-                               simd::lane_row() * static_cast<int32_t>(t.step_y[k]);
-        }
-    } else {
-        for (int s = 0; s < kSub; ++s) {
-            vl column, row;
-            for (int l = 0; l < simd::kLanes64; ++l) {
-                column[l] = (s * simd::kLanes64 + l) % 8;
-                row[l] = (s * simd::kLanes64 + l) / 8;
-            }
-            for (int k = 0; k < 3; ++k)
-                lane_offset64[s][k] = column * t.step_x[k] + row * t.step_y[k];
-        }
+    vi lane_offset[3];
+    for (int k = 0; k < 3; ++k) {
+        HCRT_DCHECK(std::abs(t.step_x[k]) <= (1 << 24) && std::abs(t.step_y[k]) <= (1 << 24));
+        lane_offset[k] = simd::lane_column() * t.step_x[k] + simd::lane_row() * t.step_y[k];
     }
     const vf z_lanes =
         simd::splat(static_cast<float>(t.depth.a)) *
@@ -76,18 +63,23 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
     for (int ty = ty0; ty <= ty1; ++ty) {
         for (int tx = tx0; tx <= tx1; ++tx) {
             const int x0 = tx * 8, y0 = ty * 8;
-            int64_t e_tile[3];
+            int32_t e_tile[3];
             int crossing[3];
             int crossings = 0;
             bool empty = false;
             for (int k = 0; k < 3; ++k) {
-                e_tile[k] = t.e_origin[k] + t.step_x[k] * x0 + t.step_y[k] * y0;
-                const int64_t emax = e_tile[k] + 7 * std::max<int64_t>(t.step_x[k], 0) +
-                                     7 * std::max<int64_t>(t.step_y[k], 0);
-                const int64_t emin = e_tile[k] + 7 * std::min<int64_t>(t.step_x[k], 0) +
-                                     7 * std::min<int64_t>(t.step_y[k], 0);
+                const int64_t e =
+                    t.e_origin[k] + int64_t{t.step_x[k]} * x0 + int64_t{t.step_y[k]} * y0;
+                const int64_t emax =
+                    e + 7 * int64_t{std::max(t.step_x[k], 0) + std::max(t.step_y[k], 0)};
+                const int64_t emin =
+                    e + 7 * int64_t{std::min(t.step_x[k], 0) + std::min(t.step_y[k], 0)};
                 empty |= emax < 0;
-                if (emin < 0) crossing[crossings++] = k;
+                // A crossing edge's corner value lies within 7 (|step_x| + |step_y|) of 0.
+                if (emin < 0) {
+                    crossing[crossings++] = k;
+                    e_tile[k] = static_cast<int32_t>(e);
+                }
             }
             if (empty) continue;
             ++tiles;
@@ -100,18 +92,8 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
                 uint32_t cov = all_lanes;
                 for (int c = 0; c < crossings; ++c) {
                     const int k = crossing[c];
-                    const int64_t e = e_tile[k] + t.step_y[k] * gy + t.step_x[k] * gx;
-                    if (narrow) {
-                        cov &= simd::ge_zero_bits(simd::splat(static_cast<int32_t>(e)) +
-                                                  lane_offset32[k]);
-                    } else {
-                        uint32_t bits = 0;
-                        for (int s = 0; s < kSub; ++s) {
-                            bits |= simd::bitmask((simd::splat(e) + lane_offset64[s][k]) >= 0)
-                                    << (s * simd::kLanes64);
-                        }
-                        cov &= bits;
-                    }
+                    const int32_t e = e_tile[k] + t.step_y[k] * gy + t.step_x[k] * gx;
+                    cov &= simd::ge_zero_bits(simd::splat(e) + lane_offset[k]);
                 }
                 if (clip) cov &= simd::bitmask(scissor_lanes(fs, x0 + gx, y0 + gy));
                 if (cov == 0) continue;
@@ -213,11 +195,11 @@ inline void setup_wide(SnappedVertex v[3], const DepthPlane& plane, uint32_t id,
     t.i1 = c.i1;
     t.j0 = c.j0;
     t.j1 = c.j1;
-    for (int k = 0; k < 3; ++k) {  // at the centre of pixel (0, 0)
+    for (int k = 0; k < 3; ++k) {  // at the centre of pixel (0, 0), in pixel steps
         const EdgeFunction e = edge_function(v, k, kHalfPixel, kHalfPixel);
-        t.e_origin[k] = e.value;
-        t.step_x[k] = e.step_x;
-        t.step_y[k] = e.step_y;
+        t.e_origin[k] = e.value >> kSubpixelBits;  // (floor)
+        t.step_x[k] = static_cast<int32_t>(e.step_x / kSubpixel);
+        t.step_y[k] = static_cast<int32_t>(e.step_y / kSubpixel);
     }
     t.depth = plane;
     // Rounding must never push a depth to 0 (nothing) or below.
