@@ -20,16 +20,22 @@ struct Run {
     std::string out, err;
 };
 
-// One folder per process: CTest runs the test cases in parallel.
+// One folder per process (CTest runs the test cases in parallel), removed when it exits.
+struct WorkFolder {
+    fs::path path = fs::temp_directory_path() / ("hcrt_test_cli_" + std::to_string(::getpid()));
+    WorkFolder() {
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~WorkFolder() {
+        std::error_code ignored;
+        fs::remove_all(path, ignored);
+    }
+};
+
 fs::path work_folder() {
-    static const fs::path p = [] {
-        const fs::path folder =
-            fs::temp_directory_path() / ("hcrt_test_cli_" + std::to_string(::getpid()));
-        fs::remove_all(folder);
-        fs::create_directories(folder);
-        return folder;
-    }();
-    return p;
+    static const WorkFolder folder;
+    return folder.path;
 }
 
 std::string slurp(const fs::path& p) {

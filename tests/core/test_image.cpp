@@ -12,12 +12,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One folder per process: CTest runs the test cases in parallel.
+// One folder per process (CTest runs the test cases in parallel), removed when it exits.
+struct TempFolder {
+    fs::path path = fs::temp_directory_path() / ("hcrt_test_image_" + std::to_string(::getpid()));
+    TempFolder() { fs::create_directories(path); }
+    ~TempFolder() {
+        std::error_code ignored;
+        fs::remove_all(path, ignored);
+    }
+};
+
 fs::path temp_folder() {
-    const fs::path p =
-        fs::temp_directory_path() / ("hcrt_test_image_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
+    static const TempFolder folder;
+    return folder.path;
 }
 
 Image gradient() {
