@@ -293,10 +293,9 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     const vi few = (i1 - i0 <= kFew - 1) & (j1 - j0 <= kFew - 1);
     const uint32_t few_bits = bits & simd::bitmask(few);
     if (few_bits != 0) {
-        // All candidates' hits in one mask (bit c kLanes + l: candidate c of lane l), visited
-        // in one loop, with each candidate's pixel index and depth computed in all lanes.
-        // Triangles with at most 2 x 2 candidates (most) take a pass of 4 candidates, the
-        // others one of kFew x kFew.
+        // Each candidate is tested in all lanes at once, and the covered ones (pixel index,
+        // depth, stored ID) are listed and then written in one loop. Triangles with at most
+        // 2 x 2 candidates (most) take a pass of 4 candidates, the others one of kFew x kFew.
         // Edge values at the first candidate; the others step from it (exact integers).
         vi e0[3];
         for (int k = 0; k < 3; ++k)
