@@ -100,6 +100,17 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     const Vec3 eye_d = view.origin - scene.centre;
     const Vec3f eye(eye_d);
     const Vec3f eye_lo(eye_d - Vec3(eye));
+    // Each face's rows composed with the frame (in double, then rounded), so that a vertex
+    // goes from its offset to the eye straight to the face (face_point()).
+    FaceRows rows[kMaxFaces];
+    for (int f = 0; f < view.face_count; ++f) {
+        const FaceView& face = view.faces[f];
+        auto compose = [&](const Vec3f& m) {
+            return Vec3f(Vec3(m.x) * view.frame.t + Vec3(m.y) * view.frame.b +
+                         Vec3(m.z) * view.frame.n);
+        };
+        rows[f] = FaceRows{compose(face.mx), compose(face.my), compose(face.mw)};
+    }
 
     // Hierarchical culling: a node whose box lies outside every face is skipped whole; a leaf
     // keeps the faces its box may touch. Each plane is tested against the box once, by its
@@ -128,15 +139,12 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     // further tests, and their triangles skip the outcode test: every vertex is inside. That
     // also needs every vertex to pass the batched path's W >= near, which is checked with
     // a margin far above float rounding, and faces small enough that kBatchRange holds.
-    Vec3f w_dir[kMaxFaces];
     bool inside_allowed[kMaxFaces];
     for (int f = 0; f < view.face_count; ++f) {
-        const Vec3f& mw = view.faces[f].mw;
-        w_dir[f] = mw.x * r0 + mw.y * r1 + mw.z * r2;
         inside_allowed[f] = view.faces[f].width <= 4096 && view.faces[f].height <= 4096;
     }
     auto clearly_in_front = [&](int f, Vec3f c, Vec3f h) {
-        const Vec3f& w = w_dir[f];
+        const Vec3f& w = rows[f].w;
         const float centre = glm::dot(w, c);
         const float reach = std::abs(w.x) * h.x + std::abs(w.y) * h.y + std::abs(w.z) * h.z;
         const float scale = (std::abs(w.x) + std::abs(w.y) + std::abs(w.z)) *
@@ -213,47 +221,37 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         stats.clusters_inside += cluster_inside;
         ++stats.clusters_drawn;
         const uint32_t nv = (cl.vertex_count + 15) & ~15u;
-        if (lx.size() < nv) {
-            lx.resize(nv);
-            ly.resize(nv);
-            lz.resize(nv);
-            scratch.outcode.resize(nv);
-        }
-        // Each vertex is transformed into the local frame once, for all faces.
         const float* px = scene.vx.data() + cl.first_vertex;
         const float* py = scene.vy.data() + cl.first_vertex;
         const float* pz = scene.vz.data() + cl.first_vertex;
-        for (uint32_t i = 0; i < nv; i += kLanes) {
-            vf x, y, z;
-            std::memcpy(&x, px + i, sizeof x);
-            std::memcpy(&y, py + i, sizeof y);
-            std::memcpy(&z, pz + i, sizeof z);
-            const vf dx = (x - eye.x) - eye_lo.x, dy = (y - eye.y) - eye_lo.y,
-                     dz = (z - eye.z) - eye_lo.z;
-            const vf ox = (r0.x * dx + r0.y * dy) + r0.z * dz;
-            const vf oy = (r1.x * dx + r1.y * dy) + r1.z * dz;
-            const vf oz = (r2.x * dx + r2.y * dy) + r2.z * dz;
-            std::memcpy(lx.data() + i, &ox, sizeof ox);
-            std::memcpy(ly.data() + i, &oy, sizeof oy);
-            std::memcpy(lz.data() + i, &oz, sizeof oz);
-        }
-        stats.vertices_transformed += cl.vertex_count;
         stats.triangles_submitted += cl.triangle_count;
 
         // The general path for one triangle in one face.
         auto draw_general = [&](uint32_t t, int f) {
-            const FaceView& face = view.faces[f];
             Vec3f v[3];
             const uint32_t vi[3] = {scene.i0[t], scene.i1[t], scene.i2[t]};
-            for (int j = 0; j < 3; ++j) {
-                const float x = lx[vi[j]], y = ly[vi[j]], z = lz[vi[j]];
-                v[j] = Vec3f(face_coord(face.mx, x, y, z), face_coord(face.my, x, y, z),
-                             face_coord(face.mw, x, y, z));
-            }
+            for (int j = 0; j < 3; ++j)
+                face_point(rows[f], eye, eye_lo, px[vi[j]], py[vi[j]], pz[vi[j]], v[j].x, v[j].y,
+                           v[j].z);
             draw_triangle(v, scene.id[t], view.cull, view.near, faces[f], targets[f], stats);
         };
 
         if (!batched) {
+            // Each vertex is transformed into the local frame once, for its outcode.
+            if (lx.size() < nv) {
+                lx.resize(nv);
+                ly.resize(nv);
+                lz.resize(nv);
+                scratch.outcode.resize(nv);
+            }
+            for (uint32_t i = 0; i < nv; ++i) {
+                const float dx = (px[i] - eye.x) - eye_lo.x, dy = (py[i] - eye.y) - eye_lo.y,
+                            dz = (pz[i] - eye.z) - eye_lo.z;
+                lx[i] = (r0.x * dx + r0.y * dy) + r0.z * dz;
+                ly[i] = (r1.x * dx + r1.y * dy) + r1.z * dz;
+                lz[i] = (r2.x * dx + r2.y * dy) + r2.z * dz;
+            }
+            stats.vertices_transformed += cl.vertex_count;
             for (uint32_t i = 0; i < nv; ++i)
                 scratch.outcode[i] = outcode(planes, lx[i], ly[i], lz[i]);
             for (uint32_t k = 0; k < cl.triangle_count; ++k) {
@@ -271,14 +269,15 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             continue;
         }
 
-        // Each face the cluster may touch gets its vertices projected once.
+        // Each face the cluster may touch gets its vertices projected once, straight from
+        // the scene's positions (face_point()).
         for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
             const int f = std::countr_zero(fm);
             if (cluster_inside)
-                project_vertices<true>(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
+                project_vertices<true>(px, py, pz, nv, rows[f], eye, eye_lo, faces[f], view.near,
                                        scratch.projected[f]);
             else
-                project_vertices(lx.data(), ly.data(), lz.data(), nv, faces[f], view.near,
+                project_vertices(px, py, pz, nv, rows[f], eye, eye_lo, faces[f], view.near,
                                  scratch.projected[f]);
             stats.vertices_projected += cl.vertex_count;
         }

@@ -10,13 +10,15 @@
 // stored ID.
 //
 // Pipeline per view: cull cluster-BVH nodes against all faces with one set of plane tests (a
-// node seen whole inside one face hands over all its clusters untested); transform each
-// vertex of a visible cluster into the view's local frame once; per face the cluster may
-// touch, project its vertices (with a 5-bit outcode each) and reject triangles whose three
-// codes share a bit (clusters inside the face skip this); set up the rest (clip, snap, edges,
-// depth plane) and rasterize them over 8 x 8 tiles, SIMD over pixels, a run of triangles in
-// one tile with that tile in registers. (Views of more than 16 distinct planes classify each
-// triangle with one shared outcode per vertex instead.)
+// node seen whole inside one face hands over all its clusters untested); per face a visible
+// cluster may touch, project its vertices (with a 5-bit outcode each) and reject triangles
+// whose three codes share a bit (clusters inside the face skip this); set up the rest (clip,
+// snap, edges, depth plane) and rasterize them over 8 x 8 tiles, SIMD over pixels, a run of
+// triangles in one tile with that tile in registers. The transform into the view's local
+// frame is composed into each face's rows once per view, so a vertex goes from the scene to a
+// face in one 3 x 3 product and has no transform of its own. (Views of more than 16 distinct
+// planes transform each vertex into the local frame once, for one shared outcode per vertex
+// that classifies a triangle against every face.)
 
 #include <memory>
 #include <span>
@@ -40,7 +42,7 @@ struct RasterScratch {
     ~RasterScratch();
     RasterScratch(RasterScratch&&) noexcept;
     RasterScratch& operator=(RasterScratch&&) noexcept;
-    std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices
+    std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices (unbatched)
     std::vector<uint64_t> outcode;  // per vertex
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;

@@ -13,7 +13,7 @@ struct RasterStats {
     uint64_t clusters_culled = 0;  // whole clusters (or subtrees' clusters) rejected
     uint64_t clusters_drawn = 0;
     uint64_t clusters_inside = 0;  // drawn ones seen whole inside one face: no outcode tests
-    uint64_t vertices_transformed = 0;
+    uint64_t vertices_transformed = 0;  // into the local frame: views of over 16 planes only
     uint64_t vertices_projected = 0;   // (vertex, face) pairs of the batched path
     uint64_t triangles_submitted = 0;  // triangles of drawn clusters
     uint64_t triangles_culled = 0;     // rejected by outcodes for every face

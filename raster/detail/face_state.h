@@ -46,6 +46,25 @@ inline T face_coord(const Vec3f& m, T x, T y, T z) {
     return (m.x * x + m.y * y) + m.z * z;
 }
 
+// A face's rows composed with the view's local frame: (X, Y, W) of a scene point P come
+// straight from its offset d = (P - eye) - eye_lo (the eye a sum of two floats, see
+// rasterize()) as (x . d, y . d, w . d), without the local coordinates in between.
+struct FaceRows {
+    Vec3f x, y, w;
+};
+
+// (X, Y, W) of the point at scene-relative position (px, py, pz), written once for scalars and
+// vectors so that the batched and the general path compute bit-identical values.
+template <typename T>
+inline void face_point(const FaceRows& rows, const Vec3f& eye, const Vec3f& eye_lo, T px, T py,
+                       T pz, T& X, T& Y, T& W) {
+    const T dx = (px - eye.x) - eye_lo.x, dy = (py - eye.y) - eye_lo.y,
+            dz = (pz - eye.z) - eye_lo.z;
+    X = face_coord(rows.x, dx, dy, dz);
+    Y = face_coord(rows.y, dx, dy, dz);
+    W = face_coord(rows.w, dx, dy, dz);
+}
+
 // Lanes of the group whose first pixel is (x, y) that lie inside the scissor.
 inline vi scissor_lanes(const FaceState& fs, int x, int y) {
     const vi col = simd::lane_column() + x;

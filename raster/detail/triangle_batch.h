@@ -57,11 +57,12 @@ struct ProjectedVertices {
 
 // With kInside (a cluster the view sees whole inside this face, so every vertex has W >= near
 // and lies within the face: see rasterize()) the codes are not needed and not written, and the
-// range tests are known to pass; x, y and z come out the same.
+// range tests are known to pass; x, y and z come out the same. The vertices are scene-relative
+// positions (px, py, pz), taken to the face by face_point().
 template <bool kInside = false>
-inline void project_vertices(const float* lx, const float* ly, const float* lz, uint32_t count,
+inline void project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
+                             const FaceRows& rows, const Vec3f& eye, const Vec3f& eye_lo,
                              const FaceState& fs, float near, ProjectedVertices& out) {
-    const FaceView& face = *fs.face;
     // At least 64 entries: table lookups read that many.
     const size_t size = std::max<size_t>(count, 64);
     if (out.x.size() < size) {
@@ -74,13 +75,12 @@ inline void project_vertices(const float* lx, const float* ly, const float* lz, 
     const float sy0 = static_cast<float>(fs.sy0), sy1 = static_cast<float>(fs.sy1);
     const vf range = simd::splat(kBatchRange);
     for (uint32_t i = 0; i < count; i += kLanes) {
-        vf lxv, lyv, lzv;
-        std::memcpy(&lxv, lx + i, sizeof lxv);
-        std::memcpy(&lyv, ly + i, sizeof lyv);
-        std::memcpy(&lzv, lz + i, sizeof lzv);
-        const vf X = face_coord(face.mx, lxv, lyv, lzv);
-        const vf Y = face_coord(face.my, lxv, lyv, lzv);
-        const vf W = face_coord(face.mw, lxv, lyv, lzv);
+        vf pxv, pyv, pzv;
+        std::memcpy(&pxv, px + i, sizeof pxv);
+        std::memcpy(&pyv, py + i, sizeof pyv);
+        std::memcpy(&pzv, pz + i, sizeof pzv);
+        vf X, Y, W;
+        face_point(rows, eye, eye_lo, pxv, pyv, pzv, X, Y, W);
         if constexpr (kInside) {
             HCRT_DCHECK(simd::bitmask(W >= near) == (1u << kLanes) - 1);
             const vf z = simd::splat(1.0f) / W;

@@ -221,18 +221,21 @@ TEST_CASE("regression: the batched and the general path snap a shared vertex ide
     for (int f = 0; f < 5; ++f) {
         const detail::FaceState fs = detail::make_face_state(view.faces[f]);
         detail::ProjectedVertices pv;
+        // The face's rows, and an eye (a sum of two floats) off the origin: offsets are
+        // then rounded too, as in a scene.
+        const FaceView& face = view.faces[f];
+        const detail::FaceRows rows{face.mx, face.my, face.mw};
+        const Vec3f eye(0.25f, -0.5f, -0.125f), eye_lo(1e-8f, -2e-8f, 3e-9f);
         detail::project_vertices(lx.data(), ly.data(), lz.data(), static_cast<uint32_t>(lx.size()),
-                                 fs, view.near, pv);
+                                 rows, eye, eye_lo, fs, view.near, pv);
         for (size_t i = 0; i < lx.size(); ++i) {
             if (pv.code[i] & detail::kNotBatchable) {
                 REQUIRE(pv.x[i] == 0);
                 REQUIRE(pv.y[i] == 0);
                 continue;
             }
-            const FaceView& face = view.faces[f];
-            const Vec3f h(detail::face_coord(face.mx, lx[i], ly[i], lz[i]),
-                          detail::face_coord(face.my, lx[i], ly[i], lz[i]),
-                          detail::face_coord(face.mw, lx[i], ly[i], lz[i]));
+            Vec3f h;
+            detail::face_point(rows, eye, eye_lo, lx[i], ly[i], lz[i], h.x, h.y, h.z);
             const detail::SnappedVertex s = detail::snap(h);
             REQUIRE(s.x == pv.x[i]);
             REQUIRE(s.y == pv.y[i]);
