@@ -157,6 +157,20 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         cluster_of_node[n] = static_cast<int>(rs.clusters.size());
         rs.clusters.push_back(c);
     }
+    for (const RasterCluster& c : rs.clusters) {
+        const Vec3f centre = 0.5f * (c.lo + c.hi), half = 0.5f * (c.hi - c.lo);
+        rs.cluster_cx.push_back(centre.x);
+        rs.cluster_cy.push_back(centre.y);
+        rs.cluster_cz.push_back(centre.z);
+        rs.cluster_hx.push_back(half.x);
+        rs.cluster_hy.push_back(half.y);
+        rs.cluster_hz.push_back(half.z);
+    }
+    for (int k = 0; k < kTrianglePadding; ++k) {
+        for (std::vector<float>* a : {&rs.cluster_cx, &rs.cluster_cy, &rs.cluster_cz,
+                                      &rs.cluster_hx, &rs.cluster_hy, &rs.cluster_hz})
+            a->push_back(0.0f);
+    }
     // Batched loads read 16 triangles' indices and IDs at a time: pad past the last cluster.
     rs.triangles = rs.id.size();
     for (int k = 0; k < kTrianglePadding; ++k) {

@@ -50,6 +50,9 @@ struct RasterScene {
     std::vector<uint32_t> id;         // per triangle, padded
     size_t triangles = 0;
     std::vector<RasterCluster> clusters;
+    // Each cluster's box as centre and half extent, 0.5 (lo + hi) and 0.5 (hi - lo) in float,
+    // one array per coordinate (SIMD over clusters), padded by kTrianglePadding entries.
+    std::vector<float> cluster_cx, cluster_cy, cluster_cz, cluster_hx, cluster_hy, cluster_hz;
     std::vector<RasterNode> nodes;  // BVH over clusters, nodes[0] the root
     size_t triangle_count() const { return triangles; }
     size_t vertex_count() const { return vx.size(); }

@@ -8,6 +8,9 @@ namespace {
 
 using namespace detail;
 
+// Subtrees of at most this many clusters have them tested flat (see rasterize()).
+constexpr uint32_t kFlatClusters = 32;
+
 // The planes that bound a view's faces, shared between faces where they coincide (a hemi-cube
 // has 9 distinct planes for its 25 face constraints), so one outcode per vertex serves every
 // face: bit 2i is set when the vertex is strictly on the negative side of plane i, bit 2i + 1
@@ -151,7 +154,105 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                             (std::abs(c.x) + std::abs(c.y) + std::abs(c.z) + h.x + h.y + h.z);
         return centre - reach - 1e-5f * scale > view.near;
     };
-    scratch.visible_clusters.clear();
+    // Visible clusters as entries: index | faces it may touch << 26 | inside one face << 31.
+    std::vector<uint32_t>& visible = scratch.visible_clusters;
+    if (visible.size() < scene.clusters.size() + kLanes)
+        visible.resize(scene.clusters.size() + kLanes);
+    size_t visible_count = 0;
+
+    // Small subtrees have their clusters tested flat, kLanes at a time (SIMD over clusters,
+    // a loop over the planes), with the node test's arithmetic on each cluster's own box: one
+    // node test per cluster costs several times more. Per face, its constraints as (plane,
+    // side) pairs: side 0 means outside on the negative side.
+    struct Constraint {
+        int plane;
+        int side;
+    };
+    Constraint constraints[kMaxFaces][16];
+    int constraint_count[kMaxFaces];
+    float plane_x[16], plane_y[16], plane_z[16];
+    for (int i = 0; i < planes.count && i < 16; ++i) {
+        plane_x[i] = pnx[i / kLanes][i % kLanes];
+        plane_y[i] = pny[i / kLanes][i % kLanes];
+        plane_z[i] = pnz[i / kLanes][i % kLanes];
+    }
+    for (int f = 0; f < view.face_count; ++f) {
+        constraint_count[f] = 0;
+        for (int i = 0; i < planes.count && i < 16; ++i) {
+            if ((face_negative[f] >> i) & 1) constraints[f][constraint_count[f]++] = {i, 0};
+            if ((face_positive[f] >> i) & 1) constraints[f][constraint_count[f]++] = {i, 1};
+        }
+    }
+    auto test_clusters = [&](uint32_t begin, uint32_t end) {
+        for (uint32_t first = begin; first < end; first += kLanes) {
+            const uint32_t count = end - first;
+            const uint32_t valid =
+                count >= uint32_t(kLanes) ? (1u << kLanes) - 1 : (1u << count) - 1;
+            vf cx, cy, cz, hx, hy, hz;
+            std::memcpy(&cx, scene.cluster_cx.data() + first, sizeof cx);
+            std::memcpy(&cy, scene.cluster_cy.data() + first, sizeof cy);
+            std::memcpy(&cz, scene.cluster_cz.data() + first, sizeof cz);
+            std::memcpy(&hx, scene.cluster_hx.data() + first, sizeof hx);
+            std::memcpy(&hy, scene.cluster_hy.data() + first, sizeof hy);
+            std::memcpy(&hz, scene.cluster_hz.data() + first, sizeof hz);
+            cx -= eye.x;
+            cy -= eye.y;
+            cz -= eye.z;
+            // side[0][i]: lanes strictly on the negative side of plane i; side[1][i]: positive.
+            uint32_t side[2][16];
+            for (int i = 0; i < planes.count; ++i) {
+                const vf dc = (plane_x[i] * cx + plane_y[i] * cy) + plane_z[i] * cz;
+                const vf r = ((std::abs(plane_x[i]) * hx + std::abs(plane_y[i]) * hy) +
+                              std::abs(plane_z[i]) * hz) *
+                                 1.0001f +
+                             1e-30f;
+                side[0][i] = simd::bitmask(dc + r < 0.0f);
+                side[1][i] = simd::bitmask(dc - r > 0.0f);
+            }
+            uint32_t touched[kMaxFaces], within[kMaxFaces];
+            uint32_t once = 0, twice = 0;
+            for (int f = 0; f < view.face_count; ++f) {
+                uint32_t out = 0, in = valid;
+                for (int k = 0; k < constraint_count[f]; ++k) {
+                    const Constraint& c = constraints[f][k];
+                    out |= side[c.side][c.plane];
+                    in &= side[1 - c.side][c.plane];
+                }
+                touched[f] = valid & ~out;
+                within[f] = in;
+                twice |= once & touched[f];
+                once |= touched[f];
+            }
+            if (once == 0) continue;
+            const uint32_t single = once & ~twice;
+            // clearly_in_front() in all lanes.
+            const vf ax = cx < 0.0f ? -cx : cx, ay = cy < 0.0f ? -cy : cy,
+                     az = cz < 0.0f ? -cz : cz;
+            const vf size = ((((ax + ay) + az) + hx) + hy) + hz;
+            vi entry = simd::lane_index() + static_cast<int32_t>(first);
+            uint32_t inside_bits = 0;
+            for (int f = 0; f < view.face_count; ++f) {
+                entry |= ((simd::splat(static_cast<int32_t>(touched[f])) >> simd::lane_index()) & 1)
+                         << (26 + f);
+                const uint32_t candidates = single & touched[f] & within[f];
+                if (!inside_allowed[f] || candidates == 0) continue;
+                const Vec3f& w = rows[f].w;
+                const vf centre = (w.x * cx + w.y * cy) + w.z * cz;
+                const vf reach = (std::abs(w.x) * hx + std::abs(w.y) * hy) + std::abs(w.z) * hz;
+                const float wsum = std::abs(w.x) + std::abs(w.y) + std::abs(w.z);
+                const vf scale = wsum * size;
+                inside_bits |=
+                    candidates & simd::bitmask((centre - reach) - 1e-5f * scale > view.near);
+            }
+            entry |= ((simd::splat(static_cast<int32_t>(inside_bits)) >> simd::lane_index()) & 1)
+                     << 31;
+            simd::compress_store(reinterpret_cast<int32_t*>(visible.data() + visible_count), once,
+                                 entry);
+            visible_count += static_cast<size_t>(std::popcount(once));
+            stats.clusters_culled += static_cast<uint64_t>(std::popcount(valid & ~once));
+        }
+    };
+
     scratch.node_stack.clear();
     scratch.node_stack.push_back(0);
     while (!scratch.node_stack.empty()) {
@@ -200,9 +301,11 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
         if (inside) {
             for (uint32_t c = node.clusters_begin; c < node.clusters_end; ++c)
-                scratch.visible_clusters.push_back(c | (touched << 26) | (1u << 31));
+                visible[visible_count++] = c | (touched << 26) | (1u << 31);
+        } else if (batched && node.clusters_end - node.clusters_begin <= kFlatClusters) {
+            test_clusters(node.clusters_begin, node.clusters_end);
         } else if (node.leaf) {
-            scratch.visible_clusters.push_back(node.first | (touched << 26));
+            visible[visible_count++] = node.first | (touched << 26);
         } else {
             scratch.node_stack.push_back(node.first + 1);
             scratch.node_stack.push_back(node.first);
@@ -214,7 +317,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     std::vector<float>& lx = scratch.lx;
     std::vector<float>& ly = scratch.ly;
     std::vector<float>& lz = scratch.lz;
-    for (uint32_t entry : scratch.visible_clusters) {
+    for (size_t v = 0; v < visible_count; ++v) {
+        const uint32_t entry = visible[v];
         const RasterCluster& cl = scene.clusters[entry & ((1u << 26) - 1)];
         const uint32_t cluster_faces = (entry >> 26) & 31;
         const bool cluster_inside = (entry >> 31) != 0;
