@@ -162,32 +162,15 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
 
     // Small subtrees have their clusters tested flat, kLanes at a time (SIMD over clusters,
     // a loop over the planes), with the node test's arithmetic on each cluster's own box: one
-    // node test per cluster costs several times more. Per face, its constraints as (plane,
-    // side) pairs: side 0 means outside on the negative side.
-    struct Constraint {
-        int plane;
-        int side;
-    };
-    Constraint constraints[kMaxFaces][16];
-    int constraint_count[kMaxFaces];
+    // node test per cluster costs several times more.
     float plane_x[16], plane_y[16], plane_z[16];
     for (int i = 0; i < planes.count && i < 16; ++i) {
         plane_x[i] = pnx[i / kLanes][i % kLanes];
         plane_y[i] = pny[i / kLanes][i % kLanes];
         plane_z[i] = pnz[i / kLanes][i % kLanes];
     }
-    for (int f = 0; f < view.face_count; ++f) {
-        constraint_count[f] = 0;
-        for (int i = 0; i < planes.count && i < 16; ++i) {
-            if ((face_negative[f] >> i) & 1) constraints[f][constraint_count[f]++] = {i, 0};
-            if ((face_positive[f] >> i) & 1) constraints[f][constraint_count[f]++] = {i, 1};
-        }
-    }
     auto test_clusters = [&](uint32_t begin, uint32_t end) {
         for (uint32_t first = begin; first < end; first += kLanes) {
-            const uint32_t count = end - first;
-            const uint32_t valid =
-                count >= uint32_t(kLanes) ? (1u << kLanes) - 1 : (1u << count) - 1;
             vf cx, cy, cz, hx, hy, hz;
             std::memcpy(&cx, scene.cluster_cx.data() + first, sizeof cx);
             std::memcpy(&cy, scene.cluster_cy.data() + first, sizeof cy);
@@ -198,58 +181,47 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             cx -= eye.x;
             cy -= eye.y;
             cz -= eye.z;
-            // side[0][i]: lanes strictly on the negative side of plane i; side[1][i]: positive.
-            uint32_t side[2][16];
+            // Per lane, bit i of `negative` (`positive`): strictly on that side of plane i.
+            vi negative = simd::splat(0), positive = simd::splat(0);
             for (int i = 0; i < planes.count; ++i) {
                 const vf dc = (plane_x[i] * cx + plane_y[i] * cy) + plane_z[i] * cz;
                 const vf r = ((std::abs(plane_x[i]) * hx + std::abs(plane_y[i]) * hy) +
                               std::abs(plane_z[i]) * hz) *
                                  1.0001f +
                              1e-30f;
-                side[0][i] = simd::bitmask(dc + r < 0.0f);
-                side[1][i] = simd::bitmask(dc - r > 0.0f);
+                negative |= (dc + r < 0.0f) & (1 << i);
+                positive |= (dc - r > 0.0f) & (1 << i);
             }
-            uint32_t touched[kMaxFaces], within[kMaxFaces];
-            uint32_t once = 0, twice = 0;
-            for (int f = 0; f < view.face_count; ++f) {
-                uint32_t out = 0, in = valid;
-                for (int k = 0; k < constraint_count[f]; ++k) {
-                    const Constraint& c = constraints[f][k];
-                    out |= side[c.side][c.plane];
-                    in &= side[1 - c.side][c.plane];
-                }
-                touched[f] = valid & ~out;
-                within[f] = in;
-                twice |= once & touched[f];
-                once |= touched[f];
-            }
-            if (once == 0) continue;
-            const uint32_t single = once & ~twice;
             // clearly_in_front() in all lanes.
             const vf ax = cx < 0.0f ? -cx : cx, ay = cy < 0.0f ? -cy : cy,
                      az = cz < 0.0f ? -cz : cz;
             const vf size = ((((ax + ay) + az) + hx) + hy) + hz;
             vi entry = simd::lane_index() + static_cast<int32_t>(first);
-            uint32_t inside_bits = 0;
+            vi once = simd::splat(0), twice = simd::splat(0), within = simd::splat(0);
             for (int f = 0; f < view.face_count; ++f) {
-                entry |= ((simd::splat(static_cast<int32_t>(touched[f])) >> simd::lane_index()) & 1)
-                         << (26 + f);
-                const uint32_t candidates = single & touched[f] & within[f];
-                if (!inside_allowed[f] || candidates == 0) continue;
+                const int32_t fn = static_cast<int32_t>(face_negative[f]);
+                const int32_t fp = static_cast<int32_t>(face_positive[f]);
+                const vi touched = ((negative & fn) | (positive & fp)) == 0;
+                twice |= once & touched;
+                once |= touched;
+                entry |= touched & (1 << (26 + f));
+                if (!inside_allowed[f]) continue;
                 const Vec3f& w = rows[f].w;
                 const vf centre = (w.x * cx + w.y * cy) + w.z * cz;
                 const vf reach = (std::abs(w.x) * hx + std::abs(w.y) * hy) + std::abs(w.z) * hz;
                 const float wsum = std::abs(w.x) + std::abs(w.y) + std::abs(w.z);
-                const vf scale = wsum * size;
-                inside_bits |=
-                    candidates & simd::bitmask((centre - reach) - 1e-5f * scale > view.near);
+                within |= touched & ((positive & fn) == fn) & ((negative & fp) == fp) &
+                          ((centre - reach) - 1e-5f * (wsum * size) > view.near);
             }
-            entry |= ((simd::splat(static_cast<int32_t>(inside_bits)) >> simd::lane_index()) & 1)
-                     << 31;
-            simd::compress_store(reinterpret_cast<int32_t*>(visible.data() + visible_count), once,
+            entry |= within & ~twice & (1 << 31);
+            const uint32_t count = end - first;
+            const uint32_t valid =
+                count >= uint32_t(kLanes) ? (1u << kLanes) - 1 : (1u << count) - 1;
+            const uint32_t drawn = valid & simd::bitmask(once);
+            simd::compress_store(reinterpret_cast<int32_t*>(visible.data() + visible_count), drawn,
                                  entry);
-            visible_count += static_cast<size_t>(std::popcount(once));
-            stats.clusters_culled += static_cast<uint64_t>(std::popcount(valid & ~once));
+            visible_count += static_cast<size_t>(std::popcount(drawn));
+            stats.clusters_culled += static_cast<uint64_t>(std::popcount(valid & ~drawn));
         }
     };
 
@@ -276,8 +248,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 positive |= simd::bitmask(dc - r > 0.0f) << (k * kLanes);
             }
             for (int f = 0; f < view.face_count; ++f) {
-                if ((negative & face_negative[f]) | (positive & face_positive[f]))
-                    touched &= ~(1u << f);
+                const uint32_t out = (negative & face_negative[f]) | (positive & face_positive[f]);
+                touched &= ~(static_cast<uint32_t>(out != 0) << f);
             }
             if (std::has_single_bit(touched)) {
                 const int f = std::countr_zero(touched) % kMaxFaces;  // (% for the compiler)
