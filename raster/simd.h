@@ -105,8 +105,11 @@ inline vi lookup64(const int32_t* table, vi index) {
 #if defined(__AVX512F__)
     vi t[4];
     std::memcpy(t, table, sizeof t);
-    const vi lo = __builtin_shuffle(t[0], t[1], index);
-    const vi hi = __builtin_shuffle(t[2], t[3], index);
+    const __m512i i = bits_as<__m512i>(index);
+    const vi lo = bits_as<vi>(
+        _mm512_permutex2var_epi32(bits_as<__m512i>(t[0]), i, bits_as<__m512i>(t[1])));
+    const vi hi = bits_as<vi>(
+        _mm512_permutex2var_epi32(bits_as<__m512i>(t[2]), i, bits_as<__m512i>(t[3])));
     return (index & 32) != 0 ? hi : lo;
 #else
     return gather(reinterpret_cast<const uint32_t*>(table), index);
