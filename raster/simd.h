@@ -106,10 +106,10 @@ inline vi lookup64(const int32_t* table, vi index) {
     vi t[4];
     std::memcpy(t, table, sizeof t);
     const __m512i i = bits_as<__m512i>(index);
-    const vi lo = bits_as<vi>(
-        _mm512_permutex2var_epi32(bits_as<__m512i>(t[0]), i, bits_as<__m512i>(t[1])));
-    const vi hi = bits_as<vi>(
-        _mm512_permutex2var_epi32(bits_as<__m512i>(t[2]), i, bits_as<__m512i>(t[3])));
+    const vi lo =
+        bits_as<vi>(_mm512_permutex2var_epi32(bits_as<__m512i>(t[0]), i, bits_as<__m512i>(t[1])));
+    const vi hi =
+        bits_as<vi>(_mm512_permutex2var_epi32(bits_as<__m512i>(t[2]), i, bits_as<__m512i>(t[3])));
     return (index & 32) != 0 ? hi : lo;
 #else
     return gather(reinterpret_cast<const uint32_t*>(table), index);
