@@ -53,6 +53,41 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
     return mask;
 }
 
+// A cluster inside one face of at most kPackedExtent pixels each way (most clusters of a
+// large scene in a hemi-cube): its vertices projected packed and its batches culled with
+// cull_batch<true>; no lane needs the general path. Out of line, so that the general batch
+// loop compiles as before. Returns the (triangle, face) pairs submitted.
+[[gnu::noinline]] uint64_t draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
+                                               const FaceRows& rows, const Vec3f& eye,
+                                               const Vec3f& eye_lo, const FaceState& fs,
+                                               const MultiView& view, ProjectedVertices& pv,
+                                               TriangleQueue& queue, RasterTarget& target,
+                                               RasterStats& stats, BatchCounts& counts) {
+    const uint32_t nv = (cl.vertex_count + 15) & ~15u;
+    project_vertices<true, true>(
+        scene.vx.data() + cl.first_vertex, scene.vy.data() + cl.first_vertex,
+        scene.vz.data() + cl.first_vertex, nv, rows, eye, eye_lo, fs, view.near, pv);
+    stats.vertices_projected += cl.vertex_count;
+    for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
+        const uint32_t first = cl.first_triangle + t0;
+        Batch batch;
+        batch.a = simd::load_u8(&scene.i0[first]);
+        batch.b = simd::load_u8(&scene.i1[first]);
+        batch.c = simd::load_u8(&scene.i2[first]);
+        batch.ids = scene.id.data();
+        batch.first = first;
+        batch.small_table = true;
+        const uint32_t remaining = cl.triangle_count - t0;
+        batch.lanes = remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);
+        batch.batchable = batch.lanes;
+        const uint32_t general =
+            cull_batch<true>(batch, pv, fs, view.cull, queue, target, stats, counts);
+        HCRT_DCHECK(general == 0);
+        (void)general;
+    }
+    return cl.triangle_count;
+}
+
 }  // namespace
 
 RasterScratch::RasterScratch()
@@ -142,9 +177,10 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     // further tests, and their triangles skip the outcode test: every vertex is inside. That
     // also needs every vertex to pass the batched path's W >= near, which is checked with
     // a margin far above float rounding, and faces small enough that kBatchRange holds.
-    bool inside_allowed[kMaxFaces];
+    bool inside_allowed[kMaxFaces], packable[kMaxFaces];
     for (int f = 0; f < view.face_count; ++f) {
         inside_allowed[f] = view.faces[f].width <= 4096 && view.faces[f].height <= 4096;
+        packable[f] = view.faces[f].width <= kPackedExtent && view.faces[f].height <= kPackedExtent;
     }
     auto clearly_in_front = [&](int f, Vec3f c, Vec3f h) {
         const Vec3f& w = rows[f].w;
@@ -347,6 +383,14 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
 
         // Each face the cluster may touch gets its vertices projected once, straight from
         // the scene's positions (face_point()).
+        if (cluster_inside && cl.vertex_count <= kMaxClusterVertices &&
+            packable[std::countr_zero(cluster_faces) % kMaxFaces]) {
+            const int f = std::countr_zero(cluster_faces) % kMaxFaces;
+            batch_faces += draw_packed_cluster(scene, cl, rows[f], eye, eye_lo, faces[f], view,
+                                               scratch.projected[f], scratch.queues[f], targets[f],
+                                               stats, batch_counts);
+            continue;
+        }
         for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
             const int f = std::countr_zero(fm);
             if (cluster_inside)

@@ -27,6 +27,7 @@ inline constexpr int kLanes = 4;
 using vf = float __attribute__((vector_size(4 * kLanes)));
 using vi = int32_t __attribute__((vector_size(4 * kLanes)));
 using vu = uint32_t __attribute__((vector_size(4 * kLanes)));
+using vh = uint16_t __attribute__((vector_size(4 * kLanes)));  // 2 kLanes halves
 
 // The instruction set the kernels were compiled for, for reports.
 inline const char* instruction_set() {

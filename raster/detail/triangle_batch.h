@@ -50,8 +50,13 @@ inline vi max3(vi a, vi b, vi c) {
 // its x and y are then 0. The numbers are the ones projection needs anyway.
 inline constexpr int32_t kOutside = 31;
 inline constexpr int32_t kNotBatchable = 32;
+// Faces of at most kPackedExtent pixels each way can also have the vertices of a cluster
+// inside them packed as xy = x | y << 16 (both in [0, 256 kPackedExtent]): one lookup for both
+// and a box test in 16-bit halves. Such faces are within kSmallExtent, so every triangle of
+// the cluster is small.
+inline constexpr int kPackedExtent = 96;
 struct ProjectedVertices {
-    std::vector<int32_t> x, y, code;
+    std::vector<int32_t> x, y, code, xy;
     std::vector<float> z;
 };
 
@@ -59,7 +64,7 @@ struct ProjectedVertices {
 // and lies within the face: see rasterize()) the codes are not needed and not written, and the
 // range tests are known to pass; x, y and z come out the same. The vertices are scene-relative
 // positions (px, py, pz), taken to the face by face_point().
-template <bool kInside = false>
+template <bool kInside = false, bool kPacked = false>
 inline void project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
                              const FaceRows& rows, const Vec3f& eye, const Vec3f& eye_lo,
                              const FaceState& fs, float near, ProjectedVertices& out) {
@@ -69,6 +74,7 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
         out.x.resize(size);
         out.y.resize(size);
         out.code.resize(size);
+        out.xy.resize(size);
         out.z.resize(size);
     }
     const float sx0 = static_cast<float>(fs.sx0), sx1 = static_cast<float>(fs.sx1);
@@ -86,8 +92,16 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
             const vf z = simd::splat(1.0f) / W;
             const vi x = simd::round_to_int((X * z) * static_cast<float>(kSubpixel));
             const vi y = simd::round_to_int((Y * z) * static_cast<float>(kSubpixel));
-            std::memcpy(out.x.data() + i, &x, sizeof x);
-            std::memcpy(out.y.data() + i, &y, sizeof y);
+            if constexpr (kPacked) {
+                HCRT_DCHECK(simd::bitmask((x >= fs.sx0 * kSubpixel) & (x <= fs.sx1 * kSubpixel) &
+                                          (y >= fs.sy0 * kSubpixel) & (y <= fs.sy1 * kSubpixel)) ==
+                            (1u << kLanes) - 1);
+                const vi xy = x | (y << 16);
+                std::memcpy(out.xy.data() + i, &xy, sizeof xy);
+            } else {
+                std::memcpy(out.x.data() + i, &x, sizeof x);
+                std::memcpy(out.y.data() + i, &y, sizeof y);
+            }
             std::memcpy(out.z.data() + i, &z, sizeof z);
             continue;
         }
@@ -127,47 +141,79 @@ struct BatchCounts {
     uint64_t empty = 0, facing_culled = 0;
 };
 
-// Stage 1 for a batch in one face: vertices looked up, the batched path's conditions checked,
-// triangles covering no pixel centre (and culled faces) dropped; survivors join the queue.
-// Returns the lanes for the general path.
+// Stage 1 for a batch in one face (kPacked: of a cluster inside a face of at most
+// kPackedExtent pixels each way, whose vertices come from xy: every lane is batchable and
+// small, and the box needs no clamping to the scissor, which holds every vertex): vertices looked
+// up, the batched path's conditions checked, triangles covering no pixel centre (and culled faces)
+// dropped; survivors join the queue. Returns the lanes for the general path.
+template <bool kPacked = false>
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
                            CullMode cull, TriangleQueue& q, RasterTarget& target,
                            RasterStats& stats, BatchCounts& counts) {
     vi x[3], y[3];
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
-    for (int k = 0; k < 3; ++k) {
-        if (batch.small_table) {
-            x[k] = simd::lookup64(pv.x.data(), *index[k]);
-            y[k] = simd::lookup64(pv.y.data(), *index[k]);
+    uint32_t live_bits, general, box_bits;
+    if constexpr (kPacked) {
+        vi xy[3];
+#pragma GCC unroll 3
+        for (int k = 0; k < 3; ++k) {
+            xy[k] = simd::lookup64(pv.xy.data(), *index[k]);
             z[k] = simd::lookup64(pv.z.data(), *index[k]);
-        } else {
-            x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
-            y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
-            z[k] = simd::gather(pv.z.data(), *index[k]);
+            x[k] = xy[k] & 0xffff;
+            y[k] = simd::bits_as<vi>(simd::bits_as<vu>(xy[k]) >> 16);
         }
+        // In both halves at once: the first candidate (xmin + 127) >> 8 and one past the
+        // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1); some centre lies in the box
+        // where both halves of past - first are at least 1 (a difference below 1 wraps to
+        // the sign bit of its half).
+        using vh = simd::vh;
+        const vh a = simd::bits_as<vh>(xy[0]), b = simd::bits_as<vh>(xy[1]),
+                 c = simd::bits_as<vh>(xy[2]);
+        const vh ab_lo = a < b ? a : b, ab_hi = a > b ? a : b;
+        const vh lo = ab_lo < c ? ab_lo : c, hi = ab_hi > c ? ab_hi : c;
+        const vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+        const vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
+        const vh span = (past - first) - static_cast<uint16_t>(1);
+        live_bits = batch.lanes;
+        general = 0;
+        box_bits = simd::bitmask((simd::bits_as<vi>(span) & static_cast<int32_t>(0x80008000)) == 0);
+    } else {
+        for (int k = 0; k < 3; ++k) {
+            if (batch.small_table) {
+                x[k] = simd::lookup64(pv.x.data(), *index[k]);
+                y[k] = simd::lookup64(pv.y.data(), *index[k]);
+                z[k] = simd::lookup64(pv.z.data(), *index[k]);
+            } else {
+                x[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.x.data()), *index[k]);
+                y[k] = simd::gather(reinterpret_cast<const uint32_t*>(pv.y.data()), *index[k]);
+                z[k] = simd::gather(pv.z.data(), *index[k]);
+            }
+        }
+        // Every |x|, |y| is below 2^22 (kBatchRange), so differences and comparisons are
+        // exact; products can wrap only in lanes wider than kSmallExtent, which go to the
+        // general path.
+        const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
+        const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
+        const vi small = (xmax - xmin <= kSmallExtent) & (ymax - ymin <= kSmallExtent);
+        live_bits = simd::bitmask(small) & batch.batchable & batch.lanes;
+        general = batch.lanes & ~live_bits;
+        // Some pixel centre 256 i + 128 inside the box [min, max], inside the scissor.
+        const vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+        const vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
+        const vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+        const vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
+        const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0,
+                 i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
+        const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0,
+                 j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
+        box_bits = simd::bitmask((i0c <= i1c) & (j0c <= j1c));
     }
-    // Every |x|, |y| is below 2^22 (kBatchRange), so differences and comparisons are exact;
-    // products can wrap only in lanes wider than kSmallExtent, which go to the general path.
-    const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
-    const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
-    const vi small = (xmax - xmin <= kSmallExtent) & (ymax - ymin <= kSmallExtent);
-    const uint32_t live_bits = simd::bitmask(small) & batch.batchable & batch.lanes;
-    const uint32_t general = batch.lanes & ~live_bits;
-    // Some pixel centre 256 i + 128 inside the box [min, max], inside the scissor.
-    const vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-    const vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
-    const vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-    const vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
     const vi area2 =
         simd::bits_as<vi>(simd::bits_as<vu>(x[1] - x[0]) * simd::bits_as<vu>(y[2] - y[0]) -
                           simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
-    const vi i0c = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0,
-             i1c = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
-    const vi j0c = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0,
-             j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
-    const vi nonempty = (i0c <= i1c) & (j0c <= j1c) & (area2 != 0);
-    uint32_t bits = live_bits & simd::bitmask(nonempty);
+    const uint32_t nonempty = box_bits & simd::bitmask(area2 != 0);
+    uint32_t bits = live_bits & nonempty;
     counts.empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
     // A front face has negative area in pixel space (raster/view.h).
     if (cull != CullMode::none) {
@@ -179,6 +225,7 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
     if (bits == 0) return general;
     // (The count in a local: stores through the queue's arrays could alias q.count.)
     const int count = q.count;
+#pragma GCC unroll 3
     for (int k = 0; k < 3; ++k) {
         simd::compress_store(q.x[k] + count, bits, x[k]);
         simd::compress_store(q.y[k] + count, bits, y[k]);
