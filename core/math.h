@@ -25,6 +25,14 @@ using Rgb = glm::dvec3;
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
+// v rounded to float and back to double. Through a volatile: GCC 12's SLP vectorizer folds
+// double(float(x)) to x when it pairs vector components (glm's Vec3(Vec3f(p)) kept full double
+// precision in x and y, and x - double(float(x)) came out 0, at -O2 and -O3).
+inline double through_float(double v) {
+    volatile float f = static_cast<float>(v);
+    return f;
+}
+
 inline double radians(double degrees) {
     return degrees * (kPi / 180.0);
 }

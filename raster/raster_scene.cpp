@@ -15,14 +15,14 @@ namespace {
 Vec3f round_down(const Vec3& v) {
     Vec3f f(v);
     for (int a = 0; a < 3; ++a) {
-        if (static_cast<double>(f[a]) > v[a]) f[a] = std::nextafter(f[a], -INFINITY);
+        if (through_float(v[a]) > v[a]) f[a] = std::nextafter(f[a], -INFINITY);
     }
     return f;
 }
 Vec3f round_up(const Vec3& v) {
     Vec3f f(v);
     for (int a = 0; a < 3; ++a) {
-        if (static_cast<double>(f[a]) < v[a]) f[a] = std::nextafter(f[a], INFINITY);
+        if (through_float(v[a]) < v[a]) f[a] = std::nextafter(f[a], INFINITY);
     }
     return f;
 }
@@ -135,7 +135,7 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
                     rs.vx.push_back(static_cast<float>(p.x));
                     rs.vy.push_back(static_cast<float>(p.y));
                     rs.vz.push_back(static_cast<float>(p.z));
-                    box.extend(Vec3(Vec3f(p)));
+                    box.extend(Vec3(through_float(p.x), through_float(p.y), through_float(p.z)));
                 }
                 idx[j] = it->second;
             }

@@ -137,7 +137,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     const Vec3f r0(view.frame.t), r1(view.frame.b), r2(view.frame.n);
     const Vec3 eye_d = view.origin - scene.centre;
     const Vec3f eye(eye_d);
-    const Vec3f eye_lo(eye_d - Vec3(eye));
+    const Vec3f eye_lo(eye_d.x - through_float(eye_d.x), eye_d.y - through_float(eye_d.y),
+                       eye_d.z - through_float(eye_d.z));
     // Each face's rows composed with the frame (in double, then rounded), so that a vertex
     // goes from its offset to the eye straight to the face (face_point()).
     FaceRows rows[kMaxFaces];

@@ -315,3 +315,27 @@ TEST_CASE("regression: triangles on the batched and the general path share verti
             REQUIRE(count[p] == 1);
     }
 }
+
+TEST_CASE("regression: the eye keeps the precision of its double position") {
+    // A wall at x = 64 and an eye 1.5e-6 in front of it, looking at it: in float the eye
+    // rounds onto the wall (floats below 64 are 3.8e-6 apart), and only its low part puts the
+    // wall in front of the near plane (1e-6). GCC 12 once folded the low part to 0 (raster's
+    // through_float()), and the whole top face saw nothing.
+    const std::vector<Vec3> positions = {{64, -64, -64}, {64, 64, -64}, {64, 64, 64}, {64, -64, 64},
+                                         {-64, 0, 0},    {-64, 1, 0},   {-64, 0, 1}};
+    const std::vector<std::array<uint32_t, 3>> triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};
+    const std::vector<uint32_t> ids = {7, 7, 9};
+    const RasterScene rs = make_raster_scene(positions, triangles, ids);
+    REQUIRE(rs.centre == Vec3(0.0));
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    const Vec3 eye(64.0 - 1.5e-6, 0.3, -0.2);
+    REQUIRE(static_cast<float>(eye.x) == 64.0f);
+    rasterize(rs, make_hemicube_view(eye, make_frame(Vec3(1, 0, 0)), 32, 1e-6), targets, scratch,
+              stats);
+    int wall = 0;
+    for (uint32_t id : targets[0].id)
+        wall += decoded_id(id) == 7;
+    CHECK(wall == 32 * 32);
+}
