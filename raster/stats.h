@@ -20,7 +20,9 @@ struct RasterStats {
     uint64_t triangle_faces = 0;        // (triangle, face) pairs that passed the outcodes
     uint64_t triangles_clipped = 0;     // needed near-plane or guard-band clipping
     uint64_t triangles_facing_culled = 0;
-    uint64_t triangles_empty = 0;  // degenerate, or covering no pixel centre
+    // Covering no pixel centre, or degenerate (except that with CullMode::none, degenerate
+    // triangles of clusters inside a small face are set up, and draw nothing).
+    uint64_t triangles_empty = 0;
     uint64_t triangles_setup = 0;  // set up and rasterized
     // (triangle, 8 x 8 tile) pairs that wrote a pixel; a triangle of at most 4 x 4 candidate
     // pixels (rasterized across lanes, not by tiles) counts once if it covers a pixel centre,

@@ -209,10 +209,16 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
                  j1c = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
         box_bits = simd::bitmask((i0c <= i1c) & (j0c <= j1c));
     }
-    const vi area2 =
-        simd::bits_as<vi>(simd::bits_as<vu>(x[1] - x[0]) * simd::bits_as<vu>(y[2] - y[0]) -
-                          simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
-    const uint32_t nonempty = box_bits & simd::bitmask(area2 != 0);
+    // Degenerate triangles cover no pixel centre (the fill rule owns at most two of three
+    // collinear edges), so only culling needs the area: packed batches without it let them
+    // through to setup, which draws nothing for them.
+    vi area2 = simd::splat(0);
+    uint32_t nonempty = box_bits;
+    if (!kPacked || cull != CullMode::none) {
+        area2 = simd::bits_as<vi>(simd::bits_as<vu>(x[1] - x[0]) * simd::bits_as<vu>(y[2] - y[0]) -
+                                  simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
+        nonempty &= simd::bitmask(area2 != 0);
+    }
     uint32_t bits = live_bits & nonempty;
     counts.empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
     // A front face has negative area in pixel space (raster/view.h).
@@ -256,8 +262,8 @@ inline void flush_queue(TriangleQueue& q, const FaceState& fs, CullMode cull, Ra
     q.count = 0;
 }
 
-// Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, which all
-// cover some pixel centre.
+// Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, whose boxes
+// all hold some pixel centre (a degenerate one among them covers none: see cull_batch()).
 inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
                          RasterTarget& target, RasterStats& stats) {
     vi x[3], y[3];
