@@ -339,3 +339,37 @@ TEST_CASE("regression: the eye keeps the precision of its double position") {
         wall += decoded_id(id) == 7;
     CHECK(wall == 32 * 32);
 }
+
+TEST_CASE("degenerate triangles on pixel centres draw nothing, in clusters inside one face") {
+    // Collinear triangles lying along rows of top-face pixel centres, in front of a wall, in
+    // clusters of their own that the view sees inside the top face (the path that sends
+    // degenerate triangles on to setup): the buffers must be those of the wall alone.
+    TriangleSoup wall;
+    wall.add_grid(Vec3(-8, -8, 5), Vec3(16, 0, 0), Vec3(0, 16, 0), 40, 1);
+    TriangleSoup both = wall;
+    const int n = 32;
+    for (int j = 8; j < 24; ++j) {
+        const double y = -1.0 + (j + 0.5) * 2.0 / n;  // pixel centre row j at depth 1
+        for (int k = 0; k < 4; ++k) {
+            const double x0 = -0.5 + 0.25 * k;
+            const uint32_t first = static_cast<uint32_t>(both.positions.size());
+            both.positions.push_back(Vec3(x0, y, 1.0));
+            both.positions.push_back(Vec3(x0 + 0.2, y, 1.0));
+            both.positions.push_back(Vec3(x0 + 0.1, y, 1.0));
+            both.triangles.push_back({first, first + 1, first + 2});
+            both.ids.push_back(2);
+        }
+    }
+    const MultiView view = make_hemicube_view(Vec3(0.0), Frame{}, n, 1e-6);
+    RasterScratch scratch;
+    RasterStats alone_stats, both_stats;
+    RasterTarget alone[5], with_degenerate[5];
+    rasterize(raster_scene(wall), view, alone, scratch, alone_stats);
+    rasterize(raster_scene(both), view, with_degenerate, scratch, both_stats);
+    CHECK(both_stats.clusters_inside > alone_stats.clusters_inside);
+    CHECK(both_stats.triangles_setup >= alone_stats.triangles_setup + 64);  // they reached setup
+    for (int f = 0; f < 5; ++f) {
+        CHECK(with_degenerate[f].id == alone[f].id);
+        CHECK(with_degenerate[f].depth == alone[f].depth);
+    }
+}
