@@ -413,8 +413,12 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
             counts.tiles += static_cast<uint32_t>(std::popcount(lanes_hit));
         };
         const uint32_t tiny = few_bits & simd::bitmask((i1 - i0 <= 1) & (j1 - j0 <= 1));
-        if (tiny != 0) candidates.template operator()<2>(tiny);
-        if (few_bits & ~tiny) candidates.template operator()<kFew>(few_bits & ~tiny);
+        // One pass, not two, where the batch needs the larger one anyway: it tests a tiny
+        // triangle's 4 candidates with the same arithmetic (the others lie outside its box).
+        if (few_bits & ~tiny)
+            candidates.template operator()<kFew>(few_bits);
+        else if (tiny != 0)
+            candidates.template operator()<2>(tiny);
         bits &= ~few_bits;
     }
     SmallTriangle tri[kLanes];
