@@ -3,6 +3,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <map>
 #include <memory>
 
@@ -67,6 +68,49 @@ void hemicube(benchmark::State& state, const std::string& kind, bool use_embree,
     state.SetLabel(use_embree ? "embree rtcIntersect16" : simd::instruction_set());
 }
 
+// The tile rasterizer and Embree on the same placements in alternating blocks of 32 within
+// each iteration, each block timed on its own (which goes first alternates too). Both see the
+// machine within milliseconds of each other, so their ratio ("speed-up", the Embree time over
+// the rasterizer's) does not follow the clock's drift, which can slow every repetition of one
+// separate benchmark and none of its partner's (seen: the room's 1k rasterizer at 27 us in
+// all five repetitions of a run, 21 us in the runs before and after).
+void hemicube_paired(benchmark::State& state, const std::string& kind, int64_t triangles, int n) {
+    BenchScene& s = scene(kind, triangles);
+    const auto& views = n == 32 ? s.views32 : (n == 64 ? s.views64 : s.views128);
+    const TileRasterizerVsp raster(s.raster);
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget targets[5];
+    constexpr size_t kBlock = 32;
+    size_t next = 0;
+    auto block = [&](const VisibleSurfaceProcessor& vsp) {
+        const auto start = std::chrono::steady_clock::now();
+        for (size_t k = 0; k < kBlock; ++k) {
+            vsp.render(views[(next + k) % views.size()], targets, scratch, stats);
+            benchmark::DoNotOptimize(targets[0].id.data());
+        }
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
+    double raster_s = 0, embree_s = 0;
+    uint64_t blocks = 0;
+    for (auto _ : state) {
+        if (blocks % 2 == 0) {
+            raster_s += block(raster);
+            embree_s += block(*s.embree);
+        } else {
+            embree_s += block(*s.embree);
+            raster_s += block(raster);
+        }
+        next += kBlock;
+        ++blocks;
+    }
+    const double hemicubes = double(blocks * kBlock);
+    state.counters["raster_us"] = raster_s / hemicubes * 1e6;
+    state.counters["embree_us"] = embree_s / hemicubes * 1e6;
+    state.counters["speed-up"] = embree_s / raster_s;
+    state.counters["tris"] = double(s.raster.triangle_count());
+}
+
 }  // namespace
 
 // Registered in pairs, the tile rasterizer and Embree on the same placements one after the
@@ -86,6 +130,16 @@ static const bool kRegistered = [] {
                     })->Unit(benchmark::kMicrosecond);
                 }
             }
+        }
+    }
+    for (const char* kind : {"room", "soup"}) {
+        for (int64_t t : {1000, 10000, 100000}) {
+            const std::string name =
+                std::string("hemicube_paired/") + kind + "/tris:" + std::to_string(t) + "/n:32";
+            const std::string k = kind;
+            benchmark::RegisterBenchmark(name.c_str(), [k, t](benchmark::State& st) {
+                hemicube_paired(st, k, t, 32);
+            })->Unit(benchmark::kMillisecond);
         }
     }
     return true;

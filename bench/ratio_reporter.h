@@ -39,6 +39,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
                 if (!fresh) it->second = std::max(it->second, c.value);
             }
             ++m_runs[name];
+            auto paired = r.counters.find("speed-up");
+            if (paired != r.counters.end()) m_paired[name].push_back(paired->second.value);
         }
     }
 
@@ -67,6 +69,18 @@ class RatioReporter : public benchmark::ConsoleReporter {
             auto it = m_time.find(other);
             if (it != m_time.end()) line("tile rasterizer over Embree: " + other, t / it->second);
         }
+        // Paired benchmarks measure their own ratio per repetition: the median and the range.
+        for (auto& [name, values] : m_paired) {
+            std::sort(values.begin(), values.end());
+            const double median =
+                values.size() % 2
+                    ? values[values.size() / 2]
+                    : 0.5 * (values[values.size() / 2 - 1] + values[values.size() / 2]);
+            line("paired, median of " + std::to_string(values.size()) + " (" +
+                     format_ratio(values.front()) + " to " + format_ratio(values.back()) +
+                     "): " + name,
+                 median);
+        }
         for (const RatioSpec& s : m_specs) {
             double a = 0, b = 0;
             if (s.counter.empty()) {
@@ -85,7 +99,13 @@ class RatioReporter : public benchmark::ConsoleReporter {
     }
 
   private:
+    static std::string format_ratio(double r) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.2fx", r);
+        return text;
+    }
     std::vector<RatioSpec> m_specs;
+    std::map<std::string, std::vector<double>> m_paired;  // "speed-up" of each repetition
     std::map<std::string, double> m_time;
     std::map<std::string, std::map<std::string, double>> m_counter;  // rates: the highest
     std::map<std::string, int> m_runs;
