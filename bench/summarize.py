@@ -56,6 +56,29 @@ def raster_tables(best):
                   f"{b['Gpix/s']:.3f} |")
 
 
+def paired_table(path):
+    # hemicube_paired/*: the ratio measured inside each repetition; its median and range.
+    data = json.load(open(path))
+    ratios = {}
+    for b in data["benchmarks"]:
+        if b.get("run_type") == "iteration" and b["run_name"].startswith("hemicube_paired/"):
+            ratios.setdefault(b["run_name"], []).append(b)
+    if not ratios:
+        return
+    print()
+    print("| paired (scene, triangles, n = 32) | tile rasterizer (us) | Embree (us) | "
+          "speed-up, median | range |")
+    print("|---|---|---|---|---|")
+    for name, runs in sorted(ratios.items(), key=lambda x: (x[0].split("/")[1],
+                                                           int(x[0].split(":")[1].split("/")[0]))):
+        runs = sorted(runs, key=lambda b: b["speed-up"])
+        mid = runs[len(runs) // 2]
+        kind = name.split("/")[1]
+        print(f"| {kind}, {int(mid['tris'])} | {mid['raster_us']:.1f} | {mid['embree_us']:.1f} | "
+              f"{mid['speed-up']:.2f}x | {runs[0]['speed-up']:.2f}x to {runs[-1]['speed-up']:.2f}x |")
+    print()
+
+
 def integrator_table(best):
     hc = best.get("cornell/hemicubes-only")
     r1 = best.get("cornell/render/threads/1/iterations:1/real_time")
@@ -77,5 +100,6 @@ for path in sys.argv[1:]:
     reps = max(b.get("repetitions", 1) for b in best.values())
     print(f"<!-- {path}: {context['date']}, {context['num_cpus']} CPUs, best of {reps} -->")
     raster_tables(best)
+    paired_table(path)
     integrator_table(best)
     print()
