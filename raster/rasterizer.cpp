@@ -57,6 +57,21 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
 // large scene in a hemi-cube): its vertices projected packed and its batches culled with
 // cull_batch<true>; no lane needs the general path. Out of line, so that the general batch
 // loop compiles as before. Returns the (triangle, face) pairs submitted.
+// Triangles t0 .. t0 + kLanes of a cluster as a batch: their vertex indices, and in `lanes`
+// those that exist (a cluster's last batch may be partial).
+Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t t0) {
+    Batch batch;
+    batch.first = cl.first_triangle + t0;
+    batch.a = simd::load_u8(&scene.i0[batch.first]);
+    batch.b = simd::load_u8(&scene.i1[batch.first]);
+    batch.c = simd::load_u8(&scene.i2[batch.first]);
+    batch.ids = scene.id.data();
+    batch.small_table = cl.vertex_count <= kMaxClusterVertices;
+    const uint32_t remaining = cl.triangle_count - t0;
+    batch.lanes = remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);
+    return batch;
+}
+
 [[gnu::noinline]] uint64_t draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
                                                const FaceRows& rows, const Vec3f& eye,
                                                const Vec3f& eye_lo, const FaceState& fs,
@@ -69,16 +84,7 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
         scene.vz.data() + cl.first_vertex, nv, rows, eye, eye_lo, fs, view.near, pv);
     stats.vertices_projected += cl.vertex_count;
     for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
-        const uint32_t first = cl.first_triangle + t0;
-        Batch batch;
-        batch.a = simd::load_u8(&scene.i0[first]);
-        batch.b = simd::load_u8(&scene.i1[first]);
-        batch.c = simd::load_u8(&scene.i2[first]);
-        batch.ids = scene.id.data();
-        batch.first = first;
-        batch.small_table = true;
-        const uint32_t remaining = cl.triangle_count - t0;
-        batch.lanes = remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);
+        Batch batch = cluster_batch(scene, cl, t0);
         batch.batchable = batch.lanes;
         const uint32_t general =
             cull_batch<true>(batch, pv, fs, view.cull, queue, target, stats, counts);
@@ -403,17 +409,9 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             stats.vertices_projected += cl.vertex_count;
         }
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
-            const uint32_t first = cl.first_triangle + t0;
-            Batch batch;
-            batch.a = simd::load_u8(&scene.i0[first]);
-            batch.b = simd::load_u8(&scene.i1[first]);
-            batch.c = simd::load_u8(&scene.i2[first]);
-            batch.ids = scene.id.data();
-            batch.first = first;
-            batch.small_table = cl.vertex_count <= kMaxClusterVertices;
-            const uint32_t remaining = cl.triangle_count - t0;
-            const uint32_t valid =
-                remaining >= uint32_t(kLanes) ? (1u << kLanes) - 1 : ((1u << remaining) - 1);
+            Batch batch = cluster_batch(scene, cl, t0);
+            const uint32_t first = batch.first;
+            const uint32_t valid = batch.lanes;
             uint32_t any = 0;
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
