@@ -97,7 +97,10 @@ Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t 
 }  // namespace
 
 RasterScratch::RasterScratch()
-    : projected(new ProjectedVertices[kMaxFaces]), queues(new TriangleQueue[kMaxFaces]) {}
+    : projected(new ProjectedVertices[kMaxFaces]), queues(new TriangleQueue[2 * kMaxFaces]) {
+    for (int f = 0; f < kMaxFaces; ++f)
+        queues[kMaxFaces + f].packed = true;
+}
 RasterScratch::~RasterScratch() = default;
 RasterScratch::RasterScratch(RasterScratch&&) noexcept = default;
 RasterScratch& RasterScratch::operator=(RasterScratch&&) noexcept = default;
@@ -394,8 +397,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             packable[std::countr_zero(cluster_faces) % kMaxFaces]) {
             const int f = std::countr_zero(cluster_faces) % kMaxFaces;
             batch_faces += draw_packed_cluster(scene, cl, rows[f], eye, eye_lo, faces[f], view,
-                                               scratch.projected[f], scratch.queues[f], targets[f],
-                                               stats, batch_counts);
+                                               scratch.projected[f], scratch.queues[kMaxFaces + f],
+                                               targets[f], stats, batch_counts);
             continue;
         }
         for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
@@ -443,8 +446,10 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             batch_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
         }
     }
-    for (int f = 0; f < view.face_count; ++f)
+    for (int f = 0; f < view.face_count; ++f) {
         flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
+        flush_queue(scratch.queues[kMaxFaces + f], faces[f], view.cull, targets[f], stats);
+    }
     stats.triangle_faces += batch_faces;
     stats.triangles_culled += batch_culled;
     stats.triangles_empty += batch_counts.empty;

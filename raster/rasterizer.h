@@ -47,7 +47,7 @@ struct RasterScratch {
     std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
     std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face
-    std::unique_ptr<detail::TriangleQueue[]> queues;         // per face
+    std::unique_ptr<detail::TriangleQueue[]> queues;         // per face; then packed ones
 };
 
 inline constexpr int kSubpixelBits = 8;

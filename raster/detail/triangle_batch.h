@@ -124,12 +124,14 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
 // Triangles that passed the cheap tests of cull_batch(), waiting in a face's queue until a
 // full vector of them can be set up at once: with sub-pixel triangles most lanes fail those
 // tests, and compacting the survivors keeps the costly setup on full vectors.
+// A packed queue (of cull_batch<true>) holds x | y << 16 in x and nothing in y.
 struct TriangleQueue {
     alignas(64) int32_t x[3][2 * kLanes];
     alignas(64) int32_t y[3][2 * kLanes];
     alignas(64) float z[3][2 * kLanes];
     alignas(64) int32_t id[2 * kLanes];  // polygon IDs
     int count = 0;
+    bool packed = false;
 };
 
 inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode cull,
@@ -154,14 +156,13 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
     uint32_t live_bits, general, box_bits;
+    vi xy[3];
     if constexpr (kPacked) {
-        vi xy[3];
+        HCRT_DCHECK(q.packed);
 #pragma GCC unroll 3
         for (int k = 0; k < 3; ++k) {
             xy[k] = simd::lookup64(pv.xy.data(), *index[k]);
             z[k] = simd::lookup64(pv.z.data(), *index[k]);
-            x[k] = xy[k] & 0xffff;
-            y[k] = simd::bits_as<vi>(simd::bits_as<vu>(xy[k]) >> 16);
         }
         // In both halves at once: the first candidate (xmin + 127) >> 8 and one past the
         // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1); some centre lies in the box
@@ -215,6 +216,12 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
     vi area2 = simd::splat(0);
     uint32_t nonempty = box_bits;
     if (!kPacked || cull != CullMode::none) {
+        if constexpr (kPacked) {
+            for (int k = 0; k < 3; ++k) {
+                x[k] = xy[k] & 0xffff;
+                y[k] = simd::bits_as<vi>(simd::bits_as<vu>(xy[k]) >> 16);
+            }
+        }
         area2 = simd::bits_as<vi>(simd::bits_as<vu>(x[1] - x[0]) * simd::bits_as<vu>(y[2] - y[0]) -
                                   simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
         nonempty &= simd::bitmask(area2 != 0);
@@ -233,8 +240,12 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
     const int count = q.count;
 #pragma GCC unroll 3
     for (int k = 0; k < 3; ++k) {
-        simd::compress_store(q.x[k] + count, bits, x[k]);
-        simd::compress_store(q.y[k] + count, bits, y[k]);
+        if constexpr (kPacked) {
+            simd::compress_store(q.x[k] + count, bits, xy[k]);
+        } else {
+            simd::compress_store(q.x[k] + count, bits, x[k]);
+            simd::compress_store(q.y[k] + count, bits, y[k]);
+        }
         simd::compress_store(q.z[k] + count, bits, z[k]);
     }
     vi ids;
@@ -270,7 +281,12 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     vf z[3];
     for (int k = 0; k < 3; ++k) {
         std::memcpy(&x[k], q.x[k], sizeof x[k]);
-        std::memcpy(&y[k], q.y[k], sizeof y[k]);
+        if (q.packed) {
+            y[k] = simd::bits_as<vi>(simd::bits_as<vu>(x[k]) >> 16);
+            x[k] &= 0xffff;
+        } else {
+            std::memcpy(&y[k], q.y[k], sizeof y[k]);
+        }
         std::memcpy(&z[k], q.z[k], sizeof z[k]);
     }
     const uint32_t lanes = n >= kLanes ? (1u << kLanes) - 1 : (1u << n) - 1;
