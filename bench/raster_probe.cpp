@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
         stats.pixels_written / v, stats.triangles_clipped / v,
         static_cast<unsigned long long>(checksum));
     std::printf(
-        "nodes %.0f  clusters %.0f (inside %.0f)  vertices %.0f  projected %.0f  triangle-faces "
+        "nodes %.0f  clusters %.0f (inside %.0f)  transformed %.0f  projected %.0f  triangle-faces "
         "%.0f  "
         "outcode-culled %.0f  "
         "empty %.0f\n",

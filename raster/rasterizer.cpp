@@ -53,10 +53,6 @@ uint32_t faces_touched(uint64_t code, const FaceState* faces, int face_count) {
     return mask;
 }
 
-// A cluster inside one face of at most kPackedExtent pixels each way (most clusters of a
-// large scene in a hemi-cube): its vertices projected packed and its batches culled with
-// cull_batch<true>; no lane needs the general path. Out of line, so that the general batch
-// loop compiles as before. Returns the (triangle, face) pairs submitted.
 // Triangles t0 .. t0 + kLanes of a cluster as a batch: their vertex indices, and in `lanes`
 // those that exist (a cluster's last batch may be partial).
 Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t t0) {
@@ -72,6 +68,10 @@ Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t 
     return batch;
 }
 
+// A cluster inside one face of at most kPackedExtent pixels each way (most clusters of a
+// large scene in a hemi-cube): its vertices projected packed and its batches culled with
+// cull_batch<true>; no lane needs the general path. Out of line, so that the general batch
+// loop compiles as before. Returns the (triangle, face) pairs submitted.
 [[gnu::noinline]] uint64_t draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
                                                const FaceRows& rows, const Vec3f& eye,
                                                const Vec3f& eye_lo, const FaceState& fs,
