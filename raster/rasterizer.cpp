@@ -209,11 +209,21 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     // Small subtrees have their clusters tested flat, kLanes at a time (SIMD over clusters,
     // a loop over the planes), with the node test's arithmetic on each cluster's own box: one
     // node test per cluster costs several times more.
-    float plane_x[16], plane_y[16], plane_z[16];
+    float plane_x[16], plane_y[16], plane_z[16], plane_ax[16], plane_ay[16], plane_az[16];
     for (int i = 0; i < planes.count && i < 16; ++i) {
         plane_x[i] = pnx[i / kLanes][i % kLanes];
         plane_y[i] = pny[i / kLanes][i % kLanes];
         plane_z[i] = pnz[i / kLanes][i % kLanes];
+        plane_ax[i] = std::abs(plane_x[i]);
+        plane_ay[i] = std::abs(plane_y[i]);
+        plane_az[i] = std::abs(plane_z[i]);
+    }
+    // clearly_in_front()'s per-face parts: |w| and the sum of its components.
+    Vec3f w_abs[kMaxFaces];
+    float w_sum[kMaxFaces];
+    for (int f = 0; f < view.face_count; ++f) {
+        w_abs[f] = glm::abs(rows[f].w);
+        w_sum[f] = w_abs[f].x + w_abs[f].y + w_abs[f].z;
     }
     auto test_clusters = [&](uint32_t begin, uint32_t end) {
         for (uint32_t first = begin; first < end; first += kLanes) {
@@ -231,10 +241,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             vi negative = simd::splat(0), positive = simd::splat(0);
             for (int i = 0; i < planes.count; ++i) {
                 const vf dc = (plane_x[i] * cx + plane_y[i] * cy) + plane_z[i] * cz;
-                const vf r = ((std::abs(plane_x[i]) * hx + std::abs(plane_y[i]) * hy) +
-                              std::abs(plane_z[i]) * hz) *
-                                 1.0001f +
-                             1e-30f;
+                const vf r =
+                    ((plane_ax[i] * hx + plane_ay[i] * hy) + plane_az[i] * hz) * 1.0001f + 1e-30f;
                 negative |= (dc + r < 0.0f) & (1 << i);
                 positive |= (dc - r > 0.0f) & (1 << i);
             }
@@ -254,10 +262,9 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 if (!inside_allowed[f]) continue;
                 const Vec3f& w = rows[f].w;
                 const vf centre = (w.x * cx + w.y * cy) + w.z * cz;
-                const vf reach = (std::abs(w.x) * hx + std::abs(w.y) * hy) + std::abs(w.z) * hz;
-                const float wsum = std::abs(w.x) + std::abs(w.y) + std::abs(w.z);
+                const vf reach = (w_abs[f].x * hx + w_abs[f].y * hy) + w_abs[f].z * hz;
                 within |= touched & ((positive & fn) == fn) & ((negative & fp) == fp) &
-                          ((centre - reach) - 1e-5f * (wsum * size) > view.near);
+                          ((centre - reach) - 1e-5f * (w_sum[f] * size) > view.near);
             }
             entry |= within & ~twice & (1 << 31);
             const uint32_t count = end - first;

@@ -258,7 +258,7 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
         q.count -= kLanes;
         for (int k = 0; k < 3; ++k) {
             std::memcpy(q.x[k], q.x[k] + kLanes, kLanes * sizeof(int32_t));
-            std::memcpy(q.y[k], q.y[k] + kLanes, kLanes * sizeof(int32_t));
+            if constexpr (!kPacked) std::memcpy(q.y[k], q.y[k] + kLanes, kLanes * sizeof(int32_t));
             std::memcpy(q.z[k], q.z[k] + kLanes, kLanes * sizeof(float));
         }
         std::memcpy(q.id, q.id + kLanes, kLanes * sizeof(int32_t));
