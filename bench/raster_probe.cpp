@@ -60,13 +60,12 @@ int main(int argc, char** argv) {
         stats.pixels_written / v, stats.triangles_clipped / v,
         static_cast<unsigned long long>(checksum));
     std::printf(
-        "nodes %.0f  clusters %.0f (inside %.0f)  transformed %.0f  projected %.0f  triangle-faces "
-        "%.0f  "
-        "outcode-culled %.0f  "
-        "empty %.0f\n",
+        "nodes %.0f  clusters %.0f (inside %.0f, packed in %.0f faces)  transformed %.0f  "
+        "projected %.0f  triangle-faces %.0f  outcode-culled %.0f  empty %.0f\n",
         stats.nodes_visited / v, stats.clusters_drawn / v, stats.clusters_inside / v,
-        stats.vertices_transformed / v, stats.vertices_projected / v, stats.triangle_faces / v,
-        stats.triangles_culled / v, stats.triangles_empty / v);
+        stats.cluster_faces_packed / v, stats.vertices_transformed / v,
+        stats.vertices_projected / v, stats.triangle_faces / v, stats.triangles_culled / v,
+        stats.triangles_empty / v);
     int small = 0;
     for (const RasterCluster& c : scene.clusters)
         small += c.vertex_count <= 64;

@@ -68,30 +68,35 @@ Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t 
     return batch;
 }
 
-// A cluster inside one face of at most kPackedExtent pixels each way (most clusters of a
-// large scene in a hemi-cube): its vertices projected packed and its batches culled with
-// cull_batch<true>; no lane needs the general path. Out of line, so that the general batch
-// loop compiles as before. Returns the (triangle, face) pairs submitted.
-[[gnu::noinline]] uint64_t draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
-                                               const FaceRows& rows, const Vec3f& eye,
-                                               const Vec3f& eye_lo, const FaceState& fs,
-                                               const MultiView& view, ProjectedVertices& pv,
-                                               TriangleQueue& queue, RasterTarget& target,
-                                               RasterStats& stats, BatchCounts& counts) {
+// A cluster of at most kMaxClusterVertices in one face of at most kPackedExtent pixels each
+// way (most clusters of a large scene in a hemi-cube): its vertices projected packed and its
+// batches culled with cull_batch<true>; no lane needs the general path. kInside: the view sees
+// the cluster whole inside this face, so its boxes need no clamping to the scissor. A vertex
+// behind the near plane or outside the face's guard band (never with kInside) makes this draw
+// nothing and return false: the caller then takes the face the unpacked way. Out of line, so
+// that the general batch loop compiles as before.
+template <bool kInside>
+[[gnu::noinline]] bool draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
+                                           const FaceRows& rows, const Vec3f& eye,
+                                           const Vec3f& eye_lo, const FaceState& fs,
+                                           const MultiView& view, ProjectedVertices& pv,
+                                           TriangleQueue& queue, RasterTarget& target,
+                                           RasterStats& stats, BatchCounts& counts) {
     const uint32_t nv = (cl.vertex_count + 15) & ~15u;
-    project_vertices<true, true>(
-        scene.vx.data() + cl.first_vertex, scene.vy.data() + cl.first_vertex,
-        scene.vz.data() + cl.first_vertex, nv, rows, eye, eye_lo, fs, view.near, pv);
+    if (!project_vertices<kInside, true>(
+            scene.vx.data() + cl.first_vertex, scene.vy.data() + cl.first_vertex,
+            scene.vz.data() + cl.first_vertex, nv, rows, eye, eye_lo, fs, view.near, pv))
+        return false;
     stats.vertices_projected += cl.vertex_count;
     for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
         Batch batch = cluster_batch(scene, cl, t0);
         batch.batchable = batch.lanes;
         const uint32_t general =
-            cull_batch<true>(batch, pv, fs, view.cull, queue, target, stats, counts);
+            cull_batch<true, !kInside>(batch, pv, fs, view.cull, queue, target, stats, counts);
         HCRT_DCHECK(general == 0);
         (void)general;
     }
-    return cl.triangle_count;
+    return true;
 }
 
 }  // namespace
@@ -191,6 +196,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     for (int f = 0; f < view.face_count; ++f) {
         inside_allowed[f] = view.faces[f].width <= 4096 && view.faces[f].height <= 4096;
         packable[f] = view.faces[f].width <= kPackedExtent && view.faces[f].height <= kPackedExtent;
+        if (packable[f]) set_packed_guard(faces[f]);
     }
     auto clearly_in_front = [&](int f, Vec3f c, Vec3f h) {
         const Vec3f& w = rows[f].w;
@@ -399,16 +405,33 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
 
         // Each face the cluster may touch gets its vertices projected once, straight from
-        // the scene's positions (face_point()).
-        if (cluster_inside && cl.vertex_count <= kMaxClusterVertices &&
-            packable[std::countr_zero(cluster_faces) % kMaxFaces]) {
-            const int f = std::countr_zero(cluster_faces) % kMaxFaces;
-            batch_faces += draw_packed_cluster(scene, cl, rows[f], eye, eye_lo, faces[f], view,
-                                               scratch.projected[f], scratch.queues[kMaxFaces + f],
-                                               targets[f], stats, batch_counts);
-            continue;
+        // the scene's positions (face_point()): packed where the face allows it and every
+        // vertex lies in front of the near plane and within the face's guard band, otherwise
+        // unpacked. A cluster not clearly in front of a face is not tried packed there.
+        uint32_t unpacked_faces = cluster_faces;
+        if (cl.vertex_count <= kMaxClusterVertices) {
+            for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
+                const int f = std::countr_zero(fm);
+                if (!packable[f]) continue;
+                ProjectedVertices& pv = scratch.projected[f];
+                TriangleQueue& queue = scratch.queues[kMaxFaces + f];
+                if (cluster_inside) {
+                    draw_packed_cluster<true>(scene, cl, rows[f], eye, eye_lo, faces[f], view, pv,
+                                              queue, targets[f], stats, batch_counts);
+                } else if (!clearly_in_front(f, 0.5f * (cl.lo + cl.hi) - eye,
+                                             0.5f * (cl.hi - cl.lo)) ||
+                           !draw_packed_cluster<false>(scene, cl, rows[f], eye, eye_lo, faces[f],
+                                                       view, pv, queue, targets[f], stats,
+                                                       batch_counts)) {
+                    continue;
+                }
+                batch_faces += cl.triangle_count;
+                ++stats.cluster_faces_packed;
+                unpacked_faces &= ~(1u << f);
+            }
+            if (unpacked_faces == 0) continue;
         }
-        for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
+        for (uint32_t fm = unpacked_faces; fm != 0; fm &= fm - 1) {
             const int f = std::countr_zero(fm);
             if (cluster_inside)
                 project_vertices<true>(px, py, pz, nv, rows[f], eye, eye_lo, faces[f], view.near,
@@ -418,12 +441,14 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                                  scratch.projected[f]);
             stats.vertices_projected += cl.vertex_count;
         }
+        // (Outcode-culled in every face, counted only where no face was drawn packed.)
+        const uint32_t culled_lanes = unpacked_faces == cluster_faces ? ~0u : 0u;
         for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
             Batch batch = cluster_batch(scene, cl, t0);
             const uint32_t first = batch.first;
             const uint32_t valid = batch.lanes;
             uint32_t any = 0;
-            for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
+            for (uint32_t fm = unpacked_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
                 const int32_t* codes = scratch.projected[f].code.data();
                 vi ca, cb, cc;
@@ -450,7 +475,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 for (uint32_t m = general; m != 0; m &= m - 1)
                     draw_general(first + std::countr_zero(m), f);
             }
-            batch_culled += static_cast<uint64_t>(std::popcount(valid & ~any));
+            batch_culled += static_cast<uint64_t>(std::popcount(valid & ~any & culled_lanes));
         }
     }
     for (int f = 0; f < view.face_count; ++f) {

@@ -15,9 +15,10 @@
 // cluster may touch, project its vertices (with a 5-bit outcode each) and reject triangles
 // whose three codes share a bit (clusters inside the face skip this); set up the rest (clip,
 // snap, edges, depth plane) and rasterize them over 8 x 8 tiles, SIMD over pixels, a run of
-// triangles in one tile with that tile in registers. A cluster inside one face of at most
-// 96 x 96 pixels (most, in a large scene) keeps its projected vertices packed (x | y << 16)
-// for one lookup and a 16-bit box test per triangle. The transform into the view's local
+// triangles in one tile with that tile in registers. A cluster in a face of at most 96 x 96
+// pixels whose vertices all project within a guard band around that face (most, in a large
+// scene) keeps its projected vertices packed (x | y << 16) for one lookup and a 16-bit box
+// test per triangle, with no outcodes. The transform into the view's local
 // frame is composed into each face's rows once per view, so a vertex goes from the scene to a
 // face in one 3 x 3 product and has no transform of its own. (Views of more than 16 distinct
 // planes transform each vertex into the local frame once, for one shared outcode per vertex

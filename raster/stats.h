@@ -13,12 +13,15 @@ struct RasterStats {
     uint64_t clusters_culled = 0;  // whole clusters (or subtrees' clusters) rejected
     uint64_t clusters_drawn = 0;
     uint64_t clusters_inside = 0;       // drawn ones seen whole inside one face: no outcode tests
+    uint64_t cluster_faces_packed = 0;  // (cluster, face) pairs drawn with packed vertices
     uint64_t vertices_transformed = 0;  // into the local frame: views of over 16 planes only
     uint64_t vertices_projected = 0;    // (vertex, face) pairs of the batched path
     uint64_t triangles_submitted = 0;   // triangles of drawn clusters
-    uint64_t triangles_culled = 0;      // rejected by outcodes for every face
-    uint64_t triangle_faces = 0;        // (triangle, face) pairs that passed the outcodes
-    uint64_t triangles_clipped = 0;     // needed near-plane or guard-band clipping
+    // Rejected by outcodes for every face (counted for clusters drawn unpacked in all their
+    // faces: a packed face has no outcodes, and its triangles outside it count as empty).
+    uint64_t triangles_culled = 0;
+    uint64_t triangle_faces = 0;     // (triangle, face) pairs that passed the outcodes, or packed
+    uint64_t triangles_clipped = 0;  // needed near-plane or guard-band clipping
     uint64_t triangles_facing_culled = 0;
     // Covering no pixel centre, or degenerate (except that with CullMode::none, degenerate
     // triangles of clusters inside a small face are set up, and draw nothing).
@@ -37,6 +40,7 @@ struct RasterStats {
         clusters_culled += o.clusters_culled;
         clusters_drawn += o.clusters_drawn;
         clusters_inside += o.clusters_inside;
+        cluster_faces_packed += o.cluster_faces_packed;
         vertices_transformed += o.vertices_transformed;
         vertices_projected += o.vertices_projected;
         triangles_submitted += o.triangles_submitted;

@@ -50,22 +50,38 @@ inline vi max3(vi a, vi b, vi c) {
 // its x and y are then 0. The numbers are the ones projection needs anyway.
 inline constexpr int32_t kOutside = 31;
 inline constexpr int32_t kNotBatchable = 32;
-// Faces of at most kPackedExtent pixels each way can also have the vertices of a cluster
-// inside them packed as xy = x | y << 16 (both in [0, 256 kPackedExtent]): one lookup for both
-// and a box test in 16-bit halves. Such faces are within kSmallExtent, so every triangle of
-// the cluster is small.
-inline constexpr int kPackedExtent = 96;
 struct ProjectedVertices {
-    std::vector<int32_t> x, y, code, xy;
+    std::vector<int32_t> x, y, code;
     std::vector<float> z;
+    std::vector<int32_t> xy;  // packed (see kPackedExtent)
 };
+
+// Faces of at most kPackedExtent pixels each way can also have a cluster's vertices packed as
+// xy = (x + g) | (y + g) << 16, with g = fs.packed_guard subpixels: one lookup for both and a
+// box test in 16-bit halves. That takes every vertex within g of the face (all of them for a
+// cluster inside it, most of them for one that crosses its edges) and in front of the near
+// plane; the guard band is set so that the face and its band span at most kSmallExtent, so
+// every triangle of the cluster is small and the packed values lie in [0, kSmallExtent].
+inline constexpr int kPackedExtent = 96;
+
+// Sets a face's guard band: (kPackedExtent - its larger side) / 2 pixels each way.
+inline void set_packed_guard(FaceState& fs) {
+    HCRT_DCHECK(fs.face->width <= kPackedExtent && fs.face->height <= kPackedExtent);
+    const int guard = (kPackedExtent - std::max(fs.face->width, fs.face->height)) / 2;
+    fs.packed_guard = guard * kSubpixel;
+    fs.packed_first = (fs.sx0 + guard) | (fs.sy0 + guard) << 16;
+    fs.packed_past = (fs.sx1 + guard) | (fs.sy1 + guard) << 16;
+}
 
 // With kInside (a cluster the view sees whole inside this face, so every vertex has W >= near
 // and lies within the face: see rasterize()) the codes are not needed and not written, and the
-// range tests are known to pass; x, y and z come out the same. The vertices are scene-relative
-// positions (px, py, pz), taken to the face by face_point().
+// range tests are known to pass; x, y and z come out the same. With kPacked the vertices are
+// written packed to xy, and z (x, y and the codes are left alone); without kInside that
+// returns false, and is to be done again unpacked, where some vertex lies behind the near
+// plane or outside the face's guard band. The vertices are scene-relative positions
+// (px, py, pz), taken to the face by face_point().
 template <bool kInside = false, bool kPacked = false>
-inline void project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
+inline bool project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
                              const FaceRows& rows, const Vec3f& eye, const Vec3f& eye_lo,
                              const FaceState& fs, float near, ProjectedVertices& out) {
     // At least 64 entries: table lookups read that many.
@@ -80,6 +96,12 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
     const float sx0 = static_cast<float>(fs.sx0), sx1 = static_cast<float>(fs.sx1);
     const float sy0 = static_cast<float>(fs.sy0), sy1 = static_cast<float>(fs.sy1);
     const vf range = simd::splat(kBatchRange);
+    // The packed offset, and the guard band's bounds in pixels.
+    const int32_t guard = fs.packed_guard;
+    const float band = static_cast<float>(guard) / static_cast<float>(kSubpixel);
+    const float u_hi = static_cast<float>(fs.face->width) + band;
+    const float v_hi = static_cast<float>(fs.face->height) + band;
+    uint32_t outside_band = 0;
     for (uint32_t i = 0; i < count; i += kLanes) {
         vf pxv, pyv, pzv;
         std::memcpy(&pxv, px + i, sizeof pxv);
@@ -96,7 +118,7 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
                 HCRT_DCHECK(simd::bitmask((x >= fs.sx0 * kSubpixel) & (x <= fs.sx1 * kSubpixel) &
                                           (y >= fs.sy0 * kSubpixel) & (y <= fs.sy1 * kSubpixel)) ==
                             (1u << kLanes) - 1);
-                const vi xy = x | (y << 16);
+                const vi xy = (x + guard) | ((y + guard) << 16);
                 std::memcpy(out.xy.data() + i, &xy, sizeof xy);
             } else {
                 std::memcpy(out.x.data() + i, &x, sizeof x);
@@ -109,16 +131,27 @@ inline void project_vertices(const float* px, const float* py, const float* pz, 
         const vf safe_w = ok ? W : simd::splat(1.0f);
         const vf z = simd::splat(1.0f) / safe_w;
         const vf u = X * z, v = Y * z;
-        ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
+        if constexpr (kPacked) {
+            ok &= (u >= -band) & (u <= u_hi) & (v >= -band) & (v <= v_hi);
+            outside_band |= ~simd::bitmask(ok) & ((1u << kLanes) - 1);
+        } else {
+            ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
+        }
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
+        std::memcpy(out.z.data() + i, &z, sizeof z);
+        if constexpr (kPacked) {
+            const vi xy = (x + guard) | ((y + guard) << 16);
+            std::memcpy(out.xy.data() + i, &xy, sizeof xy);
+            continue;
+        }
         const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) |
                         ((Y > sy1 * W) & 8) | ((W < near) & 16) | (~ok & kNotBatchable);
         std::memcpy(out.code.data() + i, &code, sizeof code);
         std::memcpy(out.x.data() + i, &x, sizeof x);
         std::memcpy(out.y.data() + i, &y, sizeof y);
-        std::memcpy(out.z.data() + i, &z, sizeof z);
     }
+    return outside_band == 0;
 }
 
 // Triangles that passed the cheap tests of cull_batch(), waiting in a face's queue until a
@@ -143,12 +176,12 @@ struct BatchCounts {
     uint64_t empty = 0, facing_culled = 0;
 };
 
-// Stage 1 for a batch in one face (kPacked: of a cluster inside a face of at most
-// kPackedExtent pixels each way, whose vertices come from xy: every lane is batchable and
-// small, and the box needs no clamping to the scissor, which holds every vertex): vertices looked
-// up, the batched path's conditions checked, triangles covering no pixel centre (and culled faces)
-// dropped; survivors join the queue. Returns the lanes for the general path.
-template <bool kPacked = false>
+// Stage 1 for a batch in one face (kPacked: of a cluster whose vertices come packed from xy,
+// within the face's guard band: every lane is batchable and small; without kClamp, of one
+// inside the face, whose boxes need no clamping to the scissor): vertices looked up, the
+// batched path's conditions checked, triangles covering no pixel centre inside the scissor (and
+// culled faces) dropped; survivors join the queue. Returns the lanes for the general path.
+template <bool kPacked = false, bool kClamp = true>
 inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
                            CullMode cull, TriangleQueue& q, RasterTarget& target,
                            RasterStats& stats, BatchCounts& counts) {
@@ -165,16 +198,23 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
             z[k] = simd::lookup64(pv.z.data(), *index[k]);
         }
         // In both halves at once: the first candidate (xmin + 127) >> 8 and one past the
-        // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1); some centre lies in the box
-        // where both halves of past - first are at least 1 (a difference below 1 wraps to
-        // the sign bit of its half).
+        // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1), both offset by the guard band
+        // and clamped to the scissor; some centre lies in the box where both halves of
+        // past - first are at least 1 (a difference below 1 wraps to the sign bit of its
+        // half).
         using vh = simd::vh;
         const vh a = simd::bits_as<vh>(xy[0]), b = simd::bits_as<vh>(xy[1]),
                  c = simd::bits_as<vh>(xy[2]);
         const vh ab_lo = a < b ? a : b, ab_hi = a > b ? a : b;
         const vh lo = ab_lo < c ? ab_lo : c, hi = ab_hi > c ? ab_hi : c;
-        const vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-        const vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
+        const vh first_lo = simd::bits_as<vh>(simd::splat(fs.packed_first));
+        const vh past_hi = simd::bits_as<vh>(simd::splat(fs.packed_past));
+        vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+        vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
+        if constexpr (kClamp) {  // (a cluster inside the face lies inside its scissor)
+            first = first < first_lo ? first_lo : first;
+            past = past > past_hi ? past_hi : past;
+        }
         const vh span = (past - first) - static_cast<uint16_t>(1);
         live_bits = batch.lanes;
         general = 0;
@@ -282,8 +322,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
     for (int k = 0; k < 3; ++k) {
         std::memcpy(&x[k], q.x[k], sizeof x[k]);
         if (q.packed) {
-            y[k] = simd::bits_as<vi>(simd::bits_as<vu>(x[k]) >> 16);
-            x[k] &= 0xffff;
+            y[k] = simd::bits_as<vi>(simd::bits_as<vu>(x[k]) >> 16) - fs.packed_guard;
+            x[k] = (x[k] & 0xffff) - fs.packed_guard;
         } else {
             std::memcpy(&y[k], q.y[k], sizeof y[k]);
         }

@@ -71,8 +71,9 @@ TEST_CASE("a closed room seen from inside covers every pixel of every hemi-cube 
         }
     }
     // Some clusters lie whole inside one face and skip the outcode tests (in the 100k-triangle
-    // benchmark room, 80% of them).
+    // benchmark room, 80% of them); many more are drawn packed, crossing face edges.
     CHECK(stats.clusters_inside > 0);
+    CHECK(stats.cluster_faces_packed > stats.clusters_inside);
     // From a point 1e-6 off a wall (near plane 1e-9), geometry at the eye still works: the
     // wall's clusters next to the eye are not taken whole (W may fall below the near plane).
     for (int trial = 0; trial < 50; ++trial) {
@@ -134,6 +135,8 @@ TEST_CASE("rasterizer agrees with the Embree oracle on random scenes and placeme
         }
     }
     MESSAGE("pixels ", pixels, ", disagreements ", disagree);
+    // The n = 32 placements draw clusters packed that cross face edges (the n = 64 ones too).
+    CHECK(stats.cluster_faces_packed > stats.clusters_inside);
     CHECK(double(disagree) / double(pixels) <= 1e-3);
     CHECK(unexplained == 0);
 }
@@ -244,6 +247,134 @@ TEST_CASE("regression: the batched and the general path snap a shared vertex ide
         }
     }
     CHECK(compared > 5000);
+}
+
+TEST_CASE("packed projection: the unpacked subpixels, and a refusal outside the guard band") {
+    // Packed vertices (x + g) | (y + g) << 16 must be the unpacked ones exactly, or a cluster
+    // drawn packed in one face and unpacked in another cracks along the seam; and a vertex
+    // outside the guard band (or behind the near plane) must make the projection refuse the
+    // cluster, since its packed halves would wrap.
+    Rng rng(77);
+    const MultiView view = make_hemicube_view(Vec3(0.0), Frame{}, 32, 1e-6);
+    const Vec3f eye(0.25f, -0.5f, -0.125f), eye_lo(1e-8f, -2e-8f, 3e-9f);
+    int packed = 0, refused = 0;
+    for (int f = 0; f < 5; ++f) {
+        const FaceView& face = view.faces[f];
+        detail::FaceState fs = detail::make_face_state(face);
+        detail::set_packed_guard(fs);
+        // 32 pixels of band each way for a 32-pixel face: the face and its band span 96.
+        REQUIRE(fs.packed_guard == 32 * 256);
+        const detail::FaceRows rows{face.mx, face.my, face.mw};
+        for (int trial = 0; trial < 200; ++trial) {
+            // 64 vertices around a random direction in the face: most clusters lie within
+            // the band, some reach past it.
+            const double u = rng.uniform(-1.5, 1.5), v = rng.uniform(-1.5, 1.5);
+            const Vec3 dir = glm::normalize(Vec3(face.mx) * u + Vec3(face.my) * v + Vec3(face.mw));
+            std::vector<float> px(64), py(64), pz(64);
+            for (int i = 0; i < 64; ++i) {
+                const Vec3 p =
+                    dir * rng.uniform(0.5, 2.0) +
+                    Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)) +
+                    Vec3(eye);
+                px[i] = static_cast<float>(p.x);
+                py[i] = static_cast<float>(p.y);
+                pz[i] = static_cast<float>(p.z);
+            }
+            detail::ProjectedVertices unpacked, pv;
+            detail::project_vertices(px.data(), py.data(), pz.data(), 64, rows, eye, eye_lo, fs,
+                                     view.near, unpacked);
+            const bool ok = detail::project_vertices<false, true>(
+                px.data(), py.data(), pz.data(), 64, rows, eye, eye_lo, fs, view.near, pv);
+            // Every vertex within the band, widened (outer) or narrowed (inner) by 0.01 pixel:
+            // float rounding may decide a vertex on its edge either way.
+            bool within_outer = true, within_inner = true;
+            for (int i = 0; i < 64; ++i) {
+                Vec3f h;
+                detail::face_point(rows, eye, eye_lo, px[i], py[i], pz[i], h.x, h.y, h.z);
+                for (const float band : {32.01f, 31.99f}) {
+                    const bool in = h.z >= view.near && h.x / h.z >= -band &&
+                                    h.x / h.z <= face.width + band && h.y / h.z >= -band &&
+                                    h.y / h.z <= face.height + band;
+                    (band > 32.0f ? within_outer : within_inner) &= in;
+                }
+            }
+            if (!ok) {
+                REQUIRE(!within_inner);  // refused only for a vertex outside the band
+                ++refused;
+                continue;
+            }
+            REQUIRE(within_outer);
+            ++packed;
+            for (int i = 0; i < 64; ++i) {
+                REQUIRE((unpacked.code[i] & detail::kNotBatchable) == 0);
+                REQUIRE((pv.xy[i] & 0xffff) - fs.packed_guard == unpacked.x[i]);
+                REQUIRE((pv.xy[i] >> 16) - fs.packed_guard == unpacked.y[i]);
+                REQUIRE(pv.z[i] == unpacked.z[i]);
+                REQUIRE((pv.xy[i] & 0xffff) <= detail::kSmallExtent);
+                REQUIRE((pv.xy[i] >> 16) <= detail::kSmallExtent);
+            }
+        }
+    }
+    MESSAGE("packed ", packed, ", refused ", refused);
+    CHECK(packed > 200);
+    CHECK(refused > 50);
+}
+
+TEST_CASE("a scissored hemi-cube matches the full one inside the scissor") {
+    // Clusters crossing a scissor edge are drawn packed with their boxes clamped to it (and,
+    // crossing a face edge, into each face's guard band): what lands inside must be what the
+    // full face has there, and nothing may land outside.
+    Rng rng(5);
+    TriangleSoup soup = closed_room(10.0, 40);
+    add_random_triangles(soup, 2000, Vec3(1.0), Vec3(9.0), 0.3, 100, rng);
+    for (size_t i = 0; i < soup.ids.size(); ++i)
+        soup.ids[i] = static_cast<uint32_t>(i);  // every triangle its own ID
+    const RasterScene rs = raster_scene(soup);
+    RasterScratch scratch;
+    RasterStats full_stats, cut_stats;
+    RasterTarget full[5], cut[5];
+    size_t compared = 0, exact = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        MultiView view = make_hemicube_view(p, random_frame(rng), 32, 1e-6);
+        rasterize(rs, view, full, scratch, full_stats);
+        // One face scissored, so that the view keeps at most 16 distinct planes (9 + 4) and
+        // takes the batched path; the others' scissors are the whole face.
+        Scissor sc[5];
+        for (int f = 0; f < 5; ++f)
+            sc[f] = Scissor{0, 0, view.faces[f].width, view.faces[f].height};
+        const int f = trial % 5;
+        const int w = view.faces[f].width, h = view.faces[f].height;
+        const int x0 = static_cast<int>(rng.uniform(0, w / 2));
+        const int y0 = static_cast<int>(rng.uniform(0, h / 2));
+        sc[f] = Scissor{x0, y0, x0 + 1 + static_cast<int>(rng.uniform(0, w - x0 - 1)),
+                        y0 + 1 + static_cast<int>(rng.uniform(0, h - y0 - 1))};
+        view.faces[f].scissor = sc[f];
+        rasterize(rs, view, cut, scratch, cut_stats);
+        for (int f = 0; f < 5; ++f) {
+            for (int y = 0; y < full[f].height; ++y) {
+                for (int x = 0; x < full[f].width; ++x) {
+                    const bool in = x >= sc[f].x0 && x < sc[f].x1 && y >= sc[f].y0 && y < sc[f].y1;
+                    if (!in) {
+                        REQUIRE(cut[f].id_at(x, y) == kNoId);
+                        continue;
+                    }
+                    REQUIRE(cut[f].id_at(x, y) == full[f].id_at(x, y));
+                    // The same triangle; its depth may round differently, since a clamped
+                    // box can send it to another kernel (each evaluates the same plane).
+                    const float a = cut[f].depth_at(x, y), b = full[f].depth_at(x, y);
+                    REQUIRE(std::abs(a - b) <= 1e-6f * b);
+                    exact += a == b;
+                    ++compared;
+                }
+            }
+        }
+    }
+    // The scissored face's clusters are no longer inside it: packed with clamping.
+    MESSAGE("packed ", cut_stats.cluster_faces_packed, " inside ", cut_stats.clusters_inside,
+            " full: packed ", full_stats.cluster_faces_packed, " inside ",
+            full_stats.clusters_inside, "; depths compared ", compared, ", exact ", exact);
+    CHECK(cut_stats.cluster_faces_packed > cut_stats.clusters_inside + 1000);
 }
 
 TEST_CASE("regression: triangles on the batched and the general path share vertices exactly") {
