@@ -15,7 +15,8 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <vector>
+
+#include "raster/line_vector.h"
 
 namespace hcrt {
 
@@ -37,8 +38,8 @@ struct RasterTarget {
     int height = 0;
     int tiles_x = 0;
     int tiles_y = 0;
-    std::vector<float> depth;
-    std::vector<uint32_t> id;
+    LineVector<float> depth;  // (on cache lines: a tile's groups are whole lines)
+    LineVector<uint32_t> id;
 
     static size_t index(int tiles_x, int x, int y) {
         return (static_cast<size_t>(y >> 3) * tiles_x + (x >> 3)) * 64 + ((y & 7) << 3) + (x & 7);

@@ -9,6 +9,7 @@
 
 #include "core/check.h"
 #include "raster/detail/scalar_triangle.h"
+#include "raster/line_vector.h"
 
 namespace hcrt::detail {
 
@@ -51,9 +52,9 @@ inline vi max3(vi a, vi b, vi c) {
 inline constexpr int32_t kOutside = 31;
 inline constexpr int32_t kNotBatchable = 32;
 struct ProjectedVertices {
-    std::vector<int32_t> x, y, code;
-    std::vector<float> z;
-    std::vector<int32_t> xy;  // packed (see kPackedExtent)
+    LineVector<int32_t> x, y, code;
+    LineVector<float> z;
+    LineVector<int32_t> xy;  // packed (see kPackedExtent)
 };
 
 // Faces of at most kPackedExtent pixels each way can also have a cluster's vertices packed as

@@ -293,7 +293,7 @@ TEST_CASE("depth test keeps the nearest and breaks exact ties by the smaller ID"
     const HomogeneousTriangle far_t = tri2d({0, 0}, {16, 0}, {0, 16}, 2, 2.0f);
     const HomogeneousTriangle tie = tri2d({0, 0}, {16, 0}, {0, 16}, 5, 1.0f);
     std::vector<HomogeneousTriangle> order = {far_t, near_t, tie};
-    std::vector<uint32_t> first;
+    LineVector<uint32_t> first;
     for (int perm = 0; perm < 6; ++perm) {
         resize_target(target, 16, 16);
         rasterize_triangles(order, face, 1e-6f, CullMode::none, target, stats);
