@@ -46,7 +46,7 @@ struct RasterNode {
 
 struct RasterScene {
     Vec3 centre{0.0};
-    LineVector<float> vx, vy, vz;  // (cluster runs start on cache lines: 16 floats each)
+    LineVector<float> vx, vy, vz;     // (cluster runs start on cache lines: 16 floats each)
     std::vector<uint8_t> i0, i1, i2;  // cluster-local vertex indices, padded
     std::vector<uint32_t> id;         // per triangle, padded
     size_t triangles = 0;

@@ -69,30 +69,45 @@ Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t 
 }
 
 // A cluster of at most kMaxClusterVertices in one face of at most kPackedExtent pixels each
-// way (most clusters of a large scene in a hemi-cube): its vertices projected packed and its
-// batches culled with cull_batch<true>; no lane needs the general path. kInside: the view sees
-// the cluster whole inside this face, so its boxes need no clamping to the scissor. A vertex
-// behind the near plane or outside the face's guard band (never with kInside) makes this draw
-// nothing and return false: the caller then takes the face the unpacked way. Out of line, so
-// that the general batch loop compiles as before.
+// way (most clusters of a large scene in a hemi-cube): its vertices projected packed, into
+// registers, and its batches culled with cull_batch<true>; no lane needs the general path.
+// kInside: the view sees the cluster whole inside this face, so its boxes need no clamping to
+// the scissor. A vertex behind the near plane or outside the face's guard band (never with
+// kInside) makes this draw nothing and return false: the caller then takes the face the
+// unpacked way. Out of line, so that the general batch loop compiles as before.
 template <bool kInside>
 [[gnu::noinline]] bool draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
                                            const FaceRows& rows, const Vec3f& eye,
                                            const Vec3f& eye_lo, const FaceState& fs,
-                                           const MultiView& view, ProjectedVertices& pv,
-                                           TriangleQueue& queue, RasterTarget& target,
-                                           RasterStats& stats, BatchCounts& counts) {
-    const uint32_t nv = (cl.vertex_count + 15) & ~15u;
-    if (!project_vertices<kInside, true>(
-            scene.vx.data() + cl.first_vertex, scene.vy.data() + cl.first_vertex,
-            scene.vz.data() + cl.first_vertex, nv, rows, eye, eye_lo, fs, view.near, pv))
-        return false;
+                                           const MultiView& view, TriangleQueue& queue,
+                                           RasterTarget& target, RasterStats& stats,
+                                           BatchCounts& counts) {
+    static_assert(kMaxClusterVertices == 64);  // four blocks of 16 (or eight of 8, ...)
+    PackedTables tables;
+    uint32_t outside = 0;
+    // (Unrolled, so that the tables stay in registers.)
+#pragma GCC unroll 16
+    for (int b = 0; b < 64 / kLanes; ++b) {
+        const uint32_t first = static_cast<uint32_t>(b * kLanes);
+        if (first >= cl.vertex_count) {  // (lookups never read these)
+            tables.xy.t[b] = tables.z.t[b] = simd::splat(0);
+            continue;
+        }
+        vf px, py, pz, z;
+        std::memcpy(&px, scene.vx.data() + cl.first_vertex + first, sizeof px);
+        std::memcpy(&py, scene.vy.data() + cl.first_vertex + first, sizeof py);
+        std::memcpy(&pz, scene.vz.data() + cl.first_vertex + first, sizeof pz);
+        outside |= project_packed<kInside>(px, py, pz, rows, eye, eye_lo, fs, view.near,
+                                           tables.xy.t[b], z);
+        tables.z.t[b] = simd::bits_as<vi>(z);
+    }
+    if (outside != 0) return false;
     stats.vertices_projected += cl.vertex_count;
     for (uint32_t t0 = 0; t0 < cl.triangle_count; t0 += kLanes) {
         Batch batch = cluster_batch(scene, cl, t0);
         batch.batchable = batch.lanes;
         const uint32_t general =
-            cull_batch<true, !kInside>(batch, pv, fs, view.cull, queue, target, stats, counts);
+            cull_batch<true, !kInside>(batch, tables, fs, view.cull, queue, target, stats, counts);
         HCRT_DCHECK(general == 0);
         (void)general;
     }
@@ -413,15 +428,14 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
             for (uint32_t fm = cluster_faces; fm != 0; fm &= fm - 1) {
                 const int f = std::countr_zero(fm);
                 if (!packable[f]) continue;
-                ProjectedVertices& pv = scratch.projected[f];
                 TriangleQueue& queue = scratch.queues[kMaxFaces + f];
                 if (cluster_inside) {
-                    draw_packed_cluster<true>(scene, cl, rows[f], eye, eye_lo, faces[f], view, pv,
+                    draw_packed_cluster<true>(scene, cl, rows[f], eye, eye_lo, faces[f], view,
                                               queue, targets[f], stats, batch_counts);
                 } else if (!clearly_in_front(f, 0.5f * (cl.lo + cl.hi) - eye,
                                              0.5f * (cl.hi - cl.lo)) ||
                            !draw_packed_cluster<false>(scene, cl, rows[f], eye, eye_lo, faces[f],
-                                                       view, pv, queue, targets[f], stats,
+                                                       view, queue, targets[f], stats,
                                                        batch_counts)) {
                     continue;
                 }

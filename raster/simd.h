@@ -118,6 +118,25 @@ inline vi lookup64(const int32_t* table, vi index) {
 #endif
 }
 
+// A 64-entry table as vectors (lane l of t[k]: entry k kLanes + l), for lookups from
+// registers (AVX-512: permutes of its four vectors; otherwise a gather from it).
+struct Table64 {
+    vi t[64 / kLanes];
+};
+
+inline vi lookup64(const Table64& table, vi index) {
+#if defined(__AVX512F__)
+    const __m512i i = bits_as<__m512i>(index);
+    const vi lo = bits_as<vi>(
+        _mm512_permutex2var_epi32(bits_as<__m512i>(table.t[0]), i, bits_as<__m512i>(table.t[1])));
+    const vi hi = bits_as<vi>(
+        _mm512_permutex2var_epi32(bits_as<__m512i>(table.t[2]), i, bits_as<__m512i>(table.t[3])));
+    return (index & 32) != 0 ? hi : lo;
+#else
+    return lookup64(reinterpret_cast<const int32_t*>(table.t), index);
+#endif
+}
+
 inline vf lookup64(const float* table, vi index) {
 #if defined(__AVX512F__)
     return bits_as<vf>(lookup64(reinterpret_cast<const int32_t*>(table), index));

@@ -5,6 +5,7 @@
 // Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
 // lie far outside the face or are larger than kSmallExtent (96 pixels) go to the general path.
 
+#include <type_traits>
 #include <vector>
 
 #include "core/check.h"
@@ -54,7 +55,6 @@ inline constexpr int32_t kNotBatchable = 32;
 struct ProjectedVertices {
     LineVector<int32_t> x, y, code;
     LineVector<float> z;
-    LineVector<int32_t> xy;  // packed (see kPackedExtent)
 };
 
 // Faces of at most kPackedExtent pixels each way can also have a cluster's vertices packed as
@@ -76,13 +76,10 @@ inline void set_packed_guard(FaceState& fs) {
 
 // With kInside (a cluster the view sees whole inside this face, so every vertex has W >= near
 // and lies within the face: see rasterize()) the codes are not needed and not written, and the
-// range tests are known to pass; x, y and z come out the same. With kPacked the vertices are
-// written packed to xy, and z (x, y and the codes are left alone); without kInside that
-// returns false, and is to be done again unpacked, where some vertex lies behind the near
-// plane or outside the face's guard band. The vertices are scene-relative positions
-// (px, py, pz), taken to the face by face_point().
-template <bool kInside = false, bool kPacked = false>
-inline bool project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
+// range tests are known to pass; x, y and z come out the same. The vertices are scene-relative
+// positions (px, py, pz), taken to the face by face_point().
+template <bool kInside = false>
+inline void project_vertices(const float* px, const float* py, const float* pz, uint32_t count,
                              const FaceRows& rows, const Vec3f& eye, const Vec3f& eye_lo,
                              const FaceState& fs, float near, ProjectedVertices& out) {
     // At least 64 entries: table lookups read that many.
@@ -91,18 +88,11 @@ inline bool project_vertices(const float* px, const float* py, const float* pz, 
         out.x.resize(size);
         out.y.resize(size);
         out.code.resize(size);
-        out.xy.resize(size);
         out.z.resize(size);
     }
     const float sx0 = static_cast<float>(fs.sx0), sx1 = static_cast<float>(fs.sx1);
     const float sy0 = static_cast<float>(fs.sy0), sy1 = static_cast<float>(fs.sy1);
     const vf range = simd::splat(kBatchRange);
-    // The packed offset, and the guard band's bounds in pixels.
-    const int32_t guard = fs.packed_guard;
-    const float band = static_cast<float>(guard) / static_cast<float>(kSubpixel);
-    const float u_hi = static_cast<float>(fs.face->width) + band;
-    const float v_hi = static_cast<float>(fs.face->height) + band;
-    uint32_t outside_band = 0;
     for (uint32_t i = 0; i < count; i += kLanes) {
         vf pxv, pyv, pzv;
         std::memcpy(&pxv, px + i, sizeof pxv);
@@ -115,16 +105,8 @@ inline bool project_vertices(const float* px, const float* py, const float* pz, 
             const vf z = simd::splat(1.0f) / W;
             const vi x = simd::round_to_int((X * z) * static_cast<float>(kSubpixel));
             const vi y = simd::round_to_int((Y * z) * static_cast<float>(kSubpixel));
-            if constexpr (kPacked) {
-                HCRT_DCHECK(simd::bitmask((x >= fs.sx0 * kSubpixel) & (x <= fs.sx1 * kSubpixel) &
-                                          (y >= fs.sy0 * kSubpixel) & (y <= fs.sy1 * kSubpixel)) ==
-                            (1u << kLanes) - 1);
-                const vi xy = (x + guard) | ((y + guard) << 16);
-                std::memcpy(out.xy.data() + i, &xy, sizeof xy);
-            } else {
-                std::memcpy(out.x.data() + i, &x, sizeof x);
-                std::memcpy(out.y.data() + i, &y, sizeof y);
-            }
+            std::memcpy(out.x.data() + i, &x, sizeof x);
+            std::memcpy(out.y.data() + i, &y, sizeof y);
             std::memcpy(out.z.data() + i, &z, sizeof z);
             continue;
         }
@@ -132,27 +114,59 @@ inline bool project_vertices(const float* px, const float* py, const float* pz, 
         const vf safe_w = ok ? W : simd::splat(1.0f);
         const vf z = simd::splat(1.0f) / safe_w;
         const vf u = X * z, v = Y * z;
-        if constexpr (kPacked) {
-            ok &= (u >= -band) & (u <= u_hi) & (v >= -band) & (v <= v_hi);
-            outside_band |= ~simd::bitmask(ok) & ((1u << kLanes) - 1);
-        } else {
-            ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
-        }
+        ok &= (u > -range) & (u < range) & (v > -range) & (v < range);
         const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
         const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
-        std::memcpy(out.z.data() + i, &z, sizeof z);
-        if constexpr (kPacked) {
-            const vi xy = (x + guard) | ((y + guard) << 16);
-            std::memcpy(out.xy.data() + i, &xy, sizeof xy);
-            continue;
-        }
         const vi code = ((X < sx0 * W) & 1) | ((X > sx1 * W) & 2) | ((Y < sy0 * W) & 4) |
                         ((Y > sy1 * W) & 8) | ((W < near) & 16) | (~ok & kNotBatchable);
         std::memcpy(out.code.data() + i, &code, sizeof code);
         std::memcpy(out.x.data() + i, &x, sizeof x);
         std::memcpy(out.y.data() + i, &y, sizeof y);
+        std::memcpy(out.z.data() + i, &z, sizeof z);
     }
-    return outside_band == 0;
+}
+
+// A cluster's packed vertices, in registers: xy and z of vertex 16 k + l in lane l of t[k]
+// (AVX-512; a table in memory otherwise). Projection and lookups never go through memory,
+// whose 64-byte stores a lookup right after would wait for.
+struct PackedTables {
+    simd::Table64 xy, z;
+};
+
+// The packed projection of kLanes vertices at scene-relative positions (px, py, pz) into a
+// face, with the arithmetic of project_vertices(), so that x, y and z come out the same as
+// there. Returns the lanes whose vertex lies behind the near plane or outside the guard band:
+// their xy is not to be used. With kInside (see project_vertices()) there are none.
+template <bool kInside = false>
+inline uint32_t project_packed(vf px, vf py, vf pz, const FaceRows& rows, const Vec3f& eye,
+                               const Vec3f& eye_lo, const FaceState& fs, float near, vi& xy,
+                               vf& z) {
+    vf X, Y, W;
+    face_point(rows, eye, eye_lo, px, py, pz, X, Y, W);
+    const int32_t guard = fs.packed_guard;
+    if constexpr (kInside) {
+        HCRT_DCHECK(simd::bitmask(W >= near) == (1u << kLanes) - 1);
+        z = simd::splat(1.0f) / W;
+        const vi x = simd::round_to_int((X * z) * static_cast<float>(kSubpixel));
+        const vi y = simd::round_to_int((Y * z) * static_cast<float>(kSubpixel));
+        HCRT_DCHECK(simd::bitmask((x >= fs.sx0 * kSubpixel) & (x <= fs.sx1 * kSubpixel) &
+                                  (y >= fs.sy0 * kSubpixel) & (y <= fs.sy1 * kSubpixel)) ==
+                    (1u << kLanes) - 1);
+        xy = (x + guard) | ((y + guard) << 16);
+        return 0;
+    } else {
+        const float band = static_cast<float>(guard) / static_cast<float>(kSubpixel);
+        vi ok = W >= near;
+        const vf safe_w = ok ? W : simd::splat(1.0f);
+        z = simd::splat(1.0f) / safe_w;
+        const vf u = X * z, v = Y * z;
+        ok &= (u >= -band) & (u <= static_cast<float>(fs.face->width) + band) & (v >= -band) &
+              (v <= static_cast<float>(fs.face->height) + band);
+        const vi x = simd::round_to_int((ok ? u : vf{}) * static_cast<float>(kSubpixel));
+        const vi y = simd::round_to_int((ok ? v : vf{}) * static_cast<float>(kSubpixel));
+        xy = (x + guard) | ((y + guard) << 16);
+        return ~simd::bitmask(ok) & ((1u << kLanes) - 1);
+    }
 }
 
 // Triangles that passed the cheap tests of cull_batch(), waiting in a face's queue until a
@@ -183,9 +197,10 @@ struct BatchCounts {
 // batched path's conditions checked, triangles covering no pixel centre inside the scissor (and
 // culled faces) dropped; survivors join the queue. Returns the lanes for the general path.
 template <bool kPacked = false, bool kClamp = true>
-inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, const FaceState& fs,
-                           CullMode cull, TriangleQueue& q, RasterTarget& target,
-                           RasterStats& stats, BatchCounts& counts) {
+inline uint32_t cull_batch(const Batch& batch,
+                           const std::conditional_t<kPacked, PackedTables, ProjectedVertices>& pv,
+                           const FaceState& fs, CullMode cull, TriangleQueue& q,
+                           RasterTarget& target, RasterStats& stats, BatchCounts& counts) {
     vi x[3], y[3];
     vf z[3];
     const vi* index[3] = {&batch.a, &batch.b, &batch.c};
@@ -195,8 +210,8 @@ inline uint32_t cull_batch(const Batch& batch, const ProjectedVertices& pv, cons
         HCRT_DCHECK(q.packed);
 #pragma GCC unroll 3
         for (int k = 0; k < 3; ++k) {
-            xy[k] = simd::lookup64(pv.xy.data(), *index[k]);
-            z[k] = simd::lookup64(pv.z.data(), *index[k]);
+            xy[k] = simd::lookup64(pv.xy, *index[k]);
+            z[k] = simd::bits_as<vf>(simd::lookup64(pv.z, *index[k]));
         }
         // In both halves at once: the first candidate (xmin + 127) >> 8 and one past the
         // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1), both offset by the guard band

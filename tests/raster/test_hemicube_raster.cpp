@@ -280,11 +280,24 @@ TEST_CASE("packed projection: the unpacked subpixels, and a refusal outside the 
                 py[i] = static_cast<float>(p.y);
                 pz[i] = static_cast<float>(p.z);
             }
-            detail::ProjectedVertices unpacked, pv;
+            detail::ProjectedVertices unpacked;
             detail::project_vertices(px.data(), py.data(), pz.data(), 64, rows, eye, eye_lo, fs,
                                      view.near, unpacked);
-            const bool ok = detail::project_vertices<false, true>(
-                px.data(), py.data(), pz.data(), 64, rows, eye, eye_lo, fs, view.near, pv);
+            std::vector<int32_t> xy(64);
+            std::vector<float> z(64);
+            uint32_t outside = 0;
+            for (int i = 0; i < 64; i += detail::kLanes) {
+                detail::vf vx, vy, vz, vzp;
+                detail::vi vxy;
+                std::memcpy(&vx, px.data() + i, sizeof vx);
+                std::memcpy(&vy, py.data() + i, sizeof vy);
+                std::memcpy(&vz, pz.data() + i, sizeof vz);
+                outside |=
+                    detail::project_packed(vx, vy, vz, rows, eye, eye_lo, fs, view.near, vxy, vzp);
+                std::memcpy(xy.data() + i, &vxy, sizeof vxy);
+                std::memcpy(z.data() + i, &vzp, sizeof vzp);
+            }
+            const bool ok = outside == 0;
             // Every vertex within the band, widened (outer) or narrowed (inner) by 0.01 pixel:
             // float rounding may decide a vertex on its edge either way.
             bool within_outer = true, within_inner = true;
@@ -307,11 +320,11 @@ TEST_CASE("packed projection: the unpacked subpixels, and a refusal outside the 
             ++packed;
             for (int i = 0; i < 64; ++i) {
                 REQUIRE((unpacked.code[i] & detail::kNotBatchable) == 0);
-                REQUIRE((pv.xy[i] & 0xffff) - fs.packed_guard == unpacked.x[i]);
-                REQUIRE((pv.xy[i] >> 16) - fs.packed_guard == unpacked.y[i]);
-                REQUIRE(pv.z[i] == unpacked.z[i]);
-                REQUIRE((pv.xy[i] & 0xffff) <= detail::kSmallExtent);
-                REQUIRE((pv.xy[i] >> 16) <= detail::kSmallExtent);
+                REQUIRE((xy[i] & 0xffff) - fs.packed_guard == unpacked.x[i]);
+                REQUIRE((xy[i] >> 16) - fs.packed_guard == unpacked.y[i]);
+                REQUIRE(z[i] == unpacked.z[i]);
+                REQUIRE((xy[i] & 0xffff) <= detail::kSmallExtent);
+                REQUIRE((xy[i] >> 16) <= detail::kSmallExtent);
             }
         }
     }
