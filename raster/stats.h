@@ -27,7 +27,7 @@ struct RasterStats {
     // triangles of clusters inside a small face are set up, and draw nothing).
     uint64_t triangles_empty = 0;
     uint64_t triangles_setup = 0;  // set up and rasterized
-    // (triangle, 8 x 8 tile) pairs that wrote a pixel; a triangle of at most 4 x 4 candidate
+    // (triangle, 8 x 8 tile) pairs that wrote a pixel; a triangle of at most 5 x 5 candidate
     // pixels (rasterized across lanes, not by tiles) counts once if it covers a pixel centre,
     // whether or not the depth test let it write.
     uint64_t tiles_touched = 0;

@@ -17,7 +17,7 @@ namespace hcrt::detail {
 // The batched path keeps |u|, |v| below this (pixels) so snapping stays exact in float.
 inline constexpr float kBatchRange = 8192.0f;
 // Triangles with at most kFew x kFew candidate pixels are tested across lanes in setup.
-inline constexpr int kFew = 4;
+inline constexpr int kFew = 5;
 
 // The inputs of one batch: local vertex indices of up to kLanes triangles and which lanes are
 // live.
@@ -449,7 +449,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
                 row_z[d] = zy * __builtin_convertvector(pj - rj, vf);
             }
             vi row_e[3] = {e0[0], e0[1], e0[2]};
-#pragma GCC unroll 16
+#pragma GCC unroll 25  // (kFew x kFew, whole)
             for (int c = 0; c < K * K; ++c) {
                 const int ci = c % K, cj = c / K;
                 const vi e_c[3] = {row_e[0] + sx[0] * ci, row_e[1] + sx[1] * ci,
