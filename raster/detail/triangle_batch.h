@@ -273,6 +273,7 @@ inline uint32_t cull_batch(const Batch& batch,
     uint32_t nonempty = box_bits;
     if (!kPacked || cull != CullMode::none) {
         if constexpr (kPacked) {
+            // (Offset by the guard band, which leaves the area as it is.)
             for (int k = 0; k < 3; ++k) {
                 x[k] = xy[k] & 0xffff;
                 y[k] = simd::bits_as<vi>(simd::bits_as<vu>(xy[k]) >> 16);

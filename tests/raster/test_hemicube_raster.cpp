@@ -333,6 +333,48 @@ TEST_CASE("packed projection: the unpacked subpixels, and a refusal outside the 
     CHECK(refused > 50);
 }
 
+TEST_CASE("face culling in clustered views: the packed and unpacked paths keep the right faces") {
+    // Random triangles of both orientations in a room: with culling, a pixel shows only faces
+    // of the kept side, and where the nearest triangle without culling is of the kept side
+    // the pixel is unchanged. The packed path computes the signed area from coordinates offset
+    // by the guard band; its sign must come out as the unpacked path's.
+    Rng rng(21);
+    TriangleSoup soup = closed_room(10.0, 30);
+    add_random_triangles(soup, 3000, Vec3(1.0), Vec3(9.0), 0.3, 1, rng);
+    for (size_t i = 0; i < soup.ids.size(); ++i)
+        soup.ids[i] = static_cast<uint32_t>(i);
+    const RasterScene rs = raster_scene(soup);
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget none[5], kept[5];
+    size_t checked = 0;
+    for (int trial = 0; trial < 30; ++trial) {
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        MultiView view = make_hemicube_view(p, random_frame(rng), 32, 1e-6);
+        rasterize(rs, view, none, scratch, stats);
+        for (CullMode mode : {CullMode::back, CullMode::front}) {
+            view.cull = mode;
+            rasterize(rs, view, kept, scratch, stats);
+            const bool keep_back = mode == CullMode::front;
+            for (int f = 0; f < 5; ++f) {
+                for (int y = 0; y < kept[f].height; ++y) {
+                    for (int x = 0; x < kept[f].width; ++x) {
+                        const uint32_t k = kept[f].id_at(x, y), n = none[f].id_at(x, y);
+                        if (k != kNoId) REQUIRE(seen_from_back(k) == keep_back);
+                        if (n != kNoId && seen_from_back(n) == keep_back) {
+                            REQUIRE(k == n);
+                            ++checked;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    CHECK(checked > 30000);
+    CHECK(stats.cluster_faces_packed > stats.clusters_inside);
+    CHECK(stats.triangles_facing_culled > 0);
+}
+
 TEST_CASE("a scissored hemi-cube matches the full one inside the scissor") {
     // Clusters crossing a scissor edge are drawn packed with their boxes clamped to it (and,
     // crossing a face edge, into each face's guard band): what lands inside must be what the
