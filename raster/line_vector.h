@@ -5,7 +5,8 @@
 // pieces of a buffer that starts off a line boundary each straddle two lines: every access
 // becomes two, and a load right after a store of the same piece may wait for the store to
 // reach the cache instead of taking its data forwarded. Measured: 3-5% of a hemi-cube at 100k
-// triangles, where each cluster's projected vertices are stored and then looked up at once.
+// triangles, while each cluster's projected vertices were stored and then looked up at once
+// (clusters drawn unpacked still are).
 
 #include <cstddef>
 #include <new>

@@ -150,7 +150,7 @@ inline vf lookup64(const float* table, vi index) {
 // vpcompressd is microcoded on Zen and takes about 1.6 times as long, measured).
 inline void compress_store(int32_t* dst, uint32_t bits, vi v) {
 #if defined(__AVX512F__)
-    const __mmask16 first = static_cast<__mmask16>(_bzhi_u32(0xFFFF, std::popcount(bits)));
+    const __mmask16 first = static_cast<__mmask16>((1u << std::popcount(bits)) - 1);
     _mm512_mask_storeu_epi32(
         dst, first, _mm512_maskz_compress_epi32(static_cast<__mmask16>(bits), bits_as<__m512i>(v)));
 #else

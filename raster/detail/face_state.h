@@ -26,9 +26,9 @@ struct FaceState {
     const FaceView* face = nullptr;
     int sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
     uint64_t outside = 0;
-    // Faces with packed vertices (see project_vertices()): the guard band in subpixels, a
-    // whole number of pixels, and the scissor's first and one-past-last pixel column and row,
-    // offset by it, packed as column | row << 16.
+    // Faces with packed vertices (see kPackedExtent, triangle_batch.h): the guard band in
+    // subpixels, a whole number of pixels, and the scissor's first and one-past-last pixel column
+    // and row, offset by it, packed as column | row << 16.
     int32_t packed_guard = 0;
     int32_t packed_first = 0, packed_past = 0;
 };
