@@ -100,30 +100,15 @@ inline vi gather(const uint32_t* base, vi index) {
 #endif
 }
 
-// Lane l = table[index[l]] for a table of at most 64 entries (padded to 64): permutes across
-// registers where the instruction set has them (AVX-512: two-register vpermt2d), else a
-// gather.
-inline vi lookup64(const int32_t* table, vi index) {
-#if defined(__AVX512F__)
-    vi t[4];
-    std::memcpy(t, table, sizeof t);
-    const __m512i i = bits_as<__m512i>(index);
-    const vi lo =
-        bits_as<vi>(_mm512_permutex2var_epi32(bits_as<__m512i>(t[0]), i, bits_as<__m512i>(t[1])));
-    const vi hi =
-        bits_as<vi>(_mm512_permutex2var_epi32(bits_as<__m512i>(t[2]), i, bits_as<__m512i>(t[3])));
-    return (index & 32) != 0 ? hi : lo;
-#else
-    return gather(reinterpret_cast<const uint32_t*>(table), index);
-#endif
-}
-
 // A 64-entry table as vectors (lane l of t[k]: entry k kLanes + l), for lookups from
 // registers (AVX-512: permutes of its four vectors; otherwise a gather from it).
 struct Table64 {
     vi t[64 / kLanes];
 };
 
+// Lane l = table[index[l]] for a table of at most 64 entries (padded to 64): permutes across
+// registers where the instruction set has them (AVX-512: two-register vpermt2d), else a
+// gather.
 inline vi lookup64(const Table64& table, vi index) {
 #if defined(__AVX512F__)
     const __m512i i = bits_as<__m512i>(index);
@@ -133,7 +118,18 @@ inline vi lookup64(const Table64& table, vi index) {
         _mm512_permutex2var_epi32(bits_as<__m512i>(table.t[2]), i, bits_as<__m512i>(table.t[3])));
     return (index & 32) != 0 ? hi : lo;
 #else
-    return lookup64(reinterpret_cast<const int32_t*>(table.t), index);
+    return gather(reinterpret_cast<const uint32_t*>(table.t), index);
+#endif
+}
+
+// The same for a table in memory.
+inline vi lookup64(const int32_t* table, vi index) {
+#if defined(__AVX512F__)
+    Table64 t;
+    std::memcpy(t.t, table, sizeof t.t);
+    return lookup64(t, index);
+#else
+    return gather(reinterpret_cast<const uint32_t*>(table), index);
 #endif
 }
 

@@ -172,7 +172,8 @@ inline uint32_t project_packed(vf px, vf py, vf pz, const FaceRows& rows, const 
 // Triangles that passed the cheap tests of cull_batch(), waiting in a face's queue until a
 // full vector of them can be set up at once: with sub-pixel triangles most lanes fail those
 // tests, and compacting the survivors keeps the costly setup on full vectors.
-// A packed queue (of cull_batch<true>) holds x | y << 16 in x and nothing in y.
+// A packed queue (of cull_batch<true>) holds its face's packed xy (see kPackedExtent) in x and
+// nothing in y.
 struct TriangleQueue {
     alignas(64) int32_t x[3][2 * kLanes];
     alignas(64) int32_t y[3][2 * kLanes];
@@ -223,11 +224,11 @@ inline uint32_t cull_batch(const Batch& batch,
                  c = simd::bits_as<vh>(xy[2]);
         const vh ab_lo = a < b ? a : b, ab_hi = a > b ? a : b;
         const vh lo = ab_lo < c ? ab_lo : c, hi = ab_hi > c ? ab_hi : c;
-        const vh first_lo = simd::bits_as<vh>(simd::splat(fs.packed_first));
-        const vh past_hi = simd::bits_as<vh>(simd::splat(fs.packed_past));
         vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
         vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
         if constexpr (kClamp) {  // (a cluster inside the face lies inside its scissor)
+            const vh first_lo = simd::bits_as<vh>(simd::splat(fs.packed_first));
+            const vh past_hi = simd::bits_as<vh>(simd::splat(fs.packed_past));
             first = first < first_lo ? first_lo : first;
             past = past > past_hi ? past_hi : past;
         }
