@@ -1,13 +1,23 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages hcrt needs, if any are missing. Uses sudo when not root.
+#   scripts/deps.sh          install what is missing
+#   scripts/deps.sh --list   print the packages, one a line (.ci/run removes exactly these)
 set -euo pipefail
 
+# openimageio-tools: Debian 12's libopenimageio-dev ships a CMake config whose imported
+# targets name the tools' executables (iconvert, oiiotool, ...) without depending on the
+# package that has them, so find_package(OpenImageIO) fails without it.
 packages=(
-  g++ cmake ninja-build
-  libglm-dev libtbb-dev libopenimageio-dev doctest-dev libbenchmark-dev
-  nlohmann-json3-dev libtinyobjloader-dev libcli11-dev libembree-dev
-  libpolyclipping-dev pkg-config
+  g++ cmake ninja-build pkg-config
+  libglm-dev libtbb-dev libopenimageio-dev openimageio-tools doctest-dev libbenchmark-dev
+  nlohmann-json3-dev libtinyobjloader-dev libtinygltf-dev libcli11-dev libembree-dev
+  libpolyclipping-dev
 )
+
+if [ "${1:-}" = "--list" ]; then
+  printf '%s\n' "${packages[@]}"
+  exit 0
+fi
 
 missing=()
 for p in "${packages[@]}"; do
