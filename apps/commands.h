@@ -42,6 +42,8 @@ struct Plate2Args {
 };
 
 int run_render(const RenderArgs& args);
+// Prints a loaded scene's warnings to stderr, one "hcrt: ..." line each.
+void print_warnings(const std::vector<std::string>& warnings);
 int run_plate2(const Plate2Args& args);
 int run_info(const InfoArgs& args);
 int run_compare(const CompareArgs& args);

@@ -10,6 +10,7 @@ namespace hcrt::app {
 
 int run_info(const InfoArgs& args) {
     const Scene scene = load_scene(args.scene);
+    print_warnings(scene.warnings);
     const RenderSettings& r = scene.render;
     size_t curved = 0;
     for (const Object& o : scene.objects)

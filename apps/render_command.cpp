@@ -89,11 +89,17 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
 
 }  // namespace
 
+void print_warnings(const std::vector<std::string>& warnings) {
+    for (const std::string& w : warnings)
+        std::fprintf(stderr, "hcrt: %s\n", w.c_str());
+}
+
 int run_render(const RenderArgs& args) {
     check_output_path(args.output);
     std::optional<Scanline> scanline;
     if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
     const Scene scene = load_scene(args.scene, overrides_from(args));
+    if (!args.quiet) print_warnings(scene.warnings);
     if (args.threads < 0 || args.threads > 4096) {
         throw InputError("", "--threads " + std::to_string(args.threads),
                          "expected 1 to 4096 (or 0 for all)");

@@ -3,9 +3,15 @@ add_library(hcrt_core STATIC
   camera.cpp
   check.cpp
   error.cpp
+  file_read.cpp
   form_factor.cpp
   image.cpp
   json_reader.cpp
+  mesh.cpp
+  mesh_gltf.cpp
+  mesh_obj.cpp
+  mesh_ply.cpp
+  mesh_stl.cpp
   polygon.cpp
   procedural.cpp
   ray_caster.cpp
@@ -16,4 +22,4 @@ add_library(hcrt_core STATIC
 target_include_directories(hcrt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hcrt_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO tinyobjloader::tinyobjloader)
+  PRIVATE OpenImageIO::OpenImageIO tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)

@@ -80,6 +80,9 @@ struct Scene {
     std::vector<Triangle> triangles;
     std::vector<int> emitters;  // polygons whose material emits
     Aabb bounds;
+    // Things a user should hear about that do not stop loading ("mesh.obj: 3 degenerate faces
+    // skipped"), one line each; apps/ prints them.
+    std::vector<std::string> warnings;
 
     const Material& material_of(int polygon) const { return materials[polygons[polygon].material]; }
     Vec3 polygon_vertex(int polygon, int i) const {

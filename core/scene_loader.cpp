@@ -7,10 +7,10 @@
 #include <set>
 #include <sstream>
 
-#include <tiny_obj_loader.h>
-
 #include "core/check.h"
+#include "core/file_read.h"
 #include "core/json_reader.h"
+#include "core/mesh.h"
 #include "core/polygon.h"
 
 namespace hcrt {
@@ -42,22 +42,8 @@ constexpr std::string_view kObjectTypes[] = {"polygon", "polyhedron", "box",
 // angle and the lobe exponent is derived from the other.
 constexpr double kLobeEdgeWeight = 0.01;
 constexpr int kDefaultFrustumResolution = 5;
-
-std::string read_text_file(const std::filesystem::path& path, const std::string& what) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-        throw InputError(path.string(), "", "the " + what + " does not exist");
-    }
-    if (std::filesystem::is_directory(path, ec)) {
-        throw InputError(path.string(), "", "the " + what + " is a folder, not a file");
-    }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string(), "", "the " + what + " cannot be read");
-    std::ostringstream s;
-    s << in.rdbuf();
-    if (in.bad()) throw InputError(path.string(), "", "the " + what + " cannot be read");
-    return s.str();
-}
+// Mesh faces of more vertices are refused: checking and triangulating one costs its square.
+constexpr size_t kMaxMeshFaceVertices = 4096;
 
 Mat4 parse_transform_step(const JsonReader& step) {
     step.expect_object();
@@ -453,7 +439,9 @@ class Loader {
         end_object(obj);
     }
 
+    enum class MeshFaceResult { polygon, triangulated, degenerate };
     void read_mesh(const JsonReader& o, const Mat4& transform);
+    MeshFaceResult add_mesh_face(int object, int material, std::vector<Vec3>& polygon);
 
     std::string m_file;
     std::filesystem::path m_base;
@@ -461,129 +449,126 @@ class Loader {
     std::map<std::string, int> m_material_index;
 };
 
-// Line numbers of the face ("f") statements of an OBJ file, in order.
-std::vector<int> face_lines(const std::string& text) {
-    std::vector<int> lines;
-    std::istringstream in(text);
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-        ++number;
-        size_t i = line.find_first_not_of(" \t");
-        if (i != std::string::npos && line[i] == 'f' && i + 1 < line.size() &&
-            (line[i + 1] == ' ' || line[i + 1] == '\t')) {
-            lines.push_back(number);
-        }
-    }
-    return lines;
-}
-
 void Loader::read_mesh(const JsonReader& o, const Mat4& transform) {
     const JsonReader file_key = o.at("file");
     const std::filesystem::path path = m_base / file_key.string();
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec))
+    if (!std::filesystem::exists(path, ec) &&
+        std::filesystem::symlink_status(path, ec).type() == std::filesystem::file_type::not_found) {
         file_key.fail("the mesh file '" + path.string() + "' does not exist");
-    const std::string text = read_text_file(path, "mesh file");
+    }
+    try {
+        mesh_format_for(path);
+    } catch (const InputError& e) {
+        file_key.fail(e.what_wrong());
+    }
     const int override_material = o.has("material") ? material_named(o.at("material")) : -1;
+    const MeshData mesh = hcrt::read_mesh(path, override_material < 0);
+    const std::string file = path.string();
+    for (const std::string& w : mesh.warnings)
+        m_scene.warnings.push_back(file + ": " + w);
 
-    tinyobj::ObjReaderConfig config;
-    config.triangulate = false;
-    config.vertex_color = false;
-    config.mtl_search_path = path.parent_path().string();
-    tinyobj::ObjReader reader;
-    if (!reader.ParseFromFile(path.string(), config)) {
-        std::string message = reader.Error();
-        while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
-            message.pop_back();
-        throw InputError(path.string(), "", "cannot parse the OBJ file: " + message);
-    }
-    if (!reader.Warning().empty() && reader.Warning().find("not found") != std::string::npos &&
-        override_material < 0) {
-        std::string message = reader.Warning();
-        while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
-            message.pop_back();
-        throw InputError(path.string(), "", message);
-    }
-    const auto& attrib = reader.GetAttrib();
-    const auto& shapes = reader.GetShapes();
-    const auto& materials = reader.GetMaterials();
-
-    // MTL materials: Kd diffuse, Ks specular with Ns as the lobe exponent, Ke emission.
-    std::vector<int> mtl_to_scene(materials.size(), -1);
+    // Mesh materials: diffuse, specular with the Phong exponent as the lobe exponent, emission.
+    std::vector<int> to_scene(mesh.materials.size(), -1);
     if (override_material < 0) {
-        for (size_t i = 0; i < materials.size(); ++i) {
-            const tinyobj::material_t& mt = materials[i];
+        for (size_t i = 0; i < mesh.materials.size(); ++i) {
+            const MeshMaterial& mt = mesh.materials[i];
             Material m;
             m.name = path.filename().string() + ":" + mt.name;
-            auto rgb = [](const tinyobj::real_t* c) { return Rgb(c[0], c[1], c[2]); };
-            m.diffuse = glm::clamp(rgb(mt.diffuse), 0.0, 1.0);
-            m.specular = glm::clamp(rgb(mt.specular), 0.0, 1.0);
-            m.emission = glm::max(rgb(mt.emission), 0.0);
+            m.diffuse = glm::clamp(mt.diffuse, 0.0, 1.0);
+            m.specular = glm::clamp(mt.specular, 0.0, 1.0);
+            m.emission = glm::max(mt.emission, 0.0);
             if (!is_finite(m.diffuse) || !is_finite(m.specular) || !is_finite(m.emission)) {
-                throw InputError(path.string(), "material '" + mt.name + "'",
-                                 "a colour is not finite");
+                throw InputError(file, "material '" + mt.name + "'", "a colour is not finite");
             }
-            if (m.is_specular() && mt.shininess > 1.0f && mt.shininess < 1e4f) {
+            if (m.is_specular() && mt.shininess > 1.0 && mt.shininess < 1e4) {
                 m.lobe_exponent = mt.shininess;
                 const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / m.lobe_exponent));
                 m.frustum_angle = std::min(2.0 * half, radians(90.0));
                 m.frustum_resolution = kDefaultFrustumResolution;
             }
-            mtl_to_scene[i] = static_cast<int>(m_scene.materials.size());
+            to_scene[i] = static_cast<int>(m_scene.materials.size());
             m_scene.materials.push_back(m);
         }
     }
 
-    const std::vector<int> lines = face_lines(text);
-    const size_t vertex_count = attrib.vertices.size() / 3;
-    for (size_t i = 0; i < vertex_count; ++i) {
-        for (int c = 0; c < 3; ++c) {
-            if (!std::isfinite(attrib.vertices[3 * i + c])) {
-                throw InputError(path.string(), "vertex " + std::to_string(i + 1),
-                                 "a coordinate is not finite");
-            }
-        }
-    }
     const int obj = begin_object(o, ShapeKind::flat, transform);
-    size_t face_number = 0;
-    for (const auto& shape : shapes) {
-        size_t index_offset = 0;
-        for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f, ++face_number) {
-            const size_t n = shape.mesh.num_face_vertices[f];
-            const std::string where = face_number < lines.size()
-                                          ? "line " + std::to_string(lines[face_number])
-                                          : "face " + std::to_string(face_number + 1);
-            std::vector<Vec3> polygon;
-            for (size_t k = 0; k < n; ++k) {
-                const int vi = shape.mesh.indices[index_offset + k].vertex_index;
-                if (vi < 0 || static_cast<size_t>(vi) >= vertex_count) {
-                    throw InputError(path.string(), where,
-                                     "the face refers to a vertex that does not exist");
-                }
-                polygon.emplace_back(attrib.vertices[3 * vi], attrib.vertices[3 * vi + 1],
-                                     attrib.vertices[3 * vi + 2]);
+    const bool mirrored = glm::determinant(Mat3(transform)) < 0.0;
+    size_t degenerate = 0;
+    std::vector<Vec3> polygon;
+    for (const MeshFace& face : mesh.faces) {
+        int material = override_material;
+        if (material < 0) {
+            if (face.material < 0 || static_cast<size_t>(face.material) >= to_scene.size()) {
+                throw InputError(
+                    file, mesh.describe(face),
+                    "the face has no material; give the mesh object a 'material' (" + o.path() +
+                        ")" +
+                        (mesh_format_for(path) == MeshFormat::obj ? " or the OBJ file a 'usemtl'"
+                                                                  : ""));
             }
-            index_offset += n;
-            int material = override_material;
-            if (material < 0) {
-                const int mi = shape.mesh.material_ids.empty() ? -1 : shape.mesh.material_ids[f];
-                if (mi < 0 || static_cast<size_t>(mi) >= mtl_to_scene.size()) {
-                    throw InputError(
-                        path.string(), where,
-                        "the face has no material; give the mesh object a 'material' (" + o.path() +
-                            ") or the OBJ file a 'usemtl'");
-                }
-                material = mtl_to_scene[mi];
-            }
-            add_checked_polygon(
-                obj, material, SurfacePart::plane, polygon, transform,
-                [&](const std::string& what) { throw InputError(path.string(), where, what); });
+            material = to_scene[face.material];
+        }
+        polygon.clear();
+        for (uint32_t k = 0; k < face.count; ++k)
+            polygon.push_back(
+                Vec3(transform * Vec4(mesh.positions[mesh.indices[face.first + k]], 1.0)));
+        if (mirrored) std::reverse(polygon.begin(), polygon.end());
+        switch (add_mesh_face(obj, material, polygon)) {
+            case MeshFaceResult::degenerate:
+                ++degenerate;
+                break;
+            case MeshFaceResult::polygon:
+            case MeshFaceResult::triangulated:
+                break;
         }
     }
     end_object(obj);
-    if (m_scene.objects[obj].polygon_count == 0)
-        throw InputError(path.string(), "", "the mesh has no faces");
+    if (m_scene.objects[obj].polygon_count == 0) {
+        throw InputError(file, "",
+                         "every face of the mesh is degenerate (" + std::to_string(degenerate) +
+                             " faces of zero area)");
+    }
+    if (degenerate > 0) {
+        m_scene.warnings.push_back(file + ": " + std::to_string(degenerate) + " degenerate face" +
+                                   (degenerate == 1 ? "" : "s") + " skipped");
+    }
+}
+
+// Adds one mesh face (world space, wound as in the file). A face that is a valid polygon stays
+// one polygon, so the item buffer names the face; one that is not planar (or not simple) is
+// triangulated in its best-fit plane and each triangle becomes a polygon of its own, since a
+// polygon's plane gives its exact hit points. Faces of zero area are left out.
+Loader::MeshFaceResult Loader::add_mesh_face(int object, int material, std::vector<Vec3>& polygon) {
+    // Repeated vertices (within validate_polygon's tolerance) are dropped first.
+    const double diameter = fit_plane(polygon).diameter;
+    std::vector<Vec3> ring;
+    for (const Vec3& v : polygon) {
+        if (ring.empty() || glm::length(v - ring.back()) > 1e-12 * diameter) ring.push_back(v);
+    }
+    while (ring.size() > 1 && glm::length(ring.front() - ring.back()) <= 1e-12 * diameter)
+        ring.pop_back();
+    if (ring.size() < 3) return MeshFaceResult::degenerate;
+    if (ring.size() > kMaxMeshFaceVertices) {
+        // Validation and ear clipping grow with the square of a face's size.
+        throw InputError(m_scene.file, "",
+                         "a mesh face has " + std::to_string(ring.size()) + " vertices; at most " +
+                             std::to_string(kMaxMeshFaceVertices) + " are read");
+    }
+    if (!validate_polygon(ring)) {
+        add_polygon(m_scene, object, material, SurfacePart::plane, ring);
+        return MeshFaceResult::polygon;
+    }
+    const PlaneFit fit = fit_plane(ring);
+    if (!(fit.area > 1e-12 * fit.diameter * fit.diameter)) return MeshFaceResult::degenerate;
+    bool any = false;
+    for (const auto& t : triangulate_polygon(ring)) {
+        const std::vector<Vec3> tri = {ring[t[0]], ring[t[1]], ring[t[2]]};
+        if (validate_polygon(tri)) continue;  // a sliver of no area
+        add_polygon(m_scene, object, material, SurfacePart::plane, tri);
+        any = true;
+    }
+    return any ? MeshFaceResult::triangulated : MeshFaceResult::degenerate;
 }
 
 // Sets `key` (a dotted path) in `root` to `value`, checking the key against the schema.
@@ -650,7 +635,7 @@ SceneOverride parse_override(const std::string& text) {
 }
 
 Scene load_scene(const std::filesystem::path& file, std::span<const SceneOverride> overrides) {
-    const std::string text = read_text_file(file, "scene file");
+    const std::string text = read_input_file(file, "scene file", kMaxTextFileBytes);
     return load_with_overrides(text, file.string(), file.parent_path(), overrides);
 }
 

@@ -15,6 +15,7 @@ hcrt_add_test_program(test_core
   SOURCES
     core/test_bvh.cpp
     core/test_image.cpp
+    core/test_mesh.cpp
     core/test_polygon.cpp
     core/test_random.cpp
     core/test_scene_loader.cpp

@@ -340,14 +340,14 @@ TEST_CASE("bad input: a number too large for a double (infinite) gives its line 
         m2);
 }
 
-TEST_CASE("bad input: OBJ problems name the OBJ file and line") {
+TEST_CASE("OBJ: a degenerate face is skipped with one warning, a missing material is an error") {
     json j = minimal_scene();
     j["objects"].push_back(
         json::parse(R"({"type": "mesh", "file": "bad_face.obj", "material": "white"})"));
-    const std::string message = error_of(j);
-    CHECK_MESSAGE(
-        message.find("bad_face.obj: line 7: the polygon has zero area") != std::string::npos,
-        message);
+    const Scene s = load(j);
+    CHECK(s.objects.back().polygon_count == 1);
+    REQUIRE(s.warnings.size() == 1);
+    CHECK(s.warnings[0].find("bad_face.obj: 1 degenerate face skipped") != std::string::npos);
 
     json k = minimal_scene();
     k["objects"].push_back(json::parse(R"({"type": "mesh", "file": "no_material.obj"})"));
