@@ -9,4 +9,4 @@ add_executable(hcrt
   svg_plot.cpp
 )
 target_compile_definitions(hcrt PRIVATE HCRT_VERSION="${PROJECT_VERSION}")
-target_link_libraries(hcrt PRIVATE hcrt_render CLI11::CLI11 OpenImageIO::OpenImageIO)
+target_link_libraries(hcrt PRIVATE hcrt_render CLI11::CLI11)

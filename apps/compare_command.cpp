@@ -1,10 +1,8 @@
-// hcrt compare: error statistics of image A against reference B, with OpenImageIO's image
-// comparison and pixel statistics.
+// hcrt compare: error statistics of image A against reference B over R, G, B.
 
+#include <array>
+#include <cmath>
 #include <cstdio>
-
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
 
 #include "apps/commands.h"
 #include "apps/image_compare.h"
@@ -14,23 +12,16 @@
 namespace hcrt::app {
 namespace {
 
-// The R, G, B channels of an image as an ImageBuf (by name, else the first three).
-OIIO::ImageBuf rgb_buffer(const Image& image, const std::string& file) {
-    int idx[3];
+// The indices of R, G, B in an image (by name, else its first three channels).
+std::array<int, 3> rgb_channels(const Image& image, const std::string& file) {
+    std::array<int, 3> idx{};
     const char* names[3] = {"R", "G", "B"};
     for (int c = 0; c < 3; ++c) {
         idx[c] = image.channel_index(names[c]);
         if (idx[c] < 0) idx[c] = c < image.channel_count() ? c : -1;
         if (idx[c] < 0) throw InputError(file, "", "the image has fewer than 3 channels");
     }
-    OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT));
-    std::vector<float> rgb(static_cast<size_t>(image.width) * image.height * 3);
-    for (size_t p = 0; p < rgb.size() / 3; ++p) {
-        for (int c = 0; c < 3; ++c)
-            rgb[3 * p + c] = image.pixels[p * image.channels.size() + idx[c]];
-    }
-    buf.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, rgb.data());
-    return buf;
+    return idx;
 }
 
 }  // namespace
@@ -44,58 +35,62 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
                              std::to_string(a.height) + " against " + std::to_string(b.width) +
                              "x" + std::to_string(b.height));
     }
-    OIIO::ImageBuf A = rgb_buffer(a, a_name), B = rgb_buffer(b, b_name);
-    const double total = double(a.width) * a.height;
-    double counted = total;
+    const std::array<int, 3> ca = rgb_channels(a, a_name), cb = rgb_channels(b, b_name);
+    const size_t pixels = static_cast<size_t>(a.width) * a.height;
+    std::vector<char> in(pixels, 1);
     if (mask_object >= 0) {
         const int id = a.channel_index("objectID");
         if (id < 0)
             throw InputError(a_name, "",
                              "--mask needs the objectID AOV: render A with --aov to an .exr");
-        OIIO::ImageBuf mask(OIIO::ImageSpec(a.width, a.height, 3, OIIO::TypeDesc::FLOAT));
-        std::vector<float> m(static_cast<size_t>(a.width) * a.height * 3);
-        counted = 0;
-        for (size_t p = 0; p < m.size() / 3; ++p) {
-            const bool in = a.pixels[p * a.channels.size() + id] == float(mask_object + 1);
-            counted += in;
-            m[3 * p] = m[3 * p + 1] = m[3 * p + 2] = in ? 1.0f : 0.0f;
-        }
-        if (counted == 0) {
-            throw InputError("", "--mask " + std::to_string(mask_object),
-                             "no pixel of A shows object " + std::to_string(mask_object));
-        }
-        mask.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, m.data());
-        A = OIIO::ImageBufAlgo::mul(A, mask);
-        B = OIIO::ImageBufAlgo::mul(B, mask);
+        for (size_t p = 0; p < pixels; ++p)
+            in[p] = a.pixels[p * a.channels.size() + id] == float(mask_object + 1);
     }
-    // Pixels outside the mask are 0 in both: rescale means to the pixels counted.
-    const double scale = total / counted;
-    const OIIO::ImageBufAlgo::CompareResults cr = OIIO::ImageBufAlgo::compare(A, B, 0.0f, 0.0f);
-    const OIIO::ImageBuf diff = OIIO::ImageBufAlgo::absdiff(A, B);
-    const OIIO::ImageBufAlgo::PixelStats ref =
-        OIIO::ImageBufAlgo::computePixelStats(OIIO::ImageBufAlgo::abs(B));
     ImageErrors e;
-    e.pixels = counted;
-    for (float v : ref.avg)
-        e.mean_reference += v * scale / 3.0;
+    for (size_t p = 0; p < pixels; ++p)
+        e.pixels += in[p];
+    if (e.pixels == 0) {
+        throw InputError("", "--mask " + std::to_string(mask_object),
+                         "no pixel of A shows object " + std::to_string(mask_object));
+    }
+    if (error_image) *error_image = make_image(a.width, a.height, {"R", "G", "B"});
+    // Differences in float, as the images hold them; sums in double.
+    auto value = [](const Image& im, size_t p, int c) {
+        return im.pixels[p * im.channels.size() + c];
+    };
+    double sum_sq = 0, sum_abs = 0, sum_ref = 0;
+    for (size_t p = 0; p < pixels; ++p) {
+        if (!in[p]) continue;
+        for (int c = 0; c < 3; ++c) {
+            const float d = std::abs(value(a, p, ca[c]) - value(b, p, cb[c]));
+            sum_sq += double(d) * d;
+            sum_abs += d;
+            sum_ref += std::abs(value(b, p, cb[c]));
+            if (d > e.max_abs) {
+                e.max_abs = d;
+                e.max_x = static_cast<int>(p % a.width);
+                e.max_y = static_cast<int>(p / a.width);
+            }
+            if (error_image) error_image->pixels[3 * p + c] = d;
+        }
+    }
+    const double samples = 3.0 * e.pixels;
+    e.rmse = std::sqrt(sum_sq / samples);
+    e.mean_abs = sum_abs / samples;
+    e.mean_reference = sum_ref / samples;
     // Relative error; denominators under 1% of the reference's mean are raised to it.
     const float floor_value = static_cast<float>(std::max(1e-12, 0.01 * e.mean_reference));
-    const OIIO::ImageBuf denom = OIIO::ImageBufAlgo::max(OIIO::ImageBufAlgo::abs(B), floor_value);
-    const OIIO::ImageBufAlgo::PixelStats rel =
-        OIIO::ImageBufAlgo::computePixelStats(OIIO::ImageBufAlgo::div(diff, denom));
-    for (int c = 0; c < 3; ++c) {
-        e.mean_rel += rel.avg[c] * scale / 3.0;
-        e.max_rel = std::max(e.max_rel, double(rel.max[c]));
+    double sum_rel = 0;
+    for (size_t p = 0; p < pixels; ++p) {
+        if (!in[p]) continue;
+        for (int c = 0; c < 3; ++c) {
+            const float d = std::abs(value(a, p, ca[c]) - value(b, p, cb[c]));
+            const float rel = d / std::max(std::abs(value(b, p, cb[c])), floor_value);
+            sum_rel += rel;
+            e.max_rel = std::max(e.max_rel, double(rel));
+        }
     }
-    e.rmse = cr.rms_error * std::sqrt(scale);
-    e.mean_abs = cr.meanerror * scale;
-    e.max_abs = cr.maxerror;
-    e.max_x = cr.maxx;
-    e.max_y = cr.maxy;
-    if (error_image) {
-        *error_image = make_image(a.width, a.height, {"R", "G", "B"});
-        diff.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, error_image->pixels.data());
-    }
+    e.mean_rel = sum_rel / samples;
     return e;
 }
 

@@ -3,6 +3,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -113,7 +114,11 @@ int main(int argc, char** argv) {
         if (plate2_cmd->parsed()) return run_plate2(plate2);
     } catch (const hcrt::InputError& e) {
         std::fprintf(stderr, "hcrt: %s\n", e.what());
-        return kExitBadInput;
+        // Nothing is written yet, so nothing needs unwinding: _Exit ends at once instead of
+        // waiting for an image library load a render may have started in the background.
+        std::fflush(stdout);
+        std::fflush(stderr);
+        std::_Exit(kExitBadInput);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "hcrt: out of memory\n");
         return kExitFailure;

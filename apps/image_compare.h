@@ -1,6 +1,6 @@
 #pragma once
-// Error statistics of an image against a reference, on OpenImageIO's comparison and pixel
-// statistics: the core of `hcrt compare` and of the experiments.
+// Error statistics of an image against a reference: the core of `hcrt compare` and of the
+// experiments.
 
 #include <string>
 

@@ -2,6 +2,8 @@
 #include <csignal>
 #include <cstdio>
 
+#include <tbb/parallel_for.h>
+
 #include "apps/commands.h"
 #include "apps/progress.h"
 #include "apps/scanline.h"
@@ -96,6 +98,14 @@ void print_warnings(const std::vector<std::string>& warnings) {
 
 int run_render(const RenderArgs& args) {
     check_output_path(args.output);
+    // The image library loads while the scene loads and the image renders (PFM needs none);
+    // bad input found meanwhile exits without waiting for it (see main). The load holds the
+    // dynamic loader's lock throughout, and TBB opens a library of its own (libirml) when its
+    // first parallel work starts: TBB starts first, or the render would wait for the load.
+    if (image_format_for(args.output) != ImageFormat::pfm) {
+        tbb::parallel_for(0, 2, [](int) {});
+        start_loading_image_io();
+    }
     std::optional<Scanline> scanline;
     if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
     const Scene scene = load_scene(args.scene, overrides_from(args));

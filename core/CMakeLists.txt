@@ -22,4 +22,17 @@ add_library(hcrt_core STATIC
 target_include_directories(hcrt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hcrt_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
+  PRIVATE tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF ${CMAKE_DL_LIBS})
+
+# OpenImageIO lives in a library of its own, loaded by image.cpp on first use: linking it
+# into every program would make each one load its ~260 shared libraries at start-up.
+add_library(hcrt_image_io MODULE image_io_oiio.cpp)
+target_include_directories(hcrt_image_io PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hcrt_image_io PRIVATE OpenImageIO::OpenImageIO)
+set_target_properties(hcrt_image_io PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+target_compile_definitions(hcrt_core PRIVATE
+  HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>")
+add_dependencies(hcrt_core hcrt_image_io)

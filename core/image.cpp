@@ -8,11 +8,15 @@
 #include <cstring>
 #include <system_error>
 
-#include <OpenImageIO/fmath.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+
+#include <mutex>
+#include <thread>
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/file_read.h"
+#include "core/image_io_plugin.h"
 
 namespace hcrt {
 namespace {
@@ -20,10 +24,6 @@ namespace {
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
     return s;
-}
-
-bool is_id_channel(const std::string& name) {
-    return name == "objectID" || name == "polygonID";
 }
 
 void move_into_place(const std::filesystem::path& tmp, const std::filesystem::path& path) {
@@ -55,7 +55,78 @@ void write_pfm(const std::filesystem::path& tmp, const std::filesystem::path& pa
     move_into_place(tmp, path);
 }
 
+// Where libhcrt_image_io.so may be: beside the executable or in ../lib from it (an installed
+// or copied build), else where this build put it.
+std::vector<std::string> image_io_candidates() {
+    std::vector<std::string> paths;
+    std::error_code ec;
+    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        const std::filesystem::path dir = exe.parent_path();
+        paths.push_back((dir / "libhcrt_image_io.so").string());
+        paths.push_back((dir / ".." / "lib" / "libhcrt_image_io.so").string());
+    }
+    paths.push_back(HCRT_IMAGE_IO_LIBRARY);
+    return paths;
+}
+
+struct ImageIoLoad {
+    std::once_flag once;
+    const detail::ImageIoPlugin* plugin = nullptr;
+    std::string error;
+    std::thread background;
+    ~ImageIoLoad() {
+        if (background.joinable()) background.join();
+    }
+};
+
+ImageIoLoad& image_io_load() {
+    static ImageIoLoad load;
+    return load;
+}
+
+const detail::ImageIoPlugin& image_io() {
+    ImageIoLoad& load = image_io_load();
+    std::call_once(load.once, [&load] {
+        for (const std::string& path : image_io_candidates()) {
+            std::error_code ec;
+            if (!std::filesystem::exists(path, ec)) continue;
+            void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (!handle) {
+                load.error = ::dlerror();
+                continue;
+            }
+            using Entry = const detail::ImageIoPlugin* (*)();
+            const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "hcrt_image_io_plugin"));
+            const detail::ImageIoPlugin* plugin = entry ? entry() : nullptr;
+            if (!plugin || plugin->version != detail::kImageIoPluginVersion) {
+                load.error = path + " is not this build's image library";
+                continue;
+            }
+            load.plugin = plugin;
+            return;
+        }
+        if (load.error.empty()) load.error = "libhcrt_image_io.so was not found";
+    });
+    if (!load.plugin) {
+        throw std::runtime_error("cannot load the image library (OpenImageIO): " + load.error);
+    }
+    return *load.plugin;
+}
+
 }  // namespace
+
+void start_loading_image_io() {
+    ImageIoLoad& load = image_io_load();
+    if (load.background.joinable()) return;
+    load.background = std::thread([] {
+        try {
+            image_io();
+        } catch (const std::exception&) {
+            // Reported where an image is first read or written.
+        }
+    });
+}
 
 int Image::channel_index(const std::string& name) const {
     for (size_t i = 0; i < channels.size(); ++i) {
@@ -86,10 +157,6 @@ ImageFormat image_format_for(const std::filesystem::path& path) {
                          "' (use .exr, .hdr, .pfm, .png, .jpg or .tif)");
 }
 
-bool is_display_format(ImageFormat format) {
-    return format == ImageFormat::png || format == ImageFormat::jpg || format == ImageFormat::tif;
-}
-
 void check_output_path(const std::filesystem::path& path) {
     image_format_for(path);
     std::filesystem::path folder = path.parent_path();
@@ -106,149 +173,39 @@ void check_output_path(const std::filesystem::path& path) {
     }
 }
 
-float srgb_encode(float linear) {
-    const float v = std::clamp(linear, 0.0f, 1.0f);
-    return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-}
-
 void write_image(const std::filesystem::path& path, const Image& image) {
     const ImageFormat format = image_format_for(path);
     HCRT_CHECK_GE(image.channel_count(), 3);
-    const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
-
-    OIIO::ImageSpec spec;
-    std::vector<float> float_data;
-    std::vector<float> native;
-    std::vector<unsigned char> byte_data;
-    std::vector<uint16_t> short_data;
-    const void* data = nullptr;
-    OIIO::TypeDesc data_type = OIIO::TypeDesc::FLOAT;
-
-    if (format == ImageFormat::exr) {
-        spec = OIIO::ImageSpec(image.width, image.height, image.channel_count(),
-                               OIIO::TypeDesc::FLOAT);
-        spec.channelnames = image.channels;
-        bool any_id = false;
-        for (const auto& c : image.channels)
-            any_id |= is_id_channel(c);
-        if (any_id) {
-            // Integer IDs are written exactly, as uint32 channels: the buffer is handed over in
-            // the file's own per-channel formats (OpenImageIO would normalize float to uint).
-            spec.channelformats.clear();
-            for (const auto& c : image.channels) {
-                spec.channelformats.push_back(is_id_channel(c) ? OIIO::TypeDesc::UINT
-                                                               : OIIO::TypeDesc::FLOAT);
-            }
-            native.resize(image.pixels.size());
-            for (size_t i = 0; i < image.pixels.size(); ++i) {
-                const std::string& name = image.channels[i % image.channels.size()];
-                if (is_id_channel(name)) {
-                    const uint32_t id = static_cast<uint32_t>(image.pixels[i]);
-                    std::memcpy(&native[i], &id, 4);
-                } else {
-                    native[i] = image.pixels[i];
-                }
-            }
-            data = native.data();
-            data_type = OIIO::TypeDesc::UNKNOWN;
-        }
-        for (int c = 0; c < image.channel_count(); ++c) {
-            if (image.channels[c] == "A") spec.alpha_channel = c;
-            if (image.channels[c] == "Z") spec.z_channel = c;
-        }
-        spec.attribute("compression", "zip");
-        if (!any_id) data = image.pixels.data();
-    } else {
-        spec = OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-        float_data.resize(pixel_count * 3);
-        for (size_t i = 0; i < pixel_count; ++i) {
-            for (int c = 0; c < 3; ++c)
-                float_data[i * 3 + c] = image.pixels[i * image.channels.size() + c];
-        }
-        data = float_data.data();
-        if (format == ImageFormat::png || format == ImageFormat::jpg) {
-            spec.set_format(OIIO::TypeDesc::UINT8);
-            byte_data.resize(float_data.size());
-            for (size_t i = 0; i < float_data.size(); ++i) {
-                byte_data[i] =
-                    static_cast<unsigned char>(std::lround(255.0f * srgb_encode(float_data[i])));
-            }
-            data = byte_data.data();
-            data_type = OIIO::TypeDesc::UINT8;
-            if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
-        } else if (format == ImageFormat::tif) {
-            spec.set_format(OIIO::TypeDesc::UINT16);
-            short_data.resize(float_data.size());
-            for (size_t i = 0; i < float_data.size(); ++i) {
-                short_data[i] =
-                    static_cast<uint16_t>(std::lround(65535.0f * srgb_encode(float_data[i])));
-            }
-            data = short_data.data();
-            data_type = OIIO::TypeDesc::UINT16;
-        }
-        if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
-    }
-    spec.attribute("Software", "hcrt");
-
     // Temporary name in the same folder, same extension so OpenImageIO picks the format.
     const std::filesystem::path tmp =
         path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
                               path.extension().string());
     if (format == ImageFormat::pfm) {
-        write_pfm(tmp, path, image.width, image.height, float_data);
+        const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
+        std::vector<float> rgb(pixel_count * 3);
+        for (size_t i = 0; i < pixel_count; ++i) {
+            for (int c = 0; c < 3; ++c)
+                rgb[i * 3 + c] = image.pixels[i * image.channels.size() + c];
+        }
+        write_pfm(tmp, path, image.width, image.height, rgb);
         return;
     }
-    auto out = OIIO::ImageOutput::create(tmp.string());
-    if (!out) throw std::runtime_error("cannot write " + path.string() + ": " + OIIO::geterror());
-    bool ok = out->open(tmp.string(), spec);
-    if (ok) ok = out->write_image(data_type, data);
-    if (ok) ok = out->close();
-    if (!ok) {
-        const std::string message = out->geterror();
-        out.reset();
+    std::string error;
+    if (!image_io().write(tmp.string(), image, format, error)) {
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot write " + path.string() + ": " + message);
+        throw std::runtime_error("cannot write " + path.string() + ": " + error);
     }
-    out.reset();
     move_into_place(tmp, path);
 }
 
 Image read_image(const std::filesystem::path& path) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-        throw InputError(path.string(), "", "the file does not exist");
+    check_input_file(path, "image", kMaxImageFileBytes);
+    Image image;
+    std::string error;
+    if (!image_io().read(path.string(), image, error)) {
+        throw InputError(path.string(), "", "cannot read the image: " + error);
     }
-    auto in = OIIO::ImageInput::open(path.string());
-    if (!in) throw InputError(path.string(), "", "cannot read the image: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    Image image = make_image(spec.width, spec.height, spec.channelnames);
-    bool ok = true;
-    if (spec.channelformats.empty()) {
-        ok = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data());
-    } else {
-        // Mixed channel formats (float colour, uint32 IDs): read natively, convert by channel.
-        std::vector<unsigned char> raw(spec.image_bytes(true));
-        ok = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UNKNOWN, raw.data());
-        const unsigned char* p = raw.data();
-        for (size_t i = 0; ok && i < image.pixels.size(); ++i) {
-            const OIIO::TypeDesc t = spec.channelformats[i % spec.nchannels];
-            if (t == OIIO::TypeDesc::UINT) {
-                uint32_t v;
-                std::memcpy(&v, p, 4);
-                image.pixels[i] = static_cast<float>(v);
-            } else if (t == OIIO::TypeDesc::FLOAT) {
-                std::memcpy(&image.pixels[i], p, 4);
-            } else if (t == OIIO::TypeDesc::HALF) {
-                ok = OIIO::convert_types(t, p, OIIO::TypeDesc::FLOAT, &image.pixels[i], 1);
-            } else {
-                ok = false;
-            }
-            p += t.size();
-        }
-    }
-    if (!ok) throw InputError(path.string(), "", "cannot read the image: " + in->geterror());
-    in->close();
     return image;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
-// Float images with named channels, and image files through OpenImageIO.
+// Float images with named channels, and image files through OpenImageIO (loaded on first use,
+// see core/image_io_plugin.h).
 //
 // Pixels are stored interleaved, row by row from the top. The first three channels of a
 // rendered image are linear R, G, B; further channels are AOVs (see docs/outputs.md).
@@ -10,6 +11,9 @@
 // name in the same folder and renamed into place, so a failed or interrupted write never
 // leaves a partial file.
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,7 +42,10 @@ enum class ImageFormat { exr, hdr, pfm, png, jpg, tif };
 
 // The format for a file name, or an InputError naming the supported extensions.
 ImageFormat image_format_for(const std::filesystem::path& path);
-bool is_display_format(ImageFormat format);  // clipped and sRGB encoded
+// Clipped and sRGB encoded.
+inline bool is_display_format(ImageFormat format) {
+    return format == ImageFormat::png || format == ImageFormat::jpg || format == ImageFormat::tif;
+}
 
 // Checks up front that `path` can be written (known extension, existing writable folder), so a
 // long render never fails at its end for a typo. Throws InputError.
@@ -47,10 +54,22 @@ void check_output_path(const std::filesystem::path& path);
 // Writes the image atomically; throws std::runtime_error when writing fails.
 void write_image(const std::filesystem::path& path, const Image& image);
 
-// Reads every channel as float; throws InputError when the file is missing or unreadable.
+// Reads every channel as float; throws InputError when the file is missing, not a regular file,
+// or unreadable.
 Image read_image(const std::filesystem::path& path);
 
 // The sRGB transfer function of a linear value clipped to [0, 1].
-float srgb_encode(float linear);
+inline float srgb_encode(float linear) {
+    const float v = std::clamp(linear, 0.0f, 1.0f);
+    return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+// Image files larger than this are refused before they are opened.
+inline constexpr std::uintmax_t kMaxImageFileBytes = std::uintmax_t{16} << 30;
+
+// Starts loading the image library on a thread of its own, so that a render's first write
+// does not wait for it. Call it once the input has been checked: a program that exits while
+// the load runs waits for it to finish.
+void start_loading_image_io();
 
 }  // namespace hcrt

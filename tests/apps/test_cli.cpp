@@ -119,6 +119,27 @@ TEST_CASE("good input renders, describes and reports its version") {
     CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
 }
 
+TEST_CASE("meshes of every format render; a degenerate face is one warning line") {
+    for (const char* mesh : {"grid.obj", "grid_be.ply", "grid_binary.stl", "grid.glb"}) {
+        CAPTURE(mesh);
+        const std::string file = std::string(HCRT_TEST_DATA_DIR) + "/mesh/" + mesh;
+        write("mesh.json", good_with("\"objects\": [",
+                                     "\"objects\": [{\"type\": \"mesh\", "
+                                     "\"file\": \"" +
+                                         file + "\", \"material\": \"white\"},"));
+        fs::remove(work_folder() / "mesh.png");
+        const Run r = hcrt("render mesh.json -o mesh.png --resolution 12x8 --hemicube 8");
+        CHECK(r.status == 0);
+        CHECK(fs::exists(work_folder() / "mesh.png"));
+        const std::string warning = "hcrt: " + file + ": 1 degenerate face skipped\n";
+        const bool has_degenerate = std::string(mesh) != "grid.glb";
+        CHECK((r.err.find(warning) != std::string::npos) == has_degenerate);
+        CHECK(r.err.find("warning") == std::string::npos);  // one line, no library chatter
+        const Run quiet = hcrt("render mesh.json -o mesh.png -q --resolution 12x8 --hemicube 8");
+        CHECK(quiet.err.empty());
+    }
+}
+
 TEST_CASE("plate2 writes every image, plot and the table, and nothing without its scenes") {
     const fs::path out = work_folder() / "plate2";
     fs::remove_all(out);
@@ -155,6 +176,15 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
                                 "\"objects\": [{\"type\": \"mesh\", \"file\": \"missing.obj\", "
                                 "\"material\": \"white\"},"));
     write("up.json", good_with("\"fov\": 45", "\"fov\": 45, \"up\": [0, -0.5, 4]"));
+    write("mesh_zero.json", good_with("\"objects\": [",
+                                      "\"objects\": [{\"type\": \"mesh\", \"file\": "
+                                      "\"zero.obj\", \"material\": \"white\"},"));
+    fs::remove(work_folder() / "zero.obj");
+    fs::create_symlink("/dev/zero", work_folder() / "zero.obj");
+    write("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    write("mesh_nan.json", good_with("\"objects\": [",
+                                     "\"objects\": [{\"type\": \"mesh\", \"file\": "
+                                     "\"nan.obj\", \"material\": \"white\"},"));
     write("degenerate.json",
           good_with("[[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]",
                     "[[0, 2, 0], [1, 2, 0], [2, 2, 0]]"));
@@ -198,7 +228,11 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
          "--integrator: fast not in {hemicube,exact}"},
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
-        {"compare a.exr good.json", "a.exr: the file does not exist"},
+        {"compare a.exr good.json", "a.exr: the image does not exist"},
+        {"compare /dev/zero good.json",
+         "/dev/zero: the image is a character device; only regular files are read"},
+        {"render mesh_zero.json -o a.png", "the mesh file is a character device"},
+        {"render mesh_nan.json -o a.png", "nan.obj: line 1: the coordinate 'nan' is not a finite"},
         {"compare good.json good.json", "good.json: cannot read the image"},
     };
     for (const Case& c : cases) {

@@ -1,0 +1,36 @@
+#pragma once
+// The boundary between core/image.cpp and the OpenImageIO code in core/image_io_oiio.cpp.
+//
+// Debian's OpenImageIO pulls in about 260 shared libraries (OpenCV, ffmpeg, GDAL, ...), and
+// loading them takes about 0.4 s. So only libhcrt_image_io.so links OpenImageIO, and image.cpp
+// loads it with dlopen the first time an image is read or written (a render starts that load
+// in the background once its input has been checked). Everything else, and every program
+// that does no image I/O, starts without it.
+//
+// Both sides are built from this tree with the same compiler, so C++ types cross the boundary;
+// kImageIoPluginVersion guards against a stale library from another build. Errors come back
+// as text, never as exceptions, so the library needs none of core's code.
+
+#include <string>
+
+#include "core/image.h"
+
+namespace hcrt::detail {
+
+inline constexpr int kImageIoPluginVersion = 1;
+
+struct ImageIoPlugin {
+    int version = kImageIoPluginVersion;
+    // Writes `image` to `path` in `format` (not PFM, which core writes itself). Display
+    // formats receive RGB already encoded; see write_image. Returns false and sets `error`.
+    bool (*write)(const std::string& path, const Image& image, ImageFormat format,
+                  std::string& error) = nullptr;
+    // Reads every channel as float (uint32 ID channels converted exactly). Returns false and
+    // sets `error`.
+    bool (*read)(const std::string& path, Image& image, std::string& error) = nullptr;
+};
+
+}  // namespace hcrt::detail
+
+// The library's one exported symbol.
+extern "C" const hcrt::detail::ImageIoPlugin* hcrt_image_io_plugin();
