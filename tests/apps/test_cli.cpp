@@ -119,7 +119,7 @@ TEST_CASE("good input renders, describes and reports its version") {
     CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
 }
 
-TEST_CASE("meshes of every format render; a degenerate face is one warning line") {
+TEST_CASE("meshes of every format render, a degenerate face as one warning line") {
     for (const char* mesh : {"grid.obj", "grid_be.ply", "grid_binary.stl", "grid.glb"}) {
         CAPTURE(mesh);
         const std::string file = std::string(HCRT_TEST_DATA_DIR) + "/mesh/" + mesh;
