@@ -8,3 +8,14 @@ target_compile_definitions(bench_integrator PRIVATE HCRT_SOURCE_DIR="${PROJECT_S
 # A fixed workload for profiling and instruction counts (bench/icount.sh).
 add_executable(raster_probe raster_probe.cpp)
 target_link_libraries(raster_probe PRIVATE hcrt_raster)
+
+# Mesh readers, against assimp when it is installed (libassimp-dev; not a dependency: the
+# comparison that chose the readers, see docs/benchmarks.md).
+add_executable(bench_mesh_load bench_mesh_load.cpp)
+target_link_libraries(bench_mesh_load PRIVATE hcrt_core benchmark::benchmark)
+target_compile_definitions(bench_mesh_load PRIVATE HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+find_package(assimp QUIET)
+if(assimp_FOUND)
+  target_link_libraries(bench_mesh_load PRIVATE assimp::assimp)
+  target_compile_definitions(bench_mesh_load PRIVATE HCRT_HAVE_ASSIMP)
+endif()

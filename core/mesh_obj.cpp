@@ -23,26 +23,21 @@ std::string_view trim(std::string_view s) {
     return s.substr(a, b - a + 1);
 }
 
-std::vector<std::string_view> split_words(std::string_view s) {
-    std::vector<std::string_view> words;
-    size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r'))
-            ++i;
-        size_t j = i;
-        while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\r')
-            ++j;
-        if (j > i) words.push_back(s.substr(i, j - i));
-        i = j;
-    }
-    return words;
-}
-
 struct FaceRef {
     int64_t index;  // as written: 1-based, or negative (relative)
     uint64_t line;
     int64_t vertices_before;  // vertices defined above this line
 };
+
+// The next whitespace-separated word of `s` from `pos` on (empty at the end).
+std::string_view next_word(std::string_view s, size_t& pos) {
+    while (pos < s.size() && (s[pos] == ' ' || s[pos] == '\t' || s[pos] == '\r'))
+        ++pos;
+    const size_t start = pos;
+    while (pos < s.size() && s[pos] != ' ' && s[pos] != '\t' && s[pos] != '\r')
+        ++pos;
+    return s.substr(start, pos - start);
+}
 
 // Checks every `v` and `f` statement; returns the line number of each face, in file order.
 std::vector<uint64_t> scan_obj(const std::string& text, const std::string& file) {
@@ -51,60 +46,57 @@ std::vector<uint64_t> scan_obj(const std::string& text, const std::string& file)
     int64_t vertices = 0;
     uint64_t line = 0;
     size_t pos = 0;
+    auto fail = [&](const std::string& what) {
+        throw InputError(file, "line " + std::to_string(line), what);
+    };
     while (pos <= text.size()) {
         size_t end = text.find('\n', pos);
         if (end == std::string::npos) end = text.size();
         ++line;
-        std::string_view s = trim(std::string_view(text).substr(pos, end - pos));
+        const std::string_view s = trim(std::string_view(text).substr(pos, end - pos));
         pos = end + 1;
-        if (s.size() < 2 || (s[1] != ' ' && s[1] != '\t')) continue;
-        const std::string where = "line " + std::to_string(line);
-        if (s[0] == 'v') {
-            const std::vector<std::string_view> w = split_words(s.substr(1));
-            if (w.size() < 3) {
-                throw InputError(
-                    file, where,
-                    "a vertex needs 3 coordinates, this one has " + std::to_string(w.size()));
-            }
+        if (s.size() >= 2 && (s[1] == ' ' || s[1] == '\t') && s[0] == 'v') {
+            size_t at = 1;
             for (int c = 0; c < 3; ++c) {
-                const std::string word(w[c]);
-                char* stop = nullptr;
-                const double v = std::strtod(word.c_str(), &stop);
-                if (stop == word.c_str() || *stop != '\0') {
-                    throw InputError(file, where, "the coordinate '" + word + "' is not a number");
+                const std::string_view word = next_word(s, at);
+                if (word.empty()) {
+                    fail("a vertex needs 3 coordinates, this one has " + std::to_string(c));
                 }
+                const char* first = word.data() + (word[0] == '+' ? 1 : 0);
+                double v = 0.0;
+                const auto [ptr, ec] = std::from_chars(first, word.data() + word.size(), v);
+                const bool number = ptr == word.data() + word.size() &&
+                                    (ec == std::errc() || ec == std::errc::result_out_of_range);
+                if (!number) fail("the coordinate '" + std::string(word) + "' is not a number");
+                // Out of range: strtod tells overflow (infinite) from underflow (zero).
+                if (ec == std::errc::result_out_of_range)
+                    v = std::strtod(std::string(word).c_str(), nullptr);
                 if (!std::isfinite(v)) {
-                    throw InputError(file, where,
-                                     "the coordinate '" + word + "' is not a finite number");
+                    fail("the coordinate '" + std::string(word) + "' is not a finite number");
                 }
             }
             ++vertices;
-        } else if (s[0] == 'f') {
-            const std::vector<std::string_view> w = split_words(s.substr(1));
-            if (w.size() < 3) {
-                throw InputError(
-                    file, where,
-                    "a face needs at least 3 vertices, this one has " + std::to_string(w.size()));
-            }
-            for (std::string_view word : w) {
+        } else if (s.size() >= 2 && (s[1] == ' ' || s[1] == '\t') && s[0] == 'f') {
+            size_t at = 1, count = 0;
+            for (std::string_view word = next_word(s, at); !word.empty();
+                 word = next_word(s, at), ++count) {
                 const std::string_view index_text = word.substr(0, word.find('/'));
                 int64_t index = 0;
                 const auto [ptr, ec] = std::from_chars(
                     index_text.data(), index_text.data() + index_text.size(), index);
                 if (ec == std::errc::result_out_of_range) {
-                    throw InputError(
-                        file, where,
-                        "the vertex index " + std::string(index_text) + " is out of range");
+                    fail("the vertex index " + std::string(index_text) + " is out of range");
                 }
                 if (ec != std::errc() || ptr != index_text.data() + index_text.size() ||
                     index == 0) {
-                    throw InputError(
-                        file, where,
-                        "'" + std::string(word) +
-                            "' is not a vertex reference "
-                            "(a non-zero index, optionally followed by /texture/normal)");
+                    fail("'" + std::string(word) +
+                         "' is not a vertex reference (a non-zero index, optionally followed by "
+                         "/texture/normal)");
                 }
                 refs.push_back({index, line, vertices});
+            }
+            if (count < 3) {
+                fail("a face needs at least 3 vertices, this one has " + std::to_string(count));
             }
             face_lines.push_back(line);
         }

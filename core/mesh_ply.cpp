@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -255,7 +256,8 @@ class PlyReader {
             double v = 0.0;
             const auto [ptr, ec] = std::from_chars(first, last, v);
             if (ec == std::errc::result_out_of_range) {
-                v = (*first == '-' ? -1.0 : 1.0) * std::numeric_limits<double>::infinity();
+                // strtod tells overflow (infinite) from underflow (zero).
+                v = std::strtod(std::string(word).c_str(), nullptr);
             } else if (ec != std::errc() || ptr != last) {
                 fail(where(e, i), "'" + std::string(word) + "' is not a number");
             }

@@ -5,6 +5,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -76,7 +77,9 @@ class AsciiStl {
             ptr != last) {
             fail("'" + std::string(w) + "' is not a number");
         }
-        if (ec == std::errc::result_out_of_range || !std::isfinite(v)) {
+        // Out of range: strtod tells overflow (infinite) from underflow (zero).
+        if (ec == std::errc::result_out_of_range) v = std::strtod(std::string(w).c_str(), nullptr);
+        if (!std::isfinite(v)) {
             fail("the coordinate '" + std::string(w) + "' is not a finite number");
         }
         return v;
