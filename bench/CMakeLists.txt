@@ -19,3 +19,10 @@ if(assimp_FOUND)
   target_link_libraries(bench_mesh_load PRIVATE assimp::assimp)
   target_compile_definitions(bench_mesh_load PRIVATE HCRT_HAVE_ASSIMP)
 endif()
+
+# The image library's load alone, for bench/startup.py.
+add_executable(load_image_io load_image_io.cpp)
+target_link_libraries(load_image_io PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(load_image_io PRIVATE
+  HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>")
+add_dependencies(load_image_io hcrt_image_io)
