@@ -3,6 +3,7 @@ add_executable(hcrt
   experiment_command.cpp
   hcrt.cpp
   info_command.cpp
+  interrupt.cpp
   progress.cpp
   render_command.cpp
   scanline.cpp

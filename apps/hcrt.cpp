@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "core/error.h"
 
 namespace {
@@ -22,6 +23,7 @@ constexpr int kExitBadInput = 2;
 
 int main(int argc, char** argv) {
     using namespace hcrt::app;
+    install_interrupt_handlers();
     CLI::App app{"hcrt: hemi-cube ray tracing (Meyer 1990) on the CPU"};
     app.set_version_flag("--version", std::string("hcrt ") + HCRT_VERSION);
     app.require_subcommand(1);

@@ -1,10 +1,12 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 
 #include <tbb/parallel_for.h>
 
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "apps/progress.h"
 #include "apps/scanline.h"
 #include "core/error.h"
@@ -15,12 +17,6 @@
 
 namespace hcrt::app {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-
-extern "C" void on_interrupt(int) {
-    g_interrupted = true;
-}
 
 std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
     std::vector<SceneOverride> o;
@@ -135,20 +131,28 @@ int run_render(const RenderArgs& args) {
                              std::to_string(scene.camera.height) + ")");
     }
     Progress progress("rendering " + args.scene, args.quiet);
-    g_interrupted = false;
-    std::signal(SIGINT, on_interrupt);
-    std::signal(SIGTERM, on_interrupt);
-    options.progress = [&](double fraction) {
-        progress.update(fraction);
-        return !g_interrupted.load();
-    };
     RenderResult result;
-    try {
-        result = render_image(scene, options);
-    } catch (const RenderCancelled&) {
-        progress.finish();
-        std::fprintf(stderr, "hcrt: interrupted; no image written\n");
-        return 1;
+    {
+        // Signals stop the render within a pixel; outside this block they end hcrt at once.
+        const PollInterrupts polling;
+        options.cancel = &interrupt_flag();
+        options.progress = [&](double fraction) {
+            progress.update(fraction);
+            return true;
+        };
+        bool cancelled = false;
+        try {
+            result = render_image(scene, options);
+        } catch (const RenderCancelled&) {
+            cancelled = true;
+        }
+        if (cancelled || interrupt_flag().load()) {
+            progress.finish();
+            std::fprintf(stderr, "hcrt: interrupted; no image written\n");
+            // At once, not waiting for an image library load that may still run.
+            std::fflush(stderr);
+            std::_Exit(1);
+        }
     }
     progress.finish();
     write_image(args.output, result.image);

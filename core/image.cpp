@@ -10,6 +10,7 @@
 
 #include <dlfcn.h>
 
+#include <atomic>
 #include <mutex>
 #include <thread>
 
@@ -114,7 +115,28 @@ const detail::ImageIoPlugin& image_io() {
     return *load.plugin;
 }
 
+// The path of the temporary file being written, for image_being_written().
+char g_writing[4096] = "";
+
+void set_being_written(const std::filesystem::path& tmp) {
+    const std::string s = tmp.string();
+    if (s.size() >= sizeof g_writing) return;
+    g_writing[0] = '\0';
+    std::memcpy(g_writing + 1, s.c_str() + 1, s.size());
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+    g_writing[0] = s[0];  // the first byte last: a handler sees "" or the whole path
+}
+
+void clear_being_written() {
+    g_writing[0] = '\0';
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+}
+
 }  // namespace
+
+const char* image_being_written() {
+    return g_writing;
+}
 
 void start_loading_image_io() {
     ImageIoLoad& load = image_io_load();
@@ -180,6 +202,10 @@ void write_image(const std::filesystem::path& path, const Image& image) {
     const std::filesystem::path tmp =
         path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
                               path.extension().string());
+    set_being_written(tmp);
+    struct Clear {
+        ~Clear() { clear_being_written(); }
+    } clear;
     if (format == ImageFormat::pfm) {
         const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
         std::vector<float> rgb(pixel_count * 3);

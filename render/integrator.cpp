@@ -42,8 +42,14 @@ Rgb clip_intensity(Rgb c, double clip) {
 class BoxRenderer {
   public:
     BoxRenderer(const RenderContext& ctx, ThreadState& ts, const PixelRect& box,
-                const PixelRect& crop, Image& image)
-        : m_ctx(ctx), m_ts(ts), m_s(ctx.settings), m_box(box), m_crop(crop), m_image(image) {
+                const PixelRect& crop, Image& image, const std::atomic<bool>* cancel)
+        : m_ctx(ctx),
+          m_ts(ts),
+          m_s(ctx.settings),
+          m_box(box),
+          m_crop(crop),
+          m_image(image),
+          m_cancel(cancel) {
         m_depth = m_s.adaptive_depth;
         m_grid = m_s.grid;
         m_per_pixel = m_depth > 0 ? m_grid << m_depth : m_grid;
@@ -74,6 +80,7 @@ class BoxRenderer {
         const int y0 = std::max(m_box.y0, m_crop.y0), y1 = std::min(m_box.y1, m_crop.y1);
         for (int py = y0; py < y1; ++py) {
             for (int px = x0; px < x1; ++px) {
+                if (m_cancel && m_cancel->load(std::memory_order_relaxed)) return;
                 Rgb sum(0.0);
                 for (int cj = 0; cj < m_grid; ++cj) {
                     for (int ci = 0; ci < m_grid; ++ci) {
@@ -174,6 +181,7 @@ class BoxRenderer {
     const RenderSettings& m_s;
     PixelRect m_box, m_crop;
     Image& m_image;
+    const std::atomic<bool>* m_cancel;
     int m_depth = 0, m_grid = 1, m_per_pixel = 1;
     int m_lattice_w = 0, m_lattice_h = 0;
     ItemBufferBox m_ibb;
@@ -281,7 +289,15 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
                 ThreadState& ts = states.local();
                 for (size_t i = r.begin(); i != r.end(); ++i) {
                     if (cancelled.load(std::memory_order_relaxed)) return;
-                    BoxRenderer(*ctx, ts, boxes[i], crop, result.image).render();
+                    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+                        cancelled = true;
+                        return;
+                    }
+                    BoxRenderer(*ctx, ts, boxes[i], crop, result.image, options.cancel).render();
+                    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+                        cancelled = true;
+                        return;
+                    }
                     if (options.aovs) {
                         const PixelRect& box = boxes[i];
                         for (int y = std::max(box.y0, crop.y0); y < std::min(box.y1, crop.y1);

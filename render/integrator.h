@@ -17,6 +17,7 @@
 // position), so an image is bit-identical at any thread count, and a crop renders the same
 // pixels as the full image.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -42,6 +43,9 @@ struct RenderOptions {
     // Called after each item-buffer box with the fraction done, from worker threads (never
     // two at once); returning false cancels the render.
     std::function<bool(double)> progress;
+    // When given, checked before every pixel: once it is true the render stops within a pixel
+    // and render_image throws RenderCancelled (a signal handler may set it).
+    const std::atomic<bool>* cancel = nullptr;
 };
 
 struct RenderStats {

@@ -3,13 +3,17 @@
 
 #include <doctest/doctest.h>
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -78,6 +82,55 @@ std::string good_with(const std::string& from, const std::string& to) {
     return s.replace(at, from.size(), to);
 }
 
+// Starts hcrt with `args` in the work folder, without waiting for it.
+pid_t spawn_hcrt(const std::vector<std::string>& args) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        if (::chdir(work_folder().c_str()) != 0) ::_exit(127);
+        std::vector<char*> argv;
+        std::string binary = HCRT_BINARY;
+        argv.push_back(binary.data());
+        std::vector<std::string> copy = args;
+        for (std::string& a : copy)
+            argv.push_back(a.data());
+        argv.push_back(nullptr);
+        const int devnull = ::open("/dev/null", O_WRONLY);
+        ::dup2(devnull, 1);
+        ::dup2(devnull, 2);
+        ::execv(HCRT_BINARY, argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+// Waits until process `pid` runs hcrt (the fork has exec'd, which resets the handlers it
+// inherited from this test) and catches SIGINT (its handler is installed: /proc's SigCgt mask).
+void wait_until_catching(pid_t pid) {
+    const fs::path exe = "/proc/" + std::to_string(pid) + "/exe";
+    for (;;) {
+        std::error_code ec;
+        if (fs::equivalent(fs::read_symlink(exe, ec), HCRT_BINARY, ec)) break;
+        ::usleep(1000);
+    }
+    for (;;) {
+        std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+        std::string line;
+        while (std::getline(status, line)) {
+            if (line.rfind("SigCgt:", 0) == 0) {
+                const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+                if (mask & (1ull << (SIGINT - 1))) return;
+            }
+        }
+        ::usleep(1000);
+    }
+}
+
+int exit_status_of(pid_t pid) {
+    int raw = 0;
+    ::waitpid(pid, &raw, 0);
+    return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+}
+
 }  // namespace
 
 TEST_CASE("good input renders, describes and reports its version") {
@@ -137,6 +190,42 @@ TEST_CASE("meshes of every format render, a degenerate face as one warning line"
         CHECK(r.err.find("warning") == std::string::npos);  // one line, no library chatter
         const Run quiet = hcrt("render mesh.json -o mesh.png -q --resolution 12x8 --hemicube 8");
         CHECK(quiet.err.empty());
+    }
+}
+
+TEST_CASE("interrupts: exit status 1 and no file, while loading, rendering or twice") {
+    const std::string source = HCRT_SOURCE_DIR;
+    struct Case {
+        const char* what;
+        std::string scene;
+        int signal;
+        int count;
+        useconds_t delay;  // after the handler is installed
+    };
+    // The rock's 128,880-triangle mesh takes about 0.2 s to load: a signal right after the
+    // handler is installed arrives while it loads (exit 130 or 143 before the handler existed
+    // from main's first line). The Sierpinski room renders for minutes: a signal 0.5 s in
+    // arrives inside an item-buffer box.
+    const Case cases[] = {
+        {"SIGINT while loading", source + "/scenes/rock.json", SIGINT, 1, 0},
+        {"SIGTERM while loading", source + "/scenes/rock.json", SIGTERM, 1, 0},
+        {"SIGINT while rendering", source + "/scenes/sierpinski-room.json", SIGINT, 1, 500000},
+        {"SIGTERM while rendering", source + "/scenes/sierpinski-room.json", SIGTERM, 1, 500000},
+        {"SIGINT twice", source + "/scenes/sierpinski-room.json", SIGINT, 2, 500000},
+    };
+    for (const Case& c : cases) {
+        CAPTURE(c.what);
+        fs::remove(work_folder() / "cut.png");
+        const pid_t pid = spawn_hcrt({"render", c.scene, "-o", "cut.png", "--quiet"});
+        REQUIRE(pid > 0);
+        wait_until_catching(pid);
+        ::usleep(c.delay);
+        for (int k = 0; k < c.count; ++k)
+            ::kill(pid, c.signal);
+        CHECK(exit_status_of(pid) == 1);
+        CHECK_FALSE(fs::exists(work_folder() / "cut.png"));
+        for (const auto& entry : fs::directory_iterator(work_folder()))
+            CHECK(entry.path().filename().string().rfind(".cut.tmp", 0) != 0);
     }
 }
 

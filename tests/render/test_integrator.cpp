@@ -166,3 +166,21 @@ TEST_CASE("a render can be cancelled from its progress callback") {
     CHECK_THROWS_AS(render_image(scene, options), RenderCancelled);
     CHECK(calls >= 3);
 }
+
+TEST_CASE("a render stops inside an item-buffer box once its cancel flag is set") {
+    // One box covers the whole image: a flag read only between boxes could stop nothing.
+    const Scene scene = scene_from_json(busy_scene(R"({"box": 1024})"));
+    std::atomic<bool> cancel{true};
+    RenderOptions options;
+    options.cancel = &cancel;
+    int calls = 0;
+    options.progress = [&](double) {
+        ++calls;
+        return true;
+    };
+    CHECK_THROWS_AS(render_image(scene, options), RenderCancelled);
+    CHECK(calls == 0);  // no box finished
+    cancel = false;
+    CHECK_NOTHROW(render_image(scene, options));
+    CHECK(calls == 1);
+}

@@ -1,0 +1,49 @@
+#include "apps/interrupt.h"
+
+#include <unistd.h>
+
+#include <csignal>
+
+#include "core/image.h"
+
+namespace hcrt::app {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+std::atomic<bool> g_polling{false};
+
+extern "C" void on_signal(int) {
+    if (g_polling.load() && !g_interrupted.exchange(true)) return;
+    // Only async-signal-safe calls from here on.
+    const char* partial = image_being_written();
+    if (partial[0] != '\0') ::unlink(partial);
+    static const char kMessage[] = "hcrt: interrupted; no image written\n";
+    [[maybe_unused]] const ssize_t ignored = ::write(2, kMessage, sizeof kMessage - 1);
+    ::_exit(1);
+}
+
+}  // namespace
+
+void install_interrupt_handlers() {
+    struct sigaction action {};
+    action.sa_handler = on_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+}
+
+const std::atomic<bool>& interrupt_flag() {
+    return g_interrupted;
+}
+
+PollInterrupts::PollInterrupts() {
+    g_interrupted = false;
+    g_polling = true;
+}
+
+PollInterrupts::~PollInterrupts() {
+    g_polling = false;
+}
+
+}  // namespace hcrt::app

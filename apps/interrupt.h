@@ -1,0 +1,28 @@
+#pragma once
+// Ctrl-C (SIGINT) and SIGTERM, from the first line of main on.
+//
+// While a command polls for interrupts (a render, between and within item-buffer boxes), the
+// first signal sets interrupt_flag() and the command stops within a pixel, prints that it was
+// interrupted and exits with status 1. At any other time, and on a second signal, the process
+// ends at once with status 1, removing the temporary file of an image being written: an
+// interrupted run never leaves an output file, whole or partial.
+
+#include <atomic>
+
+namespace hcrt::app {
+
+void install_interrupt_handlers();
+
+// Set by the first signal while polling.
+const std::atomic<bool>& interrupt_flag();
+
+// Whether the running command polls interrupt_flag() (true from here until the guard ends).
+class PollInterrupts {
+  public:
+    PollInterrupts();
+    ~PollInterrupts();
+    PollInterrupts(const PollInterrupts&) = delete;
+    PollInterrupts& operator=(const PollInterrupts&) = delete;
+};
+
+}  // namespace hcrt::app
