@@ -4,7 +4,7 @@
 
 #include <csignal>
 
-#include "core/image.h"
+#include "core/file_read.h"
 
 namespace hcrt::app {
 namespace {
@@ -15,7 +15,7 @@ std::atomic<bool> g_polling{false};
 extern "C" void on_signal(int) {
     if (g_polling.load() && !g_interrupted.exchange(true)) return;
     // Only async-signal-safe calls from here on.
-    const char* partial = image_being_written();
+    const char* partial = output_being_written();
     if (partial[0] != '\0') ::unlink(partial);
     static const char kMessage[] = "hcrt: interrupted; no image written\n";
     [[maybe_unused]] const ssize_t ignored = ::write(2, kMessage, sizeof kMessage - 1);

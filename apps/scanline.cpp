@@ -5,6 +5,7 @@
 
 #include "apps/svg_plot.h"
 #include "core/error.h"
+#include "core/file_read.h"
 
 namespace hcrt::app {
 
@@ -26,11 +27,7 @@ Scanline parse_scanline_option(const std::string& text) {
     } else if (ext != ".csv") {
         throw InputError("", where, "the file must end in .csv or .svg");
     }
-    std::filesystem::path folder = std::filesystem::path(s.file).parent_path();
-    if (folder.empty()) folder = ".";
-    if (!std::filesystem::is_directory(folder)) {
-        throw InputError(s.file, "", "the folder '" + folder.string() + "' does not exist");
-    }
+    check_output_file(s.file, "--scanline file");
     return s;
 }
 

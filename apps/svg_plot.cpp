@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/file_read.h"
+
 namespace hcrt::app {
 namespace {
 
@@ -107,8 +109,8 @@ std::string render_svg(const Plot& plot) {
 
 void write_text_file(const std::string& path, const std::string& text) {
     const std::filesystem::path p(path);
-    const std::filesystem::path tmp =
-        p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
+    const std::filesystem::path tmp = temporary_output_path(p);
+    const WritingOutput writing(tmp);
     {
         std::ofstream out(tmp, std::ios::binary);
         out << text;

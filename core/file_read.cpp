@@ -1,13 +1,42 @@
 #include "core/file_read.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <system_error>
 
 #include "core/error.h"
 
 namespace hcrt {
+namespace {
+
+// The path of the temporary output being written, for output_being_written().
+char g_writing[4096] = "";
+
+}  // namespace
+
+const char* output_being_written() {
+    return g_writing;
+}
+
+WritingOutput::WritingOutput(const std::filesystem::path& tmp) {
+    const std::string s = tmp.string();
+    if (s.empty() || s.size() >= sizeof g_writing) return;
+    g_writing[0] = '\0';
+    std::memcpy(g_writing + 1, s.c_str() + 1, s.size());
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+    g_writing[0] = s[0];  // the first byte last: a handler sees "" or the whole path
+}
+
+WritingOutput::~WritingOutput() {
+    g_writing[0] = '\0';
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+}
 
 std::string format_bytes(std::uintmax_t bytes) {
     char text[32];
@@ -72,6 +101,41 @@ std::string read_input_file(const std::filesystem::path& path, const std::string
     bytes.resize(static_cast<size_t>(in.gcount()));
     if (in.bad()) throw InputError(path.string(), "", "the " + what + " cannot be read");
     return bytes;
+}
+
+std::filesystem::path temporary_output_path(const std::filesystem::path& path) {
+    return path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
+                                 path.extension().string());
+}
+
+void check_output_file(const std::filesystem::path& path, const std::string& what) {
+    namespace fs = std::filesystem;
+    fs::path folder = path.parent_path();
+    if (folder.empty()) folder = ".";
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec)) {
+        throw InputError(path.string(), "", "the folder '" + folder.string() + "' does not exist");
+    }
+    const fs::file_status st = fs::status(path, ec);  // what a link points at
+    if (st.type() == fs::file_type::directory) {
+        throw InputError(path.string(), "", "the " + what + " is a folder, not a file name");
+    }
+    if (st.type() != fs::file_type::not_found && st.type() != fs::file_type::regular &&
+        st.type() != fs::file_type::none) {
+        throw InputError(path.string(), "",
+                         "the " + what + " exists and is not a regular file; it is not replaced");
+    }
+    const fs::path tmp = temporary_output_path(path);
+    const WritingOutput writing(tmp);
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        const int err = errno;
+        throw InputError(
+            path.string(), "",
+            "cannot create a file in the folder '" + folder.string() + "': " + std::strerror(err));
+    }
+    ::close(fd);
+    ::unlink(tmp.c_str());
 }
 
 }  // namespace hcrt

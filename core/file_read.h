@@ -24,6 +24,29 @@ std::uintmax_t check_input_file(const std::filesystem::path& path, const std::st
 std::string read_input_file(const std::filesystem::path& path, const std::string& what,
                             std::uintmax_t max_bytes);
 
+// Checks before any long work that `path` can be written the way hcrt writes every output:
+// a temporary file in the same folder, renamed into place. The folder must exist, a file must
+// be creatable in it (the temporary file is created and removed again), and `path` must not be
+// a folder or anything but a regular file (renaming onto /dev/null would replace the device).
+// `what` names it in messages ("output image", "--scanline file"). Throws InputError.
+void check_output_file(const std::filesystem::path& path, const std::string& what);
+
+// The temporary name an output is written under: ".NAME.tmpPID.EXT" in the same folder.
+std::filesystem::path temporary_output_path(const std::filesystem::path& path);
+
+// The temporary output file being written at this moment, or "": for a signal handler, which
+// must remove it before the process ends (reading it is async-signal-safe).
+const char* output_being_written();
+
+// Marks `tmp` as the temporary output being written for as long as it lives.
+class WritingOutput {
+  public:
+    explicit WritingOutput(const std::filesystem::path& tmp);
+    ~WritingOutput();
+    WritingOutput(const WritingOutput&) = delete;
+    WritingOutput& operator=(const WritingOutput&) = delete;
+};
+
 // "12.3 MB", "1.5 GB": a byte count for messages.
 std::string format_bytes(std::uintmax_t bytes);
 

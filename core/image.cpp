@@ -10,7 +10,6 @@
 
 #include <dlfcn.h>
 
-#include <atomic>
 #include <mutex>
 #include <thread>
 
@@ -115,28 +114,7 @@ const detail::ImageIoPlugin& image_io() {
     return *load.plugin;
 }
 
-// The path of the temporary file being written, for image_being_written().
-char g_writing[4096] = "";
-
-void set_being_written(const std::filesystem::path& tmp) {
-    const std::string s = tmp.string();
-    if (s.size() >= sizeof g_writing) return;
-    g_writing[0] = '\0';
-    std::memcpy(g_writing + 1, s.c_str() + 1, s.size());
-    std::atomic_signal_fence(std::memory_order_seq_cst);
-    g_writing[0] = s[0];  // the first byte last: a handler sees "" or the whole path
-}
-
-void clear_being_written() {
-    g_writing[0] = '\0';
-    std::atomic_signal_fence(std::memory_order_seq_cst);
-}
-
 }  // namespace
-
-const char* image_being_written() {
-    return g_writing;
-}
 
 void start_loading_image_io() {
     ImageIoLoad& load = image_io_load();
@@ -181,31 +159,15 @@ ImageFormat image_format_for(const std::filesystem::path& path) {
 
 void check_output_path(const std::filesystem::path& path) {
     image_format_for(path);
-    std::filesystem::path folder = path.parent_path();
-    if (folder.empty()) folder = ".";
-    std::error_code ec;
-    if (!std::filesystem::is_directory(folder, ec)) {
-        throw InputError(path.string(), "", "the folder '" + folder.string() + "' does not exist");
-    }
-    if (::access(folder.c_str(), W_OK) != 0) {
-        throw InputError(path.string(), "", "the folder '" + folder.string() + "' is not writable");
-    }
-    if (std::filesystem::is_directory(path, ec)) {
-        throw InputError(path.string(), "", "the output is a folder, not a file name");
-    }
+    check_output_file(path, "output image");
 }
 
 void write_image(const std::filesystem::path& path, const Image& image) {
     const ImageFormat format = image_format_for(path);
     HCRT_CHECK_GE(image.channel_count(), 3);
     // Temporary name in the same folder, same extension so OpenImageIO picks the format.
-    const std::filesystem::path tmp =
-        path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
-                              path.extension().string());
-    set_being_written(tmp);
-    struct Clear {
-        ~Clear() { clear_being_written(); }
-    } clear;
+    const std::filesystem::path tmp = temporary_output_path(path);
+    const WritingOutput writing(tmp);
     if (format == ImageFormat::pfm) {
         const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
         std::vector<float> rgb(pixel_count * 3);

@@ -51,10 +51,6 @@ inline bool is_display_format(ImageFormat format) {
 // long render never fails at its end for a typo. Throws InputError.
 void check_output_path(const std::filesystem::path& path);
 
-// The temporary file write_image is writing at this moment, or "": for a signal handler, which
-// must remove it before the process ends (reading it is async-signal-safe).
-const char* image_being_written();
-
 // Writes the image atomically; throws std::runtime_error when writing fails.
 void write_image(const std::filesystem::path& path, const Image& image);
 

@@ -274,6 +274,8 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
     write("mesh_nan.json", good_with("\"objects\": [",
                                      "\"objects\": [{\"type\": \"mesh\", \"file\": "
                                      "\"nan.obj\", \"material\": \"white\"},"));
+    fs::remove(work_folder() / "null.png");
+    fs::create_symlink("/dev/null", work_folder() / "null.png");
     write("degenerate.json",
           good_with("[[-0.5, 2, -0.5], [0.5, 2, -0.5], [0.5, 2, 0.5], [-0.5, 2, 0.5]]",
                     "[[0, 2, 0], [1, 2, 0], [2, 2, 0]]"));
@@ -307,6 +309,14 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
          "--set render.xy_jitter=maybe: expected true or false"},
         {"render good.json -o a.bmp", "unknown image extension '.bmp'"},
         {"render good.json -o nowhere/a.png", "the folder 'nowhere' does not exist"},
+        {"render good.json -o /proc/a.png",
+         "/proc/a.png: cannot create a file in the folder '/proc'"},
+        {"render good.json -o null.png",
+         "null.png: the output image exists and is not a regular file"},
+        {"render good.json -o a.png --scanline 3=/proc/row.csv",
+         "/proc/row.csv: cannot create a file in the folder '/proc'"},
+        {"compare good.json good.json --error-image /proc/e.exr",
+         "/proc/e.exr: cannot create a file in the folder '/proc'"},
         {"render good.json -o a.png --crop 0,0,99,99", "--crop: expected X0,Y0,X1,Y1"},
         {"render good.json -o a.png --threads -1", "--threads -1: expected 1 to 4096"},
         {"render good.json -o a.png --scanline 99=row.csv",
