@@ -47,9 +47,20 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
             in[p] = a.pixels[p * a.channels.size() + id] == float(mask_object + 1);
     }
     ImageErrors e;
+    auto finite = [](const Image& im, const std::array<int, 3>& ch, size_t p) {
+        const float* v = &im.pixels[p * im.channels.size()];
+        return std::isfinite(v[ch[0]]) && std::isfinite(v[ch[1]]) && std::isfinite(v[ch[2]]);
+    };
+    for (size_t p = 0; p < pixels; ++p) {
+        if (!in[p]) continue;
+        const bool fa = finite(a, ca, p), fb = finite(b, cb, p);
+        e.nonfinite_a += !fa;
+        e.nonfinite_b += !fb;
+        in[p] = fa && fb;
+    }
     for (size_t p = 0; p < pixels; ++p)
         e.pixels += in[p];
-    if (e.pixels == 0) {
+    if (e.pixels == 0 && e.nonfinite_a + e.nonfinite_b == 0) {
         throw InputError("", "--mask " + std::to_string(mask_object),
                          "no pixel of A shows object " + std::to_string(mask_object));
     }
@@ -74,7 +85,7 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
             if (error_image) error_image->pixels[3 * p + c] = d;
         }
     }
-    const double samples = 3.0 * e.pixels;
+    const double samples = std::max(1.0, 3.0 * e.pixels);
     e.rmse = std::sqrt(sum_sq / samples);
     e.mean_abs = sum_abs / samples;
     e.mean_reference = sum_ref / samples;
@@ -103,8 +114,10 @@ int run_compare(const CompareArgs& args) {
         compare_images(a, b, args.mask, args.a, args.b, args.error_image.empty() ? nullptr : &err);
     if (args.csv) {
         std::printf(
-            "rmse,mean_abs,max_abs,mean_rel,max_rel,pixels\n%.9g,%.9g,%.9g,%.9g,%.9g,%.0f\n",
-            e.rmse, e.mean_abs, e.max_abs, e.mean_rel, e.max_rel, e.pixels);
+            "rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,nonfinite_b\n"
+            "%.9g,%.9g,%.9g,%.9g,%.9g,%.0f,%.0f,%.0f\n",
+            e.rmse, e.mean_abs, e.max_abs, e.mean_rel, e.max_rel, e.pixels, e.nonfinite_a,
+            e.nonfinite_b);
     } else {
         std::printf("pixels compared   %.0f\n", e.pixels);
         std::printf("RMSE              %.6g\n", e.rmse);
@@ -113,8 +126,18 @@ int run_compare(const CompareArgs& args) {
         std::printf("mean relative     %.6g\n", e.mean_rel);
         std::printf("max relative      %.6g\n", e.max_rel);
         std::printf("mean |B|          %.6g\n", e.mean_reference);
+        std::printf("non-finite        %.0f pixels in A, %.0f in B\n", e.nonfinite_a,
+                    e.nonfinite_b);
     }
     if (!args.error_image.empty()) write_image(args.error_image, err);
+    if (e.nonfinite_a + e.nonfinite_b > 0) {
+        std::fflush(stdout);
+        std::fprintf(stderr,
+                     "hcrt: the comparison fails: %.0f pixels of %s and %.0f of %s are NaN or "
+                     "infinite (left out of the figures above)\n",
+                     e.nonfinite_a, args.a.c_str(), e.nonfinite_b, args.b.c_str());
+        return 1;
+    }
     return 0;
 }
 

@@ -17,6 +17,9 @@ struct ImageErrors {
     double mean_rel = 0;  // |A - B| / max(|B|, 1% of B's mean)
     double max_rel = 0;
     double mean_reference = 0;
+    // Pixels with a NaN or infinite R, G or B, left out of every figure above. A comparison
+    // with any of them fails: an RMSE over the rest would hide them.
+    double nonfinite_a = 0, nonfinite_b = 0;
 };
 
 // Compares the R, G, B channels of `a` against reference `b`; with mask >= 0 only the pixels

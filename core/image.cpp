@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -187,8 +189,70 @@ void write_image(const std::filesystem::path& path, const Image& image) {
     move_into_place(tmp, path);
 }
 
+// Portable float maps, written by hand for the same reason they are written by hand: a
+// header ("PF" colour or "Pf" grey, width and height, scale whose sign gives the byte order)
+// and rows bottom to top. The header's size must be exactly what the file holds.
+Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
+    const std::string file = path.string();
+    size_t pos = 0;
+    auto word = [&]() {
+        while (pos < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[pos])))
+            ++pos;
+        const size_t start = pos;
+        while (pos < bytes.size() && !std::isspace(static_cast<unsigned char>(bytes[pos])))
+            ++pos;
+        return bytes.substr(start, pos - start);
+    };
+    const std::string magic = word();
+    const int channels = magic == "PF" ? 3 : magic == "Pf" ? 1 : 0;
+    if (channels == 0)
+        throw InputError(file, "", "not a PFM image: it does not begin with PF or Pf");
+    const std::string w = word(), h = word(), scale_text = word();
+    auto dimension = [&](const std::string& t) {
+        if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos ||
+            std::stol(t) == 0) {
+            throw InputError(file, "the header", "'" + t + "' is not an image size");
+        }
+        return std::stol(t);
+    };
+    const long width = dimension(w), height = dimension(h);
+    char* stop = nullptr;
+    const double scale = std::strtod(scale_text.c_str(), &stop);
+    if (scale_text.empty() || *stop != '\0' || !(scale != 0.0) || !std::isfinite(scale)) {
+        throw InputError(file, "the header", "'" + scale_text + "' is not a PFM scale");
+    }
+    ++pos;  // the one whitespace character that ends the header
+    const uint64_t expected = uint64_t(width) * uint64_t(height) * channels * 4;
+    const uint64_t have = bytes.size() >= pos ? bytes.size() - pos : 0;
+    if (have != expected) {
+        throw InputError(file, "the header",
+                         "a " + w + " x " + h + " PFM holds " + std::to_string(expected) +
+                             " bytes of pixels, but the file has " + std::to_string(have));
+    }
+    Image image = make_image(static_cast<int>(width), static_cast<int>(height), {"R", "G", "B"});
+    const bool swap = (scale > 0.0) != (std::endian::native == std::endian::big);
+    const char* p = bytes.data() + pos;
+    for (long y = height - 1; y >= 0; --y) {
+        for (long x = 0; x < width; ++x) {
+            float* out = image.at(static_cast<int>(x), static_cast<int>(y));
+            for (int c = 0; c < channels; ++c, p += 4) {
+                unsigned char b[4];
+                std::memcpy(b, p, 4);
+                if (swap) std::reverse(b, b + 4);
+                std::memcpy(&out[c], b, 4);
+            }
+            if (channels == 1) out[1] = out[2] = out[0];
+        }
+    }
+    return image;
+}
+
 Image read_image(const std::filesystem::path& path) {
     check_input_file(path, "image", kMaxImageFileBytes);
+    // Any format OpenImageIO reads is read; PFM by hand.
+    if (lower(path.extension().string()) == ".pfm") {
+        return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes));
+    }
     Image image;
     std::string error;
     if (!image_io().read(path.string(), image, error)) {

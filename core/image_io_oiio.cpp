@@ -1,6 +1,7 @@
 // Image files through OpenImageIO: the whole of libhcrt_image_io.so, loaded on first use by
 // core/image.cpp (see core/image_io_plugin.h for why).
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -11,6 +12,9 @@
 
 namespace hcrt {
 namespace {
+
+// At most 2^32 float values (16 GiB) per image: the largest render hcrt makes with every AOV.
+constexpr uint64_t kMaxImageValues = uint64_t{1} << 32;
 
 bool is_id_channel(const std::string& name) {
     return name == "objectID" || name == "polygonID";
@@ -92,6 +96,9 @@ bool write_with_oiio(const std::string& path, const Image& image, ImageFormat fo
         if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
     }
     spec.attribute("Software", "hcrt");
+    // Same scene and seed, same bytes: OpenImageIO would stamp EXR and TIFF files with the
+    // time of writing.
+    spec.attribute("DateTime", "");
 
     auto out = OIIO::ImageOutput::create(path);
     if (!out) {
@@ -112,6 +119,15 @@ bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
         return false;
     }
     const OIIO::ImageSpec& spec = in->spec();
+    // Sizes come from the file's header: checked before anything is allocated for them.
+    const uint64_t values = uint64_t(std::max(spec.width, 0)) * uint64_t(std::max(spec.height, 0)) *
+                            uint64_t(std::max(spec.nchannels, 0));
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || values > kMaxImageValues) {
+        error = "its header claims " + std::to_string(spec.width) + " x " +
+                std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
+                " channels, beyond what hcrt reads";
+        return false;
+    }
     image.width = spec.width;
     image.height = spec.height;
     image.channels = spec.channelnames;

@@ -7,10 +7,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -160,7 +162,9 @@ TEST_CASE("good input renders, describes and reports its version") {
               .status == 0);
     const Run floor = hcrt("compare quiet.exr exact.exr --mask 0 --csv --error-image err.exr");
     CHECK(floor.status == 0);
-    REQUIRE(floor.out.rfind("rmse,mean_abs,max_abs,mean_rel,max_rel,pixels\n", 0) == 0);
+    REQUIRE(floor.out.rfind("rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,"
+                            "nonfinite_b\n",
+                            0) == 0);
     const double rmse = std::stod(floor.out.substr(floor.out.find('\n') + 1));
     CHECK(rmse > 0.0);
     CHECK(rmse < 0.5);
@@ -226,6 +230,57 @@ TEST_CASE("interrupts: exit status 1 and no file, while loading, rendering or tw
         CHECK_FALSE(fs::exists(work_folder() / "cut.png"));
         for (const auto& entry : fs::directory_iterator(work_folder()))
             CHECK(entry.path().filename().string().rfind(".cut.tmp", 0) != 0);
+    }
+}
+
+TEST_CASE("compare: NaN and infinite pixels fail it; a PFM header must match its length") {
+    // 2 x 1 colour PFMs, little-endian: one finite, one with a NaN, one with an infinity.
+    auto pfm = [](float second) {
+        std::string bytes = "PF\n2 1\n-1.0\n";
+        const float values[6] = {0.5f, 0.5f, 0.5f, second, 0.25f, 0.25f};
+        bytes.append(reinterpret_cast<const char*>(values), sizeof values);
+        return bytes;
+    };
+    write("finite.pfm", pfm(0.25f));
+    write("nan.pfm", pfm(std::nanf("")));
+    write("inf.pfm", pfm(std::numeric_limits<float>::infinity()));
+    const Run same = hcrt("compare finite.pfm finite.pfm");
+    CHECK(same.status == 0);
+    CHECK(same.out.find("non-finite        0 pixels in A, 0 in B") != std::string::npos);
+    for (const char* bad : {"nan.pfm", "inf.pfm"}) {
+        CAPTURE(bad);
+        const Run r = hcrt(std::string("compare finite.pfm ") + bad);
+        CHECK(r.status == 1);
+        CHECK(r.out.find("non-finite        0 pixels in A, 1 in B") != std::string::npos);
+        CHECK(r.out.find("pixels compared   1\n") != std::string::npos);
+        CHECK(r.err.find("the comparison fails") != std::string::npos);
+        const Run csv = hcrt(std::string("compare ") + bad + " finite.pfm --csv");
+        CHECK(csv.status == 1);
+        CHECK(csv.out.find(",1,0\n") != std::string::npos);
+    }
+    write("huge.pfm", "PF\n100000 100000\n-1.0\n");
+    const Run huge = hcrt("compare huge.pfm finite.pfm");
+    CHECK(huge.status == 2);
+    CHECK(huge.err.find("huge.pfm: the header: a 100000 x 100000 PFM holds 120000000000 bytes "
+                        "of pixels, but the file has 0") != std::string::npos);
+}
+
+TEST_CASE("the same scene and seed give the same bytes in every format, a second apart") {
+    write("good.json", kGood);
+    const char* formats[] = {".exr", ".tif", ".png", ".pfm", ".hdr", ".jpg"};
+    const std::string common = " -q --aov --resolution 12x8 --hemicube 8 --seed 3";
+    for (int run = 1; run <= 2; ++run) {
+        for (const char* ext : formats) {
+            const std::string name = "same" + std::to_string(run) + ext;
+            REQUIRE(hcrt("render good.json -o " + name + common).status == 0);
+        }
+        if (run == 1) ::usleep(1100000);  // an embedded date-time would now differ
+    }
+    for (const char* ext : formats) {
+        CAPTURE(ext);
+        const std::string first = slurp(work_folder() / (std::string("same1") + ext));
+        CHECK(!first.empty());
+        CHECK(first == slurp(work_folder() / (std::string("same2") + ext)));
     }
 }
 
