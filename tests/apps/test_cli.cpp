@@ -233,7 +233,7 @@ TEST_CASE("interrupts: exit status 1 and no file, while loading, rendering or tw
     }
 }
 
-TEST_CASE("compare: NaN and infinite pixels fail it; a PFM header must match its length") {
+TEST_CASE("compare: NaN and infinite pixels fail it, and a PFM header must match its length") {
     // 2 x 1 colour PFMs, little-endian: one finite, one with a NaN, one with an infinity.
     auto pfm = [](float second) {
         std::string bytes = "PF\n2 1\n-1.0\n";

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <set>
 
 #include "core/scene_loader.h"
 #include "render/shading.h"
@@ -71,16 +72,21 @@ void check_light_brightest(const Scene& s, const Image& img) {
 
 }  // namespace
 
-TEST_CASE("every scene file loads") {
-    int count = 0;
+TEST_CASE("every scene file loads, with lights and no warnings, and the gallery's are there") {
+    std::set<std::string> found;
     for (const auto& entry : fs::directory_iterator(kScenes)) {
         if (entry.path().extension() != ".json") continue;
         CAPTURE(entry.path().string());
         const Scene s = load_scene(entry.path());
         CHECK(!s.emitters.empty());
-        ++count;
+        CHECK(s.warnings.empty());
+        found.insert(entry.path().stem().string());
     }
-    CHECK(count == 6);
+    for (const char* name : {"cornell-box", "default", "plate2-large", "plate2-thin", "room",
+                             "rock", "sierpinski-room"}) {
+        CAPTURE(name);
+        CHECK(found.count(name) == 1);
+    }
 }
 
 TEST_CASE("plate 2: the occluder's shadow is darker than the lit floor, the light is brightest") {
