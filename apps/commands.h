@@ -10,9 +10,11 @@ struct RenderArgs {
     std::string scene;
     std::string output;
     std::string resolution;
-    int hemicube = 0;     // 0: as the scene says
-    int threads = 0;      // 0: all hardware threads
-    long long seed = -1;  // -1: as the scene says
+    // Numbers whose range the scene checks are kept as typed, so that a message can repeat
+    // them; empty: as the scene says.
+    std::string hemicube;
+    std::string seed;
+    int threads = 0;  // 0: all hardware threads
     std::vector<std::string> sets;
     std::vector<int> crop;  // empty, or x0, y0, x1, y1
     std::string vsp = "raster";
@@ -28,7 +30,7 @@ struct InfoArgs {
 
 struct CompareArgs {
     std::string a, b;
-    int mask = -1;  // -1: every pixel
+    std::string mask;  // an object index as typed; empty: every pixel
     std::string error_image;
     bool csv = false;
 };

@@ -106,12 +106,20 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
 }
 
 int run_compare(const CompareArgs& args) {
+    int mask = -1;
+    if (!args.mask.empty()) {
+        const std::string& t = args.mask;
+        if (t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos) {
+            throw InputError("", "--mask " + t, "expected an object index (0 or more)");
+        }
+        mask = std::stoi(t);
+    }
     if (!args.error_image.empty()) check_output_path(args.error_image);
     const Image a = read_image(args.a);
     const Image b = read_image(args.b);
     Image err;
     const ImageErrors e =
-        compare_images(a, b, args.mask, args.a, args.b, args.error_image.empty() ? nullptr : &err);
+        compare_images(a, b, mask, args.a, args.b, args.error_image.empty() ? nullptr : &err);
     if (args.csv) {
         std::printf(
             "rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,nonfinite_b\n"

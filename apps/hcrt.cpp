@@ -45,8 +45,10 @@ int main(int argc, char** argv) {
         ->add_option("--integrator", render.integrator,
                      "hemicube (the paper's method) or exact (the reference)")
         ->check(CLI::IsMember({"hemicube", "exact"}));
-    render_cmd->add_option("--threads", render.threads,
-                           "Worker threads (default: all; 1 renders serially)");
+    render_cmd
+        ->add_option("--threads", render.threads,
+                     "Worker threads (default: all; 1 renders serially; 0 is all)")
+        ->check(CLI::Range(0, 4096));
     render_cmd->add_option("--seed", render.seed, "Seed of every random number");
     render_cmd
         ->add_option("--set", render.sets,
@@ -90,7 +92,8 @@ int main(int argc, char** argv) {
     plate2_cmd->add_option("-o,--output", plate2.output, "Output folder");
     plate2_cmd->add_option("--resolution", plate2.resolution,
                            "Image size WIDTHxHEIGHT (default 256x256)");
-    plate2_cmd->add_option("--threads", plate2.threads, "Worker threads (default: all)");
+    plate2_cmd->add_option("--threads", plate2.threads, "Worker threads (default: all)")
+        ->check(CLI::Range(0, 4096));
     plate2_cmd->add_flag("-q,--quiet", plate2.quiet, "No progress lines and no table on stdout");
 
     try {

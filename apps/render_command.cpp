@@ -33,17 +33,23 @@ std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
         o.push_back({"camera.resolution", "[" + r.substr(0, x) + "," + r.substr(x + 1) + "]",
                      "--resolution " + r});
     }
-    if (args.hemicube != 0) {
-        o.push_back({"render.hemicube", std::to_string(args.hemicube),
-                     "--hemicube " + std::to_string(args.hemicube)});
+    // A number as typed: the scene's checks then name the option and the text.
+    auto number = [](const std::string& option, const std::string& text) {
+        if (text.empty() || text.find_first_not_of("+-0123456789.eE") != std::string::npos) {
+            throw InputError("", option + " " + text, "expected a number");
+        }
+        return text;
+    };
+    if (!args.hemicube.empty()) {
+        o.push_back({"render.hemicube", number("--hemicube", args.hemicube),
+                     "--hemicube " + args.hemicube});
     }
     if (!args.integrator.empty()) {
         o.push_back({"render.integrator", "\"" + args.integrator + "\"",
                      "--integrator " + args.integrator});
     }
-    if (args.seed != -1)
-        o.push_back(
-            {"render.seed", std::to_string(args.seed), "--seed " + std::to_string(args.seed)});
+    if (!args.seed.empty())
+        o.push_back({"render.seed", number("--seed", args.seed), "--seed " + args.seed});
     for (const std::string& s : args.sets)
         o.push_back(parse_override(s));
     return o;
@@ -106,10 +112,6 @@ int run_render(const RenderArgs& args) {
     if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
     const Scene scene = load_scene(args.scene, overrides_from(args));
     if (!args.quiet) print_warnings(scene.warnings);
-    if (args.threads < 0 || args.threads > 4096) {
-        throw InputError("", "--threads " + std::to_string(args.threads),
-                         "expected 1 to 4096 (or 0 for all)");
-    }
     RenderOptions options;
     options.threads = args.threads;
     options.aovs = args.aovs;
