@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
@@ -36,6 +37,30 @@ WritingOutput::WritingOutput(const std::filesystem::path& tmp) {
 WritingOutput::~WritingOutput() {
     g_writing[0] = '\0';
     std::atomic_signal_fence(std::memory_order_seq_cst);
+}
+
+namespace {
+
+bool starts_with(const std::string& bytes, std::string_view prefix) {
+    return bytes.size() >= prefix.size() &&
+           std::memcmp(bytes.data(), prefix.data(), prefix.size()) == 0;
+}
+
+}  // namespace
+
+std::string describe_content(const std::string& bytes) {
+    if (starts_with(bytes, "ply\n") || starts_with(bytes, "ply\r\n")) return "a PLY mesh";
+    if (starts_with(bytes, "glTF")) return "a binary glTF (.glb) mesh";
+    if (starts_with(bytes, "\x89PNG")) return "a PNG image";
+    if (starts_with(bytes, "\xff\xd8\xff")) return "a JPEG image";
+    if (starts_with(bytes, "PK\x03\x04")) return "a ZIP archive";
+    if (starts_with(bytes, "\x76\x2f\x31\x01")) return "an OpenEXR image";
+    if (starts_with(bytes, "PF\n") || starts_with(bytes, "Pf\n")) return "a PFM image";
+    if (starts_with(bytes, "II*") || starts_with(bytes, "MM\0*")) return "a TIFF image";
+    const size_t first = bytes.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos && bytes[first] == '{') return "JSON text";
+    if (bytes.find('\0') < std::min<size_t>(bytes.size(), 4096)) return "binary data";
+    return "";
 }
 
 std::string format_bytes(std::uintmax_t bytes) {

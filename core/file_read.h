@@ -47,6 +47,10 @@ class WritingOutput {
     WritingOutput& operator=(const WritingOutput&) = delete;
 };
 
+// What a file's first bytes say it is, for messages ("a PNG image", "a PLY mesh", "JSON
+// text", "binary data"); empty when they say nothing recognisable.
+std::string describe_content(const std::string& bytes);
+
 // "12.3 MB", "1.5 GB": a byte count for messages.
 std::string format_bytes(std::uintmax_t bytes);
 

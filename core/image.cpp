@@ -57,6 +57,20 @@ void write_pfm(const std::filesystem::path& tmp, const std::filesystem::path& pa
     move_into_place(tmp, path);
 }
 
+// OpenImageIO's messages may run over several lines: one line, for a one-line error.
+std::string one_line(std::string s) {
+    while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' '))
+        s.pop_back();
+    std::string out;
+    for (char c : s) {
+        if (c == '\n')
+            out += "; ";
+        else if (c != '\r')
+            out += c;
+    }
+    return out;
+}
+
 // Where libhcrt_image_io.so may be: beside the executable or in ../lib from it (an installed
 // or copied build), else where this build put it.
 std::vector<std::string> image_io_candidates() {
@@ -184,7 +198,7 @@ void write_image(const std::filesystem::path& path, const Image& image) {
     if (!image_io().write(tmp.string(), image, format, error)) {
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot write " + path.string() + ": " + error);
+        throw std::runtime_error("cannot write " + path.string() + ": " + one_line(error));
     }
     move_into_place(tmp, path);
 }
@@ -256,7 +270,7 @@ Image read_image(const std::filesystem::path& path) {
     Image image;
     std::string error;
     if (!image_io().read(path.string(), image, error)) {
-        throw InputError(path.string(), "", "cannot read the image: " + error);
+        throw InputError(path.string(), "", "cannot read the image: " + one_line(error));
     }
     return image;
 }

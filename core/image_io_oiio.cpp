@@ -1,8 +1,12 @@
 // Image files through OpenImageIO: the whole of libhcrt_image_io.so, loaded on first use by
 // core/image.cpp (see core/image_io_plugin.h for why).
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <algorithm>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <OpenImageIO/fmath.h>
@@ -20,8 +24,37 @@ bool is_id_channel(const std::string& name) {
     return name == "objectID" || name == "polygonID";
 }
 
+// The format libraries under OpenImageIO (libpng, libtiff, ...) print their complaints to
+// stderr themselves; while one is at work stderr goes nowhere, and what went wrong reaches
+// the user once, in the error line hcrt prints (OpenImageIO's geterror() holds it).
+class QuietStderr {
+  public:
+    QuietStderr() {
+        std::fflush(stderr);
+        m_saved = ::dup(2);
+        const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+        if (null >= 0) {
+            ::dup2(null, 2);
+            ::close(null);
+        }
+    }
+    ~QuietStderr() {
+        std::fflush(stderr);
+        if (m_saved >= 0) {
+            ::dup2(m_saved, 2);
+            ::close(m_saved);
+        }
+    }
+    QuietStderr(const QuietStderr&) = delete;
+    QuietStderr& operator=(const QuietStderr&) = delete;
+
+  private:
+    int m_saved = -1;
+};
+
 bool write_with_oiio(const std::string& path, const Image& image, ImageFormat format,
                      std::string& error) {
+    const QuietStderr quiet;
     const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
     OIIO::ImageSpec spec;
     std::vector<float> float_data;
@@ -113,6 +146,7 @@ bool write_with_oiio(const std::string& path, const Image& image, ImageFormat fo
 }
 
 bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
+    const QuietStderr quiet;
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         error = OIIO::geterror();

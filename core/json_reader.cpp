@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <map>
 #include <type_traits>
+
+#include "core/file_read.h"
 
 namespace hcrt {
 namespace {
@@ -72,37 +76,145 @@ std::string text_position(const std::string& text, size_t byte) {
     return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
-// nlohmann's own DOM builder, except that an error keeps the place where the parser met it:
-// the DOM parser throws a number too large for a double (1e999) without one.
-class PlacedDomParser : public nlohmann::detail::json_sax_dom_parser<nlohmann::json> {
+// An input iterator over the text that publishes how far the parser has read, so that the
+// SAX handler below knows where each key ends (nlohmann's SAX interface gives no positions).
+class CountingIterator {
   public:
-    explicit PlacedDomParser(nlohmann::json& root)
-        : nlohmann::detail::json_sax_dom_parser<nlohmann::json>(root, false) {}
-    template <class Exception>
-    bool parse_error(size_t position, const std::string& token, const Exception& e) {
+    using iterator_category = std::input_iterator_tag;
+    using value_type = char;
+    using difference_type = std::ptrdiff_t;
+    using pointer = const char*;
+    using reference = const char&;
+
+    CountingIterator(const char* p, const char* begin, size_t* read)
+        : m_p(p), m_begin(begin), m_read(read) {}
+    reference operator*() const { return *m_p; }
+    CountingIterator& operator++() {
+        ++m_p;
+        *m_read = static_cast<size_t>(m_p - m_begin);
+        return *this;
+    }
+    CountingIterator operator++(int) {
+        CountingIterator old = *this;
+        ++*this;
+        return old;
+    }
+    bool operator==(const CountingIterator& o) const { return m_p == o.m_p; }
+    bool operator!=(const CountingIterator& o) const { return m_p != o.m_p; }
+
+  private:
+    const char* m_p;
+    const char* m_begin;
+    size_t* m_read;
+};
+
+// Builds the DOM through nlohmann's public SAX interface, keeping what the DOM parser loses:
+// where an error is (a number too large for a double, 1e999, comes without a place) and keys
+// given twice in one object (the DOM parser keeps the last silently).
+class SceneJsonBuilder : public nlohmann::json_sax<nlohmann::json> {
+  public:
+    using json = nlohmann::json;
+    SceneJsonBuilder(json& root, const size_t* read) : m_root(root), m_read(read) {}
+
+    bool null() override { return add(json(nullptr)); }
+    bool boolean(bool v) override { return add(json(v)); }
+    bool number_integer(number_integer_t v) override { return add(json(v)); }
+    bool number_unsigned(number_unsigned_t v) override { return add(json(v)); }
+    bool number_float(number_float_t v, const string_t&) override { return add(json(v)); }
+    bool string(string_t& v) override { return add(json(v)); }
+    bool binary(binary_t& v) override { return add(json::binary(v)); }
+    bool start_object(std::size_t) override {
+        if (!add(json::object())) return false;
+        m_keys.emplace_back();
+        return true;
+    }
+    bool key(string_t& k) override {
+        auto [it, fresh] = m_keys.back().try_emplace(k, *m_read);
+        if (!fresh) {
+            m_duplicate = k;
+            m_first = it->second;
+            m_second = *m_read;
+            return false;
+        }
+        m_key = k;
+        return true;
+    }
+    bool end_object() override {
+        m_stack.pop_back();
+        m_keys.pop_back();
+        return true;
+    }
+    bool start_array(std::size_t) override { return add(json::array()); }
+    bool end_array() override {
+        m_stack.pop_back();
+        return true;
+    }
+    bool parse_error(std::size_t position, const std::string& token,
+                     const nlohmann::detail::exception& e) override {
         m_position = position;
         m_token = token;
         m_what = e.what();
-        m_overflow = std::is_same_v<Exception, nlohmann::detail::out_of_range>;
+        m_overflow = e.id == 406;  // out_of_range.406: a number overflowing a double
         return false;
     }
+
     size_t m_position = 0;
     std::string m_token, m_what;
     bool m_overflow = false;
+    std::string m_duplicate;  // a key given twice, ending at m_first and at m_second
+    size_t m_first = 0, m_second = 0;
+
+  private:
+    // Puts `v` where the parser is; containers become the new place.
+    bool add(json v) {
+        const bool container = v.is_object() || v.is_array();
+        json* slot = nullptr;
+        if (m_stack.empty()) {
+            m_root = std::move(v);
+            slot = &m_root;
+        } else if (m_stack.back()->is_array()) {
+            m_stack.back()->push_back(std::move(v));
+            slot = &m_stack.back()->back();
+        } else {
+            slot = &(*m_stack.back())[m_key];
+            *slot = std::move(v);
+        }
+        if (container) m_stack.push_back(slot);
+        return true;
+    }
+
+    json& m_root;
+    const size_t* m_read;
+    std::vector<json*> m_stack;
+    std::vector<std::map<std::string, size_t>> m_keys;
+    std::string m_key;
 };
 
 }  // namespace
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
     nlohmann::json root;
-    PlacedDomParser parser(root);
-    if (nlohmann::json::sax_parse(text, &parser)) return root;
+    size_t read = 0;
+    SceneJsonBuilder parser(root, &read);
+    const CountingIterator first(text.data(), text.data(), &read);
+    const CountingIterator last(text.data() + text.size(), text.data(), &read);
+    if (nlohmann::json::sax_parse(first, last, &parser)) return root;
+    if (!parser.m_duplicate.empty()) {
+        throw InputError(file, text_position(text, parser.m_second),
+                         "the key '" + parser.m_duplicate + "' is given twice in one object (" +
+                             text_position(text, parser.m_first) + " and " +
+                             text_position(text, parser.m_second) + ")");
+    }
     if (parser.m_overflow) {
         // The position is just past the number.
         const size_t end = parser.m_position;
         const size_t begin = end >= parser.m_token.size() ? end - parser.m_token.size() : 0;
         throw InputError(file, text_position(text, begin),
                          "the number " + parser.m_token + " is too large for a double");
+    }
+    const std::string content = describe_content(text);
+    if (!content.empty() && content != "JSON text") {
+        throw InputError(file, "", "not a scene file (it looks like " + content + ")");
     }
     // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5:
     // syntax error while parsing ... - invalid literal; last read: 'x'". Keep the reason.

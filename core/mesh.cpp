@@ -14,26 +14,6 @@ std::string lower(std::string s) {
     return s;
 }
 
-bool starts_with(const std::string& bytes, std::string_view prefix) {
-    return bytes.size() >= prefix.size() &&
-           std::memcmp(bytes.data(), prefix.data(), prefix.size()) == 0;
-}
-
-// What a file's first bytes say it is, for messages about a mismatched extension; empty if
-// they say nothing recognisable.
-std::string sniff(const std::string& bytes) {
-    if (starts_with(bytes, "ply\n") || starts_with(bytes, "ply\r\n")) return "a PLY mesh";
-    if (starts_with(bytes, "glTF")) return "a binary glTF (.glb) mesh";
-    if (starts_with(bytes, "\x89PNG")) return "a PNG image";
-    if (starts_with(bytes, "\xff\xd8\xff")) return "a JPEG image";
-    if (starts_with(bytes, "PK\x03\x04")) return "a ZIP archive";
-    if (starts_with(bytes, "\x76\x2f\x31\x01")) return "an OpenEXR image";
-    const size_t first = bytes.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && bytes[first] == '{') return "JSON text";
-    if (bytes.find('\0') < std::min<size_t>(bytes.size(), 4096)) return "binary data";
-    return "";
-}
-
 }  // namespace
 
 MeshFormat mesh_format_for(const std::filesystem::path& path) {
@@ -57,7 +37,7 @@ MeshData read_mesh(const std::filesystem::path& path, bool materials_needed) {
     const MeshFormat format = mesh_format_for(path);
     const std::string bytes = read_input_file(path, "mesh file", kMaxMeshFileBytes);
     const std::string ext = lower(path.extension().string());
-    const std::string seen = sniff(bytes);
+    const std::string seen = describe_content(bytes);
     auto mismatch = [&](const char* expected) {
         throw InputError(path.string(), "",
                          "the file is " + seen + ", not " + expected + " as its extension says");

@@ -1,5 +1,6 @@
 #include "core/polygon.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace hcrt {
@@ -83,6 +84,15 @@ std::optional<std::string> validate_polygon(std::span<const Vec3> vertices) {
     for (size_t i = 0; i < n; ++i) {
         if (!is_finite(vertices[i])) return "vertex " + std::to_string(i) + " is not finite";
     }
+    for (size_t i = 0; i < n; ++i) {
+        for (int a = 0; a < 3; ++a) {
+            if (std::abs(vertices[i][a]) > kMaxCoordinate) {
+                return "vertex " + std::to_string(i) + " has a coordinate of magnitude over " +
+                       format_number(kMaxCoordinate) + " (" + format_number(vertices[i][a]) +
+                       "): sizes and areas would overflow";
+            }
+        }
+    }
     const PlaneFit fit = fit_plane(vertices);
     for (size_t i = 0; i < n; ++i) {
         const size_t j = (i + 1) % n;
@@ -92,6 +102,18 @@ std::optional<std::string> validate_polygon(std::span<const Vec3> vertices) {
         }
     }
     if (!(fit.area > 1e-12 * fit.diameter * fit.diameter)) {
+        // No area, but the vertices span a plane: parts wound opposite ways cancel (a bowtie).
+        double spread = 0.0;
+        for (size_t i = 1; i < n; ++i) {
+            for (size_t j = i + 1; j < n; ++j) {
+                spread = std::max(spread, glm::length(glm::cross(vertices[i] - vertices[0],
+                                                                 vertices[j] - vertices[0])));
+            }
+        }
+        if (spread > 1e-9 * fit.diameter * fit.diameter) {
+            return "the polygon intersects itself: parts of it wind opposite ways and their "
+                   "areas cancel (a bowtie); split it into simple polygons";
+        }
         return "the polygon has zero area (its vertices are collinear)";
     }
     const double tolerance = kPlanarityTolerance * fit.diameter;

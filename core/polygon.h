@@ -15,6 +15,10 @@
 
 namespace hcrt {
 
+// Coordinates beyond this magnitude are refused: a polygon's size and area (their squares)
+// would overflow a double.
+inline constexpr double kMaxCoordinate = 1e150;
+
 // A vertex may lie at most this fraction of the polygon's diameter off its best-fit plane.
 inline constexpr double kPlanarityTolerance = 1e-4;
 

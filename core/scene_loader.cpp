@@ -42,6 +42,10 @@ constexpr std::string_view kObjectTypes[] = {"polygon", "polyhedron", "box",
 // angle and the lobe exponent is derived from the other.
 constexpr double kLobeEdgeWeight = 0.01;
 constexpr int kDefaultFrustumResolution = 5;
+// Radii of spheres and cylinders: facets of a sphere smaller than this have no area that
+// double precision can tell from zero next to their coordinates; larger ones overflow.
+constexpr double kMinRadius = 1e-30;
+constexpr double kMaxRadius = 1e30;
 // Mesh faces of more vertices are refused: checking and triangulating one costs its square.
 constexpr size_t kMaxMeshFaceVertices = 4096;
 
@@ -371,7 +375,7 @@ class Loader {
 
     void read_sphere(const JsonReader& o, int material, const Mat4& transform) {
         const Vec3 centre = o.at("center").vec3();
-        const double radius = o.at("radius").number(1e-300, 1e300);
+        const double radius = o.at("radius").number(kMinRadius, kMaxRadius);
         const int segments = static_cast<int>(o.integer_or("tessellation", 24, 4, 1024));
         const int rings = std::max(2, segments / 2);
         Mat4 place(radius);
@@ -404,7 +408,7 @@ class Loader {
 
     void read_cylinder(const JsonReader& o, int material, const Mat4& transform) {
         const Vec3 base = o.at("base").vec3(), top = o.at("top").vec3();
-        const double radius = o.at("radius").number(1e-300, 1e300);
+        const double radius = o.at("radius").number(kMinRadius, kMaxRadius);
         const int segments = static_cast<int>(o.integer_or("tessellation", 24, 3, 1024));
         const bool caps = o.boolean_or("caps", true);
         const Vec3 axis = top - base;

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -329,6 +330,23 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
     write("mesh_nan.json", good_with("\"objects\": [",
                                      "\"objects\": [{\"type\": \"mesh\", \"file\": "
                                      "\"nan.obj\", \"material\": \"white\"},"));
+    write("twice.json", good_with("\"fov\": 45", "\"fov\": 45, \"fov\": 30"));
+    write("bowtie.json", good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
+                                   "[[-2, 0, -2], [2, 0, 2], [-2, 0, 2], [2, 0, -2]]"));
+    write("huge.json", good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
+                                 "[[0, 0, 0], [1e308, 0, 0], [0, 0, 1e308]]"));
+    write("tiny_sphere.json", good_with("\"objects\": [",
+                                        "\"objects\": [{\"type\": \"sphere\", \"material\": "
+                                        "\"white\", \"center\": [0, 0, 0], \"radius\": 1e-300},"));
+    fs::remove(work_folder() / "loop.json");
+    fs::create_symlink(work_folder() / "loop.json", work_folder() / "loop.json");
+    // A PNG, and the same PNG cut short (libpng complains on stderr by itself).
+    REQUIRE(hcrt("render good.json -o image.png -q --resolution 8x8 --hemicube 8").status == 0);
+    write("cut.png", slurp(work_folder() / "image.png").substr(0, 60));
+    write("no_mtl.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 1\nusemtl x\nf 1 2 3\n");
+    write("no_mtl.json", good_with("\"objects\": [",
+                                   "\"objects\": [{\"type\": \"mesh\", "
+                                   "\"file\": \"no_mtl.obj\"},"));
     fs::remove(work_folder() / "null.png");
     fs::create_symlink("/dev/null", work_folder() / "null.png");
     write("degenerate.json",
@@ -390,6 +408,16 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
         {"compare a.exr good.json", "a.exr: the image does not exist"},
+        {"info twice.json",
+         "twice.json: line 2, column 73: the key 'fov' is given twice in one "
+         "object (line 2, column 62 and line 2, column 73)"},
+        {"info bowtie.json", "the polygon intersects itself: parts of it wind opposite ways"},
+        {"info huge.json", "vertex 1 has a coordinate of magnitude over 1e+150 (1e+308)"},
+        {"info tiny_sphere.json", "objects[0].radius: 1e-300 is out of range (1e-30 to 1e+30)"},
+        {"info loop.json", "loop.json: the scene file is a symbolic link loop"},
+        {"info image.png", "image.png: not a scene file (it looks like a PNG image)"},
+        {"render no_mtl.json -o a.png", "missing.mtl: the MTL file does not exist"},
+        {"compare cut.png cut.png", "cut.png: cannot read the image:"},
         {"compare /dev/zero good.json",
          "/dev/zero: the image is a character device; only regular files are read"},
         {"render mesh_zero.json -o a.png", "the mesh file is a character device"},
@@ -405,6 +433,9 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         CHECK(r.status == 2);
         CHECK_MESSAGE(r.err.find(c.fragment) != std::string::npos, r.err);
         CHECK(r.err.rfind("hcrt: ", 0) == 0);
+        // One line: only CLI11's usage errors add a second, the pointer to --help.
+        const size_t lines = std::count(r.err.begin(), r.err.end(), '\n');
+        CHECK(lines == (r.err.find("Run 'hcrt --help'") == std::string::npos ? 1u : 2u));
         CHECK_FALSE(fs::exists(work_folder() / "a.png"));
         CHECK_FALSE(fs::exists(work_folder() / "a.bmp"));
     }
