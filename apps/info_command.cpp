@@ -1,10 +1,13 @@
 // hcrt info: what a scene holds and about how much memory a render of it takes.
 
+#include <algorithm>
 #include <cstdio>
+#include <thread>
 
 #include "apps/commands.h"
 #include "core/scene_loader.h"
 #include "render/integrator.h"
+#include "render/memory_estimate.h"
 
 namespace hcrt::app {
 
@@ -30,22 +33,15 @@ int run_info(const InfoArgs& args) {
                 r.grid, r.adaptive_depth, r.xy_jitter ? "on" : "off",
                 r.orientation_jitter ? "on" : "off");
 
-    // Memory: the scene's copies (model, rasterizer, ray caster), the image, and per thread an
+    // Memory: the scene, what a render builds from it, the image with AOVs, and per thread an
     // item-buffer box, its sample lattice and a hemi-cube.
-    const double tris = double(scene.triangles.size()), verts = double(scene.positions.size());
-    const double model = verts * 24 + tris * 16 + double(scene.polygons.size()) * 80;
-    const double raster = verts * 12 + tris * 7 + tris / 16 * 80;
-    const double caster = tris * 80 + tris / 2 * 56;
-    const double pixels = double(scene.camera.width) * scene.camera.height;
-    const double image = pixels * 15 * 4;
-    const int per_pixel = r.adaptive_depth > 0 ? (r.grid << r.adaptive_depth) : r.grid;
-    const int box = item_buffer_box_size(r);
-    const double lattice = double(box * per_pixel + 1) * (box * per_pixel + 1);
-    const double per_thread = lattice * (8 + 25) + 3.0 * r.hemicube * r.hemicube * 8;
+    const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const MemoryEstimate m = estimate_memory(scene, true, threads);
     const double mib = 1.0 / (1024 * 1024);
-    std::printf("memory       about %.0f MiB: scene %.0f, image with AOVs %.0f, %.1f per thread\n",
-                (model + raster + caster + image + 16 * per_thread) * mib,
-                (model + raster + caster) * mib, image * mib, per_thread * mib);
+    std::printf(
+        "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image with AOVs "
+        "%.0f, %.1f per thread\n",
+        m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib);
     return 0;
 }
 

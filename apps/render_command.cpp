@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
 #include "apps/commands.h"
@@ -10,13 +11,19 @@
 #include "apps/progress.h"
 #include "apps/scanline.h"
 #include "core/error.h"
+#include "core/file_read.h"
 #include "core/image.h"
 #include "core/scene_loader.h"
 #include "raster/simd.h"
 #include "render/integrator.h"
+#include "render/memory_estimate.h"
 
 namespace hcrt::app {
 namespace {
+
+// Above these a render says how big it is before it starts.
+constexpr size_t kManyTriangles = 1'000'000;
+constexpr double kMuchMemory = 2e9;
 
 std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
     std::vector<SceneOverride> o;
@@ -114,6 +121,21 @@ int run_render(const RenderArgs& args) {
     if (!args.quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
+    // A huge scene is said before any long work, and one that cannot fit is refused.
+    const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
+    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads);
+    const double physical = physical_memory_bytes();
+    if (physical > 0 && memory.total > physical) {
+        throw InputError(args.scene, "",
+                         "the render would take about " + format_bytes(memory.total) +
+                             " of memory (" + std::to_string(scene.triangles.size()) +
+                             " triangles), more than this machine's " + format_bytes(physical));
+    }
+    if (!args.quiet && (scene.triangles.size() >= kManyTriangles || memory.total >= kMuchMemory)) {
+        std::fprintf(stderr, "hcrt: %s: %zu triangles; the render will take about %s of memory\n",
+                     args.scene.c_str(), scene.triangles.size(),
+                     format_bytes(memory.total).c_str());
+    }
     options.aovs = args.aovs;
     options.vsp = args.vsp == "embree" ? VspKind::embree : VspKind::raster;
     if (!args.crop.empty()) {

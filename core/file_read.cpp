@@ -63,6 +63,11 @@ std::string describe_content(const std::string& bytes) {
     return "";
 }
 
+double physical_memory_bytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && size > 0 ? double(pages) * double(size) : 0.0;
+}
+
 std::string format_bytes(std::uintmax_t bytes) {
     char text[32];
     const double b = static_cast<double>(bytes);

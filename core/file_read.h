@@ -51,6 +51,9 @@ class WritingOutput {
 // text", "binary data"); empty when they say nothing recognisable.
 std::string describe_content(const std::string& bytes);
 
+// The machine's physical memory in bytes (0 if unknown).
+double physical_memory_bytes();
+
 // "12.3 MB", "1.5 GB": a byte count for messages.
 std::string format_bytes(std::uintmax_t bytes);
 

@@ -46,6 +46,9 @@ constexpr int kDefaultFrustumResolution = 5;
 // double precision can tell from zero next to their coordinates; larger ones overflow.
 constexpr double kMinRadius = 1e-30;
 constexpr double kMaxRadius = 1e30;
+// What a triangle of a tessellated object takes to load and render (the scene model, plus
+// render/memory_estimate.h's measured per-triangle cost of what a render builds).
+constexpr double kBytesPerTriangle = 400.0;
 // Mesh faces of more vertices are refused: checking and triangulating one costs its square.
 constexpr size_t kMaxMeshFaceVertices = 4096;
 
@@ -131,6 +134,7 @@ class Loader {
         const JsonReader objects = top.at("objects");
         const size_t n = objects.size();
         if (n == 0) objects.fail("the scene has no objects");
+        check_tessellation_fits(objects);
         for (size_t i = 0; i < n; ++i)
             read_object(objects[i]);
         finish_scene(m_scene);
@@ -139,6 +143,35 @@ class Loader {
     }
 
   private:
+    // Spheres and cylinders say how many triangles they will be before they are tessellated:
+    // a scene whose curved objects alone could not be rendered in this machine's memory is
+    // refused before any of them is built (the tessellation would take minutes and gigabytes
+    // first). Values that are not numbers are left to the object's own checks.
+    void check_tessellation_fits(const JsonReader& objects) const {
+        const double physical = physical_memory_bytes();
+        if (!(physical > 0)) return;
+        double triangles = 0;
+        for (size_t i = 0; i < objects.size(); ++i) {
+            const json& o = objects[i].raw();
+            if (!o.is_object() || !o.contains("type") || !o["type"].is_string()) continue;
+            const std::string type = o["type"].get<std::string>();
+            if (type != "sphere" && type != "cylinder") continue;
+            double segments = 24;
+            if (o.contains("tessellation") && o["tessellation"].is_number()) {
+                segments = std::clamp(o["tessellation"].get<double>(), 3.0, 1024.0);
+            }
+            triangles += type == "sphere" ? segments * segments : 2 * segments + 2 * segments;
+        }
+        const double bytes = triangles * kBytesPerTriangle;
+        if (bytes > physical) {
+            objects.fail("the spheres and cylinders alone make about " +
+                         std::to_string(static_cast<long long>(triangles)) + " triangles, about " +
+                         format_bytes(static_cast<uintmax_t>(bytes)) +
+                         " to load and render, more than this machine's " +
+                         format_bytes(static_cast<uintmax_t>(physical)));
+        }
+    }
+
     void read_camera(const JsonReader& c) {
         c.expect_object();
         c.expect_keys(kCameraKeys);

@@ -285,6 +285,22 @@ TEST_CASE("the same scene and seed give the same bytes in every format, a second
     }
 }
 
+TEST_CASE("a render of over a million triangles says so, with its memory, before it starts") {
+    write("good.json", kGood);
+    write("sphere.json", good_with("\"objects\": [",
+                                   "\"objects\": [{\"type\": \"sphere\", \"material\": "
+                                   "\"white\", \"center\": [0, 1, 0], \"radius\": 0.2, "
+                                   "\"tessellation\": 1024},"));
+    const Run r = hcrt("render sphere.json -o sphere.png --resolution 4x4 --hemicube 8");
+    CHECK(r.status == 0);
+    CHECK_MESSAGE(
+        r.err.rfind("hcrt: sphere.json: 1046532 triangles; the render will take about ", 0) == 0,
+        r.err);
+    CHECK(r.err.find(" MB of memory\n") != std::string::npos);
+    CHECK(hcrt("render good.json -o small.png --resolution 4x4 --hemicube 8")
+              .err.find("triangles;") == std::string::npos);
+}
+
 TEST_CASE("plate2 writes every image, plot and the table, and nothing without its scenes") {
     const fs::path out = work_folder() / "plate2";
     fs::remove_all(out);
@@ -330,6 +346,13 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
     write("mesh_nan.json", good_with("\"objects\": [",
                                      "\"objects\": [{\"type\": \"mesh\", \"file\": "
                                      "\"nan.obj\", \"material\": \"white\"},"));
+    std::string spheres;
+    for (int i = 0; i < 1000; ++i) {
+        spheres +=
+            "{\"type\": \"sphere\", \"material\": \"white\", \"center\": [0, 1, 0], "
+            "\"radius\": 0.1, \"tessellation\": 1024},";
+    }
+    write("spheres.json", good_with("\"objects\": [", "\"objects\": [" + spheres));
     write("twice.json", good_with("\"fov\": 45", "\"fov\": 45, \"fov\": 30"));
     write("bowtie.json", good_with("[[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]",
                                    "[[-2, 0, -2], [2, 0, 2], [-2, 0, 2], [2, 0, -2]]"));
@@ -408,6 +431,9 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
         {"compare a.exr good.json", "a.exr: the image does not exist"},
+        {"render spheres.json -o a.png",
+         "spheres.json: objects: the spheres and cylinders alone make about 1048576000 "
+         "triangles"},
         {"info twice.json",
          "twice.json: line 2, column 73: the key 'fov' is given twice in one "
          "object (line 2, column 62 and line 2, column 73)"},

@@ -67,12 +67,20 @@ MeshSummary summarize(const Scene& s) {
     return m;
 }
 
-// A scratch folder of its own per test process.
-std::filesystem::path scratch() {
-    const auto dir =
+// A scratch folder of its own per test process, removed when it exits.
+struct Scratch {
+    std::filesystem::path path =
         std::filesystem::temp_directory_path() / ("hcrt_test_mesh_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    return dir;
+    Scratch() { std::filesystem::create_directories(path); }
+    ~Scratch() {
+        std::error_code ignored;
+        std::filesystem::remove_all(path, ignored);
+    }
+};
+
+std::filesystem::path scratch() {
+    static const Scratch folder;
+    return folder.path;
 }
 
 std::filesystem::path write_file(const std::string& name, const std::string& bytes) {

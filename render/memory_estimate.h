@@ -1,0 +1,29 @@
+#pragma once
+// How much memory a render of a scene takes, before it starts: for `hcrt info`, and for the
+// warning (and refusal) that a render of a huge scene gives before any long work.
+//
+// The scene model is counted from its own arrays. The per-triangle cost of what a render
+// builds from it (the rasterizer's copy, the BVH and ray caster, the emitters) and the peak
+// while they are built is measured, not derived: kRenderBytesPerTriangle comes from peak
+// resident sizes of renders of 1 and 3 spheres of 1,047,552 triangles each on this build
+// (docs/benchmarks.md, "Memory").
+
+#include <cstdint>
+
+#include "core/scene.h"
+
+namespace hcrt {
+
+inline constexpr double kRenderBytesPerTriangle = 262.0;
+
+struct MemoryEstimate {
+    double scene = 0;       // the loaded scene model
+    double render = 0;      // what the render builds from it
+    double image = 0;       // the output image, with AOVs if asked, and its file conversion
+    double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
+    double total = 0;       // all of it, for `threads` threads
+};
+
+MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads);
+
+}  // namespace hcrt
