@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages hcrt needs, if any are missing. Uses sudo when not root.
-#   scripts/deps.sh          install what is missing
-#   scripts/deps.sh --list   print the packages, one a line (.ci/run removes exactly these)
+#   scripts/deps.sh          install what building and rendering need, if missing
+#   scripts/deps.sh --test   also what the whole test suite needs (clang for the fuzzers)
+#   scripts/deps.sh --list   print every package of both, one a line (.ci/run removes these)
 set -euo pipefail
 
 # openimageio-tools: Debian 12's libopenimageio-dev ships a CMake config whose imported
@@ -14,10 +15,18 @@ packages=(
   libpolyclipping-dev
 )
 
-if [ "${1:-}" = "--list" ]; then
-  printf '%s\n' "${packages[@]}"
-  exit 0
-fi
+# The fuzz targets (tests/fuzz) are built with clang's libFuzzer.
+test_packages=(clang libclang-rt-14-dev)
+
+case "${1:-}" in
+  --list)
+    printf '%s\n' "${packages[@]}" "${test_packages[@]}"
+    exit 0
+    ;;
+  --test) packages+=("${test_packages[@]}") ;;
+  "") ;;
+  *) echo "usage: scripts/deps.sh [--test | --list]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,12 @@
+# libFuzzer targets (HCRT_FUZZ=ON, clang): the scene loader and each mesh reader, with ASan and
+# UBSan. Seed corpora come from the shipped scenes and the test files (make_corpus.sh).
+set(_targets scene obj ply stl gltf)
+list(LENGTH _targets _count)
+math(EXPR _last "${_count} - 1")
+foreach(i RANGE ${_last})
+  list(GET _targets ${i} name)
+  add_executable(fuzz_${name} fuzz_targets.cpp)
+  target_compile_definitions(fuzz_${name} PRIVATE HCRT_FUZZ_TARGET=${i})
+  target_link_libraries(fuzz_${name} PRIVATE hcrt_core)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
