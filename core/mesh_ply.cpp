@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -42,6 +43,14 @@ int scalar_size(Scalar s) {
 
 bool is_integer(Scalar s) {
     return s != Scalar::f32 && s != Scalar::f64;
+}
+
+// An index as read (an integer of any PLY type, exactly a double), for messages.
+std::string index_text(double v) {
+    if (std::abs(v) < 9e18) return std::to_string(static_cast<int64_t>(v));
+    char text[32];
+    std::snprintf(text, sizeof text, "%.17g", v);
+    return text;
 }
 
 struct Property {
@@ -404,8 +413,7 @@ class PlyReader {
                     const double v = value(p.type, e, i);
                     const bool restart = strips && v == -1.0;
                     if (!restart && !(v >= 0.0 && v < static_cast<double>(m_vertex_count))) {
-                        fail(where(e, i), "the vertex index " +
-                                              std::to_string(static_cast<int64_t>(v)) +
+                        fail(where(e, i), "the vertex index " + index_text(v) +
                                               " is out of range (the file has " +
                                               std::to_string(m_vertex_count) + " vertices)");
                     }

@@ -222,6 +222,9 @@ TEST_CASE("meshes: bad values are one message with the file and line") {
          "nan.ply: line 11: the coordinate y is not a finite number"},
         {"index.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
          "index.ply: line 13: the vertex index 3 is out of range (the file has 3 vertices)"},
+        // Found by fuzz_ply: the message converted the index to an integer it overflows.
+        {"huge_index.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7.5e49\n",
+         "huge_index.ply: line 13: the vertex index 7.4999999999999995e+49 is out of range"},
         {"two.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n",
          "two.ply: line 13: a face needs at least 3 vertices, this one has 2"},
         {"cut.ply", binary_ply, "cut.ply: face 2 (byte"},
