@@ -2,7 +2,7 @@
 """Writes scenes/sierpinski-room.json: Meyer 1990, plate 4 -- a highly reflective room with a
 Sierpinski pyramid.
 
-The pyramid is Haines' Standard Procedural Databases "tetra" (../shared/REFERENCE.md): start
+The pyramid is Haines' Standard Procedural Databases "tetra" (docs/reference.md): start
 at centre (0, 0, 0) with half-size 1; a leaf is the tetrahedron on the cube corners with
 x*y*z = +1; recurse into the four sub-cubes at those corners (centres offset by +-w/2,
 half-size w/2). Level k has 4^k tetrahedra. The camera is the database's own. The room is

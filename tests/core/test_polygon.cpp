@@ -89,7 +89,7 @@ TEST_CASE("validation names what is wrong") {
     // Bow tie.
     CHECK(validate_polygon(std::vector<Vec3>{{0, 0, 0}, {2, 2, 0}, {2, 0, 0}, {0, 1, 0}})
               ->find("intersects itself") != std::string::npos);
-    // Cornell box red wall: fourth vertex 3.2 mm off the plane (REFERENCE.md).
+    // Cornell box red wall: fourth vertex 3.2 mm off the plane (docs/reference.md).
     const std::vector<Vec3> red = {
         {552.8, 0, 0}, {549.6, 0, 559.2}, {556, 548.8, 559.2}, {556, 548.8, 0}};
     const auto problem = validate_polygon(red);

@@ -1,4 +1,4 @@
-// Delta form factor tables against ../shared/REFERENCE.md ("Hemi-cube delta form factors").
+// Delta form factor tables against docs/reference.md ("Hemi-cube delta form factors").
 
 #include <doctest/doctest.h>
 
@@ -18,7 +18,7 @@ TEST_CASE("centre-rule sums match the reference table") {
         int n;
         double top, side, excess;
     };
-    // REFERENCE.md: "The pixel-centre rule overshoots by about 0.54/n^2".
+    // docs/reference.md: "The pixel-centre rule overshoots by about 0.54/n^2".
     const Row rows[] = {{16, 0.55469602, 0.11185679, 2.12e-3},
                         {32, 0.55426888, 0.11156519, 5.30e-4},
                         {64, 0.55416204, 0.11149257, 1.32e-4},

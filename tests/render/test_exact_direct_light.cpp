@@ -42,7 +42,7 @@ struct Exact {
 }  // namespace
 
 TEST_CASE("unoccluded rectangles match the closed form to 1e-9") {
-    // REFERENCE.md: a 1 x 1 square at height 2 centred above p: F = 0.0734776; a 2 x 2 square
+    // docs/reference.md: a 1 x 1 square at height 2 centred above p: F = 0.0734776; a 2 x 2 square
     // at height 1: 0.5541264240.
     CHECK(Exact(rect_json("lamp", -0.5, 0.5, -0.5, 0.5, 2.0))() ==
           doctest::Approx(0.0734776).epsilon(1e-6));
@@ -154,7 +154,7 @@ TEST_CASE("occluders crossing p's tangent plane or the emitter's plane") {
 TEST_CASE("the hemi-cube converges to the exact value") {
     // A light and an occluder over a floor: points in the open and in the penumbra. With exact
     // delta form factors and orientation jitter averaged (32 turns), the mean relative error
-    // falls with n; at n = 256 it is below 1% (REFERENCE.md: errors of this light's size are
+    // falls with n; at n = 256 it is below 1% (docs/reference.md: errors of this light's size are
     // about 1e-3 at n = 32 when aligned, falling as 1/n^2; random turns fall as about 1/n).
     const std::string objects = rect_json("lamp", -0.5, 0.5, -0.5, 0.5, 2.0) + "," +
                                 rect_json("black", 0.1, 1.5, -1, 1, 1.0);

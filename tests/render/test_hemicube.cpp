@@ -1,4 +1,4 @@
-// The hemi-cube sum of eq. (4) against analytic results (../shared/REFERENCE.md).
+// The hemi-cube sum of eq. (4) against analytic results (docs/reference.md).
 
 #include <doctest/doctest.h>
 
@@ -53,7 +53,7 @@ TEST_CASE("inside a closed emitting enclosure the sum is exactly the emitter's i
     }
 }
 
-TEST_CASE("unoccluded square light: REFERENCE values and 1/n^2 convergence") {
+TEST_CASE("unoccluded square light: reference values and 1/n^2 convergence") {
     // 1 x 1 square at height 2 centred above p: F = 0.0734776, hemi-cube error +4.5e-3 (n = 16),
     // +1.1e-3 (32), +2.8e-4 (64).
     const Vec3 p(0.0), up(0, 1, 0);
@@ -112,7 +112,7 @@ TEST_CASE("unoccluded lights at several distances and tilts against Lambert's fo
 }
 
 TEST_CASE("thin light: aligned aliasing and the orientation-jitter mean") {
-    // REFERENCE.md: a 0.1 x 2 light at h = 1 aligned with the grid: -100% (n = 16), +25% (32
+    // docs/reference.md: a 0.1 x 2 light at h = 1 aligned with the grid: -100% (n = 16), +25% (32
     // and 64), -6% (128); with random rotations the mean converges.
     const Vec3 p(0.0), up(0, 1, 0);
     const double expected[] = {-1.0, 0.25, 0.25, -0.0625};
