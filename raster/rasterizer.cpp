@@ -74,7 +74,7 @@ Batch cluster_batch(const RasterScene& scene, const RasterCluster& cl, uint32_t 
 // kInside: the view sees the cluster whole inside this face, so its boxes need no clamping to
 // the scissor. A vertex behind the near plane or outside the face's guard band (never with
 // kInside) makes this draw nothing and return false: the caller then takes the face the
-// unpacked way. Out of line, so that the general batch loop compiles as before.
+// unpacked way. Out of line, so that it does not change how the general batch loop is compiled.
 template <bool kInside>
 [[gnu::noinline]] bool draw_packed_cluster(const RasterScene& scene, const RasterCluster& cl,
                                            const FaceRows& rows, const Vec3f& eye,

@@ -142,8 +142,8 @@ inline vf lookup64(const float* table, vi index) {
 }
 
 // Stores the lanes of v selected by `bits` contiguously at dst (AVX-512: vpcompressd into a
-// register and a masked store of the first popcount(bits) lanes; the memory form of
-// vpcompressd is microcoded on Zen and takes about 1.6 times as long, measured).
+// register and a masked store of the first popcount(bits) lanes: the memory form of
+// vpcompressd is microcoded on Zen, and slower).
 inline void compress_store(int32_t* dst, uint32_t bits, vi v) {
 #if defined(__AVX512F__)
     const __mmask16 first = static_cast<__mmask16>((1u << std::popcount(bits)) - 1);

@@ -1,6 +1,6 @@
 #pragma once
 // Internal to the rasterizer: the kernel for triangles up to kSmallExtent pixels across, with
-// 32-bit edge functions, 16 pixels at a time. Both the batched path and the general path (for
+// 32-bit edge functions, one pixel per SIMD lane (a group of kLanes pixels at a time). Both the batched path and the general path (for
 // the pieces of clipped triangles) end here.
 
 #include "core/check.h"
@@ -120,7 +120,7 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
 
 // A tile's depth and IDs held in registers while a run of triangles that each lie in that one
 // tile is rasterized into it. Updating a group in memory makes the next triangle's update of
-// the same group wait for the store (about 17 cycles on Zen 5), and neighbouring triangles of
+// the same group wait for the store to be forwarded, and neighbouring triangles of
 // a mesh mostly share groups; in registers the chain is a compare and a blend. The updates and
 // their order are those of raster_small(), so the buffers come out the same.
 struct TileCache {

@@ -1,6 +1,6 @@
 #pragma once
-// Internal to the rasterizer: the batched path. Sixteen triangles of one cluster are set up for
-// one face at once, SIMD over triangles: vertices gathered from the cluster's transformed
+// Internal to the rasterizer: the batched path. One triangle of a cluster per SIMD lane (kLanes:
+// 16 with AVX-512, 8 with AVX2, 4 with SSE2) is set up for one face at once: vertices gathered from the cluster's transformed
 // coordinates, projected, snapped, bounded and given 32-bit edge functions and a depth plane.
 // Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
 // lie far outside the face or are larger than kSmallExtent (96 pixels) go to the general path.
@@ -29,7 +29,7 @@ struct Batch {
     uint32_t first = 0;
     // The cluster has at most 64 vertices: lookups, not gathers. The cluster builder sees to
     // that (kMaxClusterVertices), but the gather branch stays: without it GCC 12 schedules the
-    // batch loop about 35% slower at 100k triangles (measured).
+    // batch loop worse (docs/benchmarks.md has the figure).
     bool small_table = false;
 };
 
