@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "core/scene_loader.h"
+
 namespace hcrt::app {
 
 struct RenderArgs {
@@ -44,6 +46,8 @@ struct Plate2Args {
 };
 
 int run_render(const RenderArgs& args);
+// --resolution WIDTHxHEIGHT as a scene override (render and plate2); throws InputError.
+SceneOverride resolution_override(const std::string& text);
 // Prints a loaded scene's warnings to stderr, one "hcrt: ..." line each.
 void print_warnings(const std::vector<std::string>& warnings);
 int run_plate2(const Plate2Args& args);

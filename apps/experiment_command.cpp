@@ -44,10 +44,8 @@ const Config kConfigs[] = {
 
 constexpr double kAdaptiveThreshold = 0.02;
 
-Scene load(const fs::path& folder, bool large, int width, int height) {
-    const std::vector<SceneOverride> o = {
-        {"camera.resolution", "[" + std::to_string(width) + "," + std::to_string(height) + "]",
-         "--resolution"}};
+Scene load(const fs::path& folder, bool large, const std::string& resolution) {
+    const std::vector<SceneOverride> o = {resolution_override(resolution)};
     const fs::path file = folder / (large ? "plate2-large.json" : "plate2-thin.json");
     if (!fs::exists(file))
         throw InputError(file.string(), "",
@@ -96,15 +94,11 @@ std::vector<double> row_luminance(const Image& image, int row) {
 }  // namespace
 
 int run_plate2(const Plate2Args& args) {
-    int width = 256, height = 256;
-    if (!args.resolution.empty() &&
-        std::sscanf(args.resolution.c_str(), "%dx%d", &width, &height) != 2) {
-        throw InputError("", "--resolution " + args.resolution,
-                         "expected WIDTHxHEIGHT, e.g. 256x256");
-    }
+    const std::string resolution = args.resolution.empty() ? "256x256" : args.resolution;
     // Both scenes load (and the resolution is checked) before anything is written.
-    const Scene thin = load(args.scenes, false, width, height);
-    load(args.scenes, true, width, height);
+    const Scene thin = load(args.scenes, false, resolution);
+    const int width = thin.camera.width, height = thin.camera.height;
+    load(args.scenes, true, resolution);
     const fs::path out = args.output;
     std::error_code ec;
     fs::create_directories(out, ec);
@@ -121,7 +115,7 @@ int run_plate2(const Plate2Args& args) {
     // The references: the exact integrator, 16 jittered samples per pixel.
     Image exact[2];
     for (int large = 0; large < 2; ++large) {
-        Scene s = load(args.scenes, large, width, height);
+        Scene s = load(args.scenes, large, resolution);
         s.render.integrator = IntegratorKind::exact;
         s.render.grid = 4;
         s.render.xy_jitter = true;
@@ -145,7 +139,7 @@ int run_plate2(const Plate2Args& args) {
         plot.x_label = "x (pixels)";
         plot.y_label = "luminance";
         for (int n : {32, 64}) {
-            Scene s = load(args.scenes, c.large_light, width, height);
+            Scene s = load(args.scenes, c.large_light, resolution);
             RenderSettings& r = s.render;
             r.hemicube = n;
             r.xy_jitter = c.xy_jitter;

@@ -27,19 +27,7 @@ constexpr double kMuchMemory = 2e9;
 
 std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
     std::vector<SceneOverride> o;
-    if (!args.resolution.empty()) {
-        const std::string& r = args.resolution;
-        const size_t x = r.find_first_of("xX");
-        const auto digits = [](const std::string& s) {
-            return !s.empty() && s.size() < 10 &&
-                   s.find_first_not_of("0123456789-") == std::string::npos;
-        };
-        if (x == std::string::npos || !digits(r.substr(0, x)) || !digits(r.substr(x + 1))) {
-            throw InputError("", "--resolution " + r, "expected WIDTHxHEIGHT, e.g. 640x480");
-        }
-        o.push_back({"camera.resolution", "[" + r.substr(0, x) + "," + r.substr(x + 1) + "]",
-                     "--resolution " + r});
-    }
+    if (!args.resolution.empty()) o.push_back(resolution_override(args.resolution));
     // A number as typed: the scene's checks then name the option and the text.
     auto number = [](const std::string& option, const std::string& text) {
         if (text.empty() || text.find_first_not_of("+-0123456789.eE") != std::string::npos) {
@@ -99,6 +87,20 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
 }
 
 }  // namespace
+
+SceneOverride resolution_override(const std::string& text) {
+    const size_t x = text.find_first_of("xX");
+    const auto digits = [](const std::string& s) {
+        return !s.empty() && s.size() < 10 &&
+               s.find_first_not_of("0123456789-") == std::string::npos;
+    };
+    if (x == std::string::npos || !digits(text.substr(0, x)) || !digits(text.substr(x + 1))) {
+        throw InputError("", "--resolution " + text, "expected WIDTHxHEIGHT, e.g. 640x480");
+    }
+    // The scene's own checks then give the range, naming the option.
+    return {"camera.resolution", "[" + text.substr(0, x) + "," + text.substr(x + 1) + "]",
+            "--resolution " + text};
+}
 
 void print_warnings(const std::vector<std::string>& warnings) {
     for (const std::string& w : warnings)

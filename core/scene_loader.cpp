@@ -7,6 +7,8 @@
 #include <set>
 #include <sstream>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "core/check.h"
 #include "core/file_read.h"
 #include "core/json_reader.h"
@@ -52,6 +54,15 @@ constexpr double kBytesPerTriangle = 400.0;
 // Mesh faces of more vertices are refused: checking and triangulating one costs its square.
 constexpr size_t kMaxMeshFaceVertices = 4096;
 
+// A glossy material's reflection frustum from its lobe exponent: the frustum opens as far as
+// the lobe stays above kLobeEdgeWeight of its peak, at most 90 degrees.
+void set_frustum_from_gloss(Material& m, double exponent) {
+    m.lobe_exponent = exponent;
+    const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / exponent));
+    m.frustum_angle = std::min(2.0 * half, radians(90.0));
+    m.frustum_resolution = kDefaultFrustumResolution;
+}
+
 Mat4 parse_transform_step(const JsonReader& step) {
     step.expect_object();
     step.expect_keys({"translate", "rotate", "scale", "matrix"});
@@ -68,15 +79,7 @@ Mat4 parse_transform_step(const JsonReader& step) {
         const Vec3 axis = r.at("axis").vec3();
         const double len = glm::length(axis);
         if (!(len > 0.0)) r.at("axis").fail("the rotation axis has zero length");
-        const Vec3 a = axis / len;
-        const double angle = radians(r.at("angle").number());
-        const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
-        // Rodrigues' rotation matrix, column-major as GLM stores it.
-        Mat3 rot;
-        rot[0] = Vec3(t * a.x * a.x + c, t * a.x * a.y + s * a.z, t * a.x * a.z - s * a.y);
-        rot[1] = Vec3(t * a.x * a.y - s * a.z, t * a.y * a.y + c, t * a.y * a.z + s * a.x);
-        rot[2] = Vec3(t * a.x * a.z + s * a.y, t * a.y * a.z - s * a.x, t * a.z * a.z + c);
-        m = Mat4(rot);
+        m = glm::rotate(Mat4(1.0), radians(r.at("angle").number()), axis / len);
     } else if (step.has("scale")) {
         const JsonReader s = step.at("scale");
         const Vec3 k = s.is_number() ? Vec3(s.number()) : s.vec3();
@@ -260,9 +263,7 @@ class Loader {
                         std::log(kLobeEdgeWeight) / std::log(std::cos(0.5 * out.frustum_angle));
                 }
             } else if (has_gloss) {
-                const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / out.lobe_exponent));
-                out.frustum_angle = std::min(2.0 * half, radians(90.0));
-                out.frustum_resolution = kDefaultFrustumResolution;
+                set_frustum_from_gloss(out, out.lobe_exponent);
             }
             m_material_index[name] = static_cast<int>(m_scene.materials.size());
             m_scene.materials.push_back(out);
@@ -519,10 +520,7 @@ void Loader::read_mesh(const JsonReader& o, const Mat4& transform) {
                 throw InputError(file, "material '" + mt.name + "'", "a colour is not finite");
             }
             if (m.is_specular() && mt.shininess > 1.0 && mt.shininess < 1e4) {
-                m.lobe_exponent = mt.shininess;
-                const double half = std::acos(std::pow(kLobeEdgeWeight, 1.0 / m.lobe_exponent));
-                m.frustum_angle = std::min(2.0 * half, radians(90.0));
-                m.frustum_resolution = kDefaultFrustumResolution;
+                set_frustum_from_gloss(m, mt.shininess);
             }
             to_scene[i] = static_cast<int>(m_scene.materials.size());
             m_scene.materials.push_back(m);

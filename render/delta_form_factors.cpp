@@ -43,7 +43,7 @@ double DeltaFormFactors::face_sum(int f) const {
 
 double DeltaFormFactors::total() const {
     double s = 0.0;
-    for (int f = 0; f < 5; ++f)
+    for (int f = 0; f < kHemicubeFaces; ++f)
         s += face_sum(f);
     return s;
 }
@@ -59,7 +59,7 @@ DeltaFormFactors make_delta_form_factors(int n, FormFactorRule rule) {
     t.n = n;
     t.rule = rule;
     const int tiles_x = (n + kTileSize - 1) / kTileSize;
-    for (int f = 0; f < 5; ++f) {
+    for (int f = 0; f < kHemicubeFaces; ++f) {
         const int h = f == 0 ? n : n / 2;
         const int tiles_y = (h + kTileSize - 1) / kTileSize;
         t.face[f].assign(static_cast<size_t>(tiles_x) * tiles_y * 64, 0.0);
@@ -72,7 +72,7 @@ DeltaFormFactors make_delta_form_factors(int n, FormFactorRule rule) {
     for (int j = 0; j < n / 2; ++j) {
         for (int i = 0; i < n; ++i) {
             const double v = pixel_value(false, n, i, j, rule);
-            for (int f = 1; f < 5; ++f)
+            for (int f = 1; f < kHemicubeFaces; ++f)
                 t.face[f][RasterTarget::index(tiles_x, i, j)] = v;
         }
     }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/render_settings.h"
+#include "raster/view.h"
 
 namespace hcrt {
 

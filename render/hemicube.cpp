@@ -6,12 +6,12 @@
 
 namespace hcrt {
 
-Rgb sum_delta_form_factors(const std::array<RasterTarget, 5>& faces, const EmitterTable& emitters,
-                           const DeltaFormFactors& dff) {
+Rgb sum_delta_form_factors(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                           const EmitterTable& emitters, const DeltaFormFactors& dff) {
     // Emitters are the raster IDs below count(): stored IDs below 2 count() (kNoId is above).
     const uint32_t limit = 2 * emitters.count();
     Rgb sum(0.0);
-    for (int f = 0; f < 5; ++f) {
+    for (int f = 0; f < kHemicubeFaces; ++f) {
         const uint32_t* ids = faces[f].id.data();
         const double* weights = dff.face[f].data();
         const size_t n = faces[f].id.size();

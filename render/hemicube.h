@@ -28,7 +28,7 @@ struct HemicubeParams {
 
 // Per-thread memory of hemi-cube rendering.
 struct HemicubeState {
-    std::array<RasterTarget, 5> faces;
+    std::array<RasterTarget, kHemicubeFaces> faces;
     RasterScratch scratch;
 };
 
@@ -38,7 +38,7 @@ Rgb hemicube_gather(const VisibleSurfaceProcessor& vsp, const EmitterTable& emit
                     const Vec3& n, double angle, HemicubeState& state, RasterStats& stats);
 
 // The same sum over the item buffers of a rendered hemi-cube.
-Rgb sum_delta_form_factors(const std::array<RasterTarget, 5>& faces, const EmitterTable& emitters,
-                           const DeltaFormFactors& dff);
+Rgb sum_delta_form_factors(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                           const EmitterTable& emitters, const DeltaFormFactors& dff);
 
 }  // namespace hcrt

@@ -193,23 +193,22 @@ void write_aovs(const RenderContext& ctx, int px, int py, float* out) {
     const auto hit = ctx.caster.closest_hit(ray, 0.0, kInfinity);
     SurfaceHit s;
     if (!hit || !intersect_surface(ctx.scene, static_cast<int>(hit->polygon), ray, &s)) {
-        for (int c = 0; c < 9; ++c)
+        for (int c = 0; c < kAovCount; ++c)
             out[c] = 0.0f;
-        out[9] = out[10] = 0.0f;
-        out[11] = std::numeric_limits<float>::infinity();
+        out[kAovDepth] = std::numeric_limits<float>::infinity();
         return;
     }
     const Vec3 n = glm::dot(s.normal, ray.dir) > 0.0 ? -s.normal : s.normal;
     const Polygon& poly = ctx.scene.polygons[s.polygon];
     const Rgb albedo = ctx.scene.materials[poly.material].diffuse;
     for (int c = 0; c < 3; ++c) {
-        out[c] = static_cast<float>(s.position[c]);
-        out[3 + c] = static_cast<float>(n[c]);
-        out[6 + c] = static_cast<float>(albedo[c]);
+        out[kAovPositionX + c] = static_cast<float>(s.position[c]);
+        out[kAovNormalX + c] = static_cast<float>(n[c]);
+        out[kAovAlbedoR + c] = static_cast<float>(albedo[c]);
     }
-    out[9] = static_cast<float>(poly.object + 1);
-    out[10] = static_cast<float>(s.polygon + 1);
-    out[11] = static_cast<float>(s.t);  // the ray's forward component is 1: t is the depth
+    out[kAovObjectId] = static_cast<float>(poly.object + 1);
+    out[kAovPolygonId] = static_cast<float>(s.polygon + 1);
+    out[kAovDepth] = static_cast<float>(s.t);  // the ray's forward component is 1: t is the depth
 }
 
 }  // namespace
@@ -240,12 +239,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 
 std::vector<std::string> image_channels(bool aovs) {
     std::vector<std::string> c = {"R", "G", "B"};
-    if (aovs) {
-        for (const char* a : {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G",
-                              "albedo.B", "objectID", "polygonID", "Z"}) {
-            c.push_back(a);
-        }
-    }
+    if (aovs) c.insert(c.end(), std::begin(kAovNames), std::end(kAovNames));
     return c;
 }
 

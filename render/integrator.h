@@ -85,6 +85,27 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options);
 int item_buffer_box_size(const RenderSettings& settings);
 
 // The channel names of a rendered image: R, G, B, then the AOVs if asked for.
+// The AOV channels after R, G, B, in order (docs/outputs.md): their names and offsets in one
+// place, used by image_channels() and by the integrator that fills them.
+enum AovChannel : int {
+    kAovPositionX,
+    kAovPositionY,
+    kAovPositionZ,
+    kAovNormalX,
+    kAovNormalY,
+    kAovNormalZ,
+    kAovAlbedoR,
+    kAovAlbedoG,
+    kAovAlbedoB,
+    kAovObjectId,
+    kAovPolygonId,
+    kAovDepth,
+    kAovCount
+};
+inline constexpr const char* kAovNames[kAovCount] = {
+    "P.X",      "P.Y",      "P.Z",      "N.X",      "N.Y",       "N.Z",
+    "albedo.R", "albedo.G", "albedo.B", "objectID", "polygonID", "Z"};
+
 std::vector<std::string> image_channels(bool aovs);
 
 }  // namespace hcrt
