@@ -9,6 +9,7 @@
 #include "core/random.h"
 #include "core/scene_loader.h"
 #include "ratio_reporter.h"
+#include "render/integrator.h"
 #include "render/item_buffer_box.h"
 #include "render/shading.h"
 

@@ -7,6 +7,7 @@ add_library(hcrt_render STATIC
   item_buffer_box.cpp
   memory_estimate.cpp
   reflection_frustum.cpp
+  render_stats.cpp
   shading.cpp
 )
 target_link_libraries(hcrt_render PUBLIC hcrt_raster PRIVATE TBB::tbb PkgConfig::polyclipping)

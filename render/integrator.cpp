@@ -220,23 +220,6 @@ int item_buffer_box_size(const RenderSettings& s) {
     return std::clamp(1024 / per_pixel, 1, s.box);
 }
 
-RenderStats& RenderStats::operator+=(const RenderStats& o) {
-    item_buffer_seconds += o.item_buffer_seconds;
-    shading_seconds += o.shading_seconds;
-    pixels += o.pixels;
-    boxes += o.boxes;
-    samples += o.samples;
-    subdivisions += o.subdivisions;
-    hemicubes += o.hemicubes;
-    frusta += o.frusta;
-    primary_item_buffer += o.primary_item_buffer;
-    primary_candidates += o.primary_candidates;
-    primary_ray_cast += o.primary_ray_cast;
-    exact_evaluations += o.exact_evaluations;
-    raster += o.raster;
-    return *this;
-}
-
 std::vector<std::string> image_channels(bool aovs) {
     std::vector<std::string> c = {"R", "G", "B"};
     if (aovs) c.insert(c.end(), std::begin(kAovNames), std::end(kAovNames));

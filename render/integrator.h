@@ -25,11 +25,9 @@
 
 #include "core/image.h"
 #include "core/scene.h"
-#include "raster/stats.h"
+#include "render/render_stats.h"
 
 namespace hcrt {
-
-enum class VspKind { raster, embree };
 
 struct PixelRect {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) x [y0, y1)
@@ -46,26 +44,6 @@ struct RenderOptions {
     // When given, checked before every pixel: once it is true the render stops within a pixel
     // and render_image throws RenderCancelled (a signal handler may set it).
     const std::atomic<bool>* cancel = nullptr;
-};
-
-struct RenderStats {
-    double wall_seconds = 0;
-    double item_buffer_seconds = 0;  // thread-seconds rasterizing item-buffer boxes
-    double shading_seconds = 0;      // thread-seconds evaluating samples
-    int threads = 0;
-    uint64_t pixels = 0;
-    uint64_t boxes = 0;
-    uint64_t samples = 0;       // primary samples evaluated
-    uint64_t subdivisions = 0;  // adaptive cells split
-    uint64_t hemicubes = 0;
-    uint64_t frusta = 0;
-    uint64_t primary_item_buffer = 0;  // surface read straight from the item buffer
-    uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked
-    uint64_t primary_ray_cast = 0;     // jittered: needed an exact ray cast
-    uint64_t exact_evaluations = 0;    // exact-integrator point evaluations
-    RasterStats raster;
-
-    RenderStats& operator+=(const RenderStats& o);
 };
 
 struct RenderResult {

@@ -1,51 +1,13 @@
 #pragma once
-// Shading: what a render shares between threads (RenderContext), what each thread owns
-// (ThreadState), and the radiance leaving a surface point, eq. (4) and (5) of Meyer 1990.
+// Shading: the radiance leaving a surface point, eq. (4) and (5) of Meyer 1990, on a render's
+// shared context and a thread's state (render/render_context.h).
 
-#include <array>
-#include <memory>
-#include <vector>
+#include <cstdint>
 
-#include "core/camera.h"
-#include "core/ray_caster.h"
 #include "core/surface.h"
-#include "raster/visible_surface_processor.h"
-#include "render/hemicube.h"
-#include "render/integrator.h"
-#include "render/reflection_frustum.h"
+#include "render/render_context.h"
 
 namespace hcrt {
-
-class ExactDirectLight;
-
-struct RenderContext {
-    explicit RenderContext(const Scene& s);
-    ~RenderContext();
-
-    const Scene& scene;
-    RenderSettings settings;
-    CameraFrame camera;
-    RasterScene raster;
-    RayCaster caster;
-    std::unique_ptr<VisibleSurfaceProcessor> vsp;
-    EmitterTable emitters;
-    const DeltaFormFactors* dff = nullptr;
-    HemicubeParams hemicube;
-    std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
-    std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
-};
-
-std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp);
-
-struct ThreadState {
-    HemicubeState hemicube;
-    std::array<RasterTarget, 1> frustum;
-    RasterTarget item_buffer;
-    std::vector<Rgb> lattice;  // adaptive supersampling: samples of the current box
-    std::vector<uint8_t> lattice_done;
-    std::vector<uint32_t> frustum_ids;  // scratch for nested frusta
-    RenderStats stats;
-};
 
 // Random-number dimensions of a sample (core/random.h).
 inline constexpr uint32_t kDimJitterX = 0;

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "core/random.h"
+#include "render/integrator.h"
 #include "render/item_buffer_box.h"
 #include "render_test_util.h"
 

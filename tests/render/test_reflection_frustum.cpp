@@ -2,6 +2,7 @@
 
 #include <doctest/doctest.h>
 
+#include "render/integrator.h"
 #include "render/item_buffer_box.h"
 #include "render/reflection_frustum.h"
 #include "render_test_util.h"

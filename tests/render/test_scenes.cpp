@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/scene_loader.h"
+#include "render/integrator.h"
 #include "render/shading.h"
 
 using namespace hcrt;

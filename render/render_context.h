@@ -1,0 +1,51 @@
+#pragma once
+// What a render shares between its threads (RenderContext: the scene's copies for the
+// rasterizer and the ray caster, the emitters, the delta form factors, the frusta) and what
+// each thread owns (ThreadState: its hemi-cube, frustum and item-buffer targets, its sample
+// lattice and its counters).
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/ray_caster.h"
+#include "raster/visible_surface_processor.h"
+#include "render/hemicube.h"
+#include "render/reflection_frustum.h"
+#include "render/render_stats.h"
+
+namespace hcrt {
+
+class ExactDirectLight;
+
+struct RenderContext {
+    explicit RenderContext(const Scene& s);
+    ~RenderContext();
+
+    const Scene& scene;
+    RenderSettings settings;
+    CameraFrame camera;
+    RasterScene raster;
+    RayCaster caster;
+    std::unique_ptr<VisibleSurfaceProcessor> vsp;
+    EmitterTable emitters;
+    const DeltaFormFactors* dff = nullptr;
+    HemicubeParams hemicube;
+    std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
+    std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
+};
+
+std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp);
+
+struct ThreadState {
+    HemicubeState hemicube;
+    std::array<RasterTarget, 1> frustum;
+    RasterTarget item_buffer;
+    std::vector<Rgb> lattice;  // adaptive supersampling: samples of the current box
+    std::vector<uint8_t> lattice_done;
+    std::vector<uint32_t> frustum_ids;  // scratch for nested frusta
+    RenderStats stats;
+};
+
+}  // namespace hcrt

@@ -1,0 +1,22 @@
+#include "render/render_stats.h"
+
+namespace hcrt {
+
+RenderStats& RenderStats::operator+=(const RenderStats& o) {
+    item_buffer_seconds += o.item_buffer_seconds;
+    shading_seconds += o.shading_seconds;
+    pixels += o.pixels;
+    boxes += o.boxes;
+    samples += o.samples;
+    subdivisions += o.subdivisions;
+    hemicubes += o.hemicubes;
+    frusta += o.frusta;
+    primary_item_buffer += o.primary_item_buffer;
+    primary_candidates += o.primary_candidates;
+    primary_ray_cast += o.primary_ray_cast;
+    exact_evaluations += o.exact_evaluations;
+    raster += o.raster;
+    return *this;
+}
+
+}  // namespace hcrt

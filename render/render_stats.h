@@ -1,0 +1,34 @@
+#pragma once
+// What a render counts, per thread and summed at the end (RenderStats), and which
+// visible-surface processor it uses (VspKind): shared by the integrator's API
+// (render/integrator.h) and its internals (render/render_context.h).
+
+#include <cstdint>
+
+#include "raster/stats.h"
+
+namespace hcrt {
+
+enum class VspKind { raster, embree };
+
+struct RenderStats {
+    double wall_seconds = 0;
+    double item_buffer_seconds = 0;  // thread-seconds rasterizing item-buffer boxes
+    double shading_seconds = 0;      // thread-seconds evaluating samples
+    int threads = 0;
+    uint64_t pixels = 0;
+    uint64_t boxes = 0;
+    uint64_t samples = 0;       // primary samples evaluated
+    uint64_t subdivisions = 0;  // adaptive cells split
+    uint64_t hemicubes = 0;
+    uint64_t frusta = 0;
+    uint64_t primary_item_buffer = 0;  // surface read straight from the item buffer
+    uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked
+    uint64_t primary_ray_cast = 0;     // jittered: needed an exact ray cast
+    uint64_t exact_evaluations = 0;    // exact-integrator point evaluations
+    RasterStats raster;
+
+    RenderStats& operator+=(const RenderStats& o);
+};
+
+}  // namespace hcrt
