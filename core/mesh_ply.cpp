@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <utility>
 
 #include "core/error.h"
 #include "core/mesh.h"
@@ -43,6 +44,28 @@ int scalar_size(Scalar s) {
 
 bool is_integer(Scalar s) {
     return s != Scalar::f32 && s != Scalar::f64;
+}
+
+// The values an integer type holds (floats: any).
+std::pair<double, double> integer_range(Scalar s) {
+    switch (s) {
+        case Scalar::i8:
+            return {-128.0, 127.0};
+        case Scalar::u8:
+            return {0.0, 255.0};
+        case Scalar::i16:
+            return {-32768.0, 32767.0};
+        case Scalar::u16:
+            return {0.0, 65535.0};
+        case Scalar::i32:
+            return {-2147483648.0, 2147483647.0};
+        case Scalar::u32:
+            return {0.0, 4294967295.0};
+        case Scalar::f32:
+        case Scalar::f64:
+            break;
+    }
+    return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
 }
 
 // An index as read (an integer of any PLY type, exactly a double), for messages.
@@ -273,6 +296,12 @@ class PlyReader {
             if (is_integer(t) && v != std::floor(v)) {
                 fail(where(e, i), "'" + std::string(word) + "' is not an integer");
             }
+            // Text can hold any number; the property's type says which it may be.
+            const auto [lo, hi] = integer_range(t);
+            if (is_integer(t) && !(v >= lo && v <= hi)) {
+                fail(where(e, i), "'" + std::string(word) + "' is out of range for its type (" +
+                                      index_text(lo) + " to " + index_text(hi) + ")");
+            }
             return v;
         }
         const int n = scalar_size(t);
@@ -329,8 +358,8 @@ class PlyReader {
         if (!(n >= 0.0)) fail(where(e, i), "a list has a negative length");
         // Each entry takes at least one byte: a length past the end is caught before it is used.
         if (n > static_cast<double>(m_bytes.size() - m_pos)) {
-            fail(where(e, i), "a list of " + std::to_string(static_cast<uint64_t>(n)) +
-                                  " entries runs past the end of the file");
+            fail(where(e, i),
+                 "a list of " + index_text(n) + " entries runs past the end of the file");
         }
         return static_cast<uint64_t>(n);
     }

@@ -222,9 +222,12 @@ TEST_CASE("meshes: bad values are one message with the file and line") {
          "nan.ply: line 11: the coordinate y is not a finite number"},
         {"index.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
          "index.ply: line 13: the vertex index 3 is out of range (the file has 3 vertices)"},
-        // Found by fuzz_ply: the message converted the index to an integer it overflows.
+        // Found by fuzz_ply: messages converted numbers too large for an integer to one.
         {"huge_index.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7.5e49\n",
-         "huge_index.ply: line 13: the vertex index 7.4999999999999995e+49 is out of range"},
+         "huge_index.ply: line 13: '7.5e49' is out of range for its type (-2147483648 to "
+         "2147483647)"},
+        {"huge_count.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n1e30 0 1 2\n",
+         "huge_count.ply: line 13: '1e30' is out of range for its type (0 to 255)"},
         {"two.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n",
          "two.ply: line 13: a face needs at least 3 vertices, this one has 2"},
         {"cut.ply", binary_ply, "cut.ply: face 2 (byte"},
