@@ -12,7 +12,14 @@ struct BuildTask {
     uint32_t node;
     uint32_t begin;
     uint32_t end;
+    int depth;
 };
+
+// Past this depth nodes are split at their median along their longest axis instead of by the
+// SAH: each such split halves the count, so no tree is deeper than kSahDepthLimit + 32 levels,
+// which keeps traversal stacks of kMaxBvhDepth entries sufficient for any 2^32 primitives.
+constexpr int kSahDepthLimit = 64;
+static_assert(kSahDepthLimit + 32 < kMaxBvhDepth);
 
 struct Builder {
     std::span<const Aabb> bounds;
@@ -86,7 +93,7 @@ struct Builder {
         bvh.nodes.reserve(n > 0 ? 2 * n : 1);
         bvh.nodes.push_back(BvhNode{});
         if (n == 0) return;
-        std::vector<BuildTask> stack{{0, 0, n}};
+        std::vector<BuildTask> stack{{0, 0, n, 0}};
         while (!stack.empty()) {
             const BuildTask task = stack.back();
             stack.pop_back();
@@ -97,16 +104,27 @@ struct Builder {
             const uint32_t count = task.end - task.begin;
             int axis = -1;
             double split = 0.0;
-            if (count > params.min_leaf_size)
+            if (count > params.min_leaf_size && task.depth < kSahDepthLimit)
                 std::tie(axis, split) = find_split(task.begin, task.end, node_bounds);
             uint32_t mid = task.begin;
+            if (task.depth >= kSahDepthLimit && count > params.max_leaf_size) {
+                const Vec3 extent = node_bounds.hi - node_bounds.lo;
+                const int longest = extent.x >= extent.y && extent.x >= extent.z ? 0
+                                    : extent.y >= extent.z                       ? 1
+                                                                                 : 2;
+                mid = task.begin + count / 2;
+                std::nth_element(bvh.order.begin() + task.begin, bvh.order.begin() + mid,
+                                 bvh.order.begin() + task.end, [&](uint32_t a, uint32_t b) {
+                                     return centres[a][longest] < centres[b][longest];
+                                 });
+            }
             if (axis >= 0) {
                 auto it =
                     std::partition(bvh.order.begin() + task.begin, bvh.order.begin() + task.end,
                                    [&](uint32_t p) { return centres[p][axis] < split; });
                 mid = static_cast<uint32_t>(it - bvh.order.begin());
             }
-            if (axis < 0 && count > params.max_leaf_size) {
+            if (axis < 0 && count > params.max_leaf_size && task.depth < kSahDepthLimit) {
                 // All centroids coincide (or SAH found nothing): split the run in half.
                 mid = task.begin + count / 2;
             }
@@ -124,8 +142,8 @@ struct Builder {
             bvh.nodes.push_back(BvhNode{});
             bvh.nodes[task.node].first = left;
             bvh.nodes[task.node].count = 0;
-            stack.push_back({left + 1, mid, task.end});
-            stack.push_back({left, task.begin, mid});
+            stack.push_back({left + 1, mid, task.end, task.depth + 1});
+            stack.push_back({left, task.begin, mid, task.depth + 1});
         }
     }
 };

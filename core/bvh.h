@@ -14,6 +14,10 @@
 
 namespace hcrt {
 
+// No tree build_bvh makes is deeper than this (see bvh.cpp): a depth-first traversal's stack
+// of kMaxBvhDepth entries cannot overflow.
+inline constexpr int kMaxBvhDepth = 128;
+
 struct BvhNode {
     Aabb bounds;
     uint32_t first = 0;

@@ -70,7 +70,7 @@ std::optional<RayHit> RayCaster::traverse(const Ray& ray, double tmin, double tm
     RayHit best;
     best.t = tmax;
     bool found = false;
-    uint32_t stack[128];
+    uint32_t stack[kMaxBvhDepth];  // enough: see core/bvh.h
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {

@@ -152,7 +152,7 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
         below = clip_polygon_to_plane(below, -n, -horizon);
         if (below.size() >= 3) hidden.push_back(grid.path(below));
     }
-    uint32_t stack[128];
+    uint32_t stack[kMaxBvhDepth];  // enough: see core/bvh.h
     int top = 0;
     if (!m_bvh.nodes.empty()) stack[top++] = 0;
     while (top > 0) {

@@ -1,7 +1,12 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
+#include <utility>
+#include <vector>
 
+#include "core/bvh.h"
 #include "core/random.h"
 #include "core/ray_caster.h"
 #include "core/scene.h"
@@ -88,4 +93,36 @@ TEST_CASE("ray caster agrees with brute force on a random soup") {
         }
     }
     CHECK(hits > 200);
+}
+
+TEST_CASE("no BVH is deeper than kMaxBvhDepth, so traversal stacks cannot overflow") {
+    // Boxes at x = 2^-k crowd towards 0: the SAH's bins split off a few at a time and,
+    // unbounded, build a tree about a quarter as deep as it is wide (250 levels here).
+    std::vector<Aabb> boxes;
+    for (int k = 0; k < 1000; ++k) {
+        const double x = std::ldexp(1.0, -k);
+        Aabb b;
+        b.extend(Vec3(x, 0, 0));
+        b.extend(Vec3(x * 1.0001, 1e-3, 1e-3));
+        boxes.push_back(b);
+    }
+    const Bvh bvh = build_bvh(boxes, BvhBuildParams{});
+    int deepest = 0;
+    std::vector<std::pair<uint32_t, int>> todo{{0, 0}};
+    std::vector<int> seen(boxes.size(), 0);
+    while (!todo.empty()) {
+        const auto [n, depth] = todo.back();
+        todo.pop_back();
+        deepest = std::max(deepest, depth);
+        const BvhNode& node = bvh.nodes[n];
+        if (node.is_leaf()) {
+            for (uint32_t i = node.first; i < node.first + node.count; ++i)
+                ++seen[bvh.order[i]];
+        } else {
+            todo.push_back({node.first, depth + 1});
+            todo.push_back({node.first + 1, depth + 1});
+        }
+    }
+    CHECK_MESSAGE(deepest < kMaxBvhDepth, deepest);
+    CHECK(std::count(seen.begin(), seen.end(), 1) == static_cast<long>(boxes.size()));
 }
