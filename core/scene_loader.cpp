@@ -1,6 +1,7 @@
 #include "core/scene_loader.h"
 
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -22,19 +23,60 @@ using nlohmann::json;
 
 constexpr std::string_view kTopKeys[] = {"description", "camera", "render", "materials", "objects"};
 constexpr std::string_view kCameraKeys[] = {"eye", "look_at", "up", "fov", "resolution"};
-constexpr std::string_view kRenderKeys[] = {"integrator",
-                                            "hemicube",
-                                            "form_factors",
-                                            "xy_jitter",
-                                            "orientation_jitter",
-                                            "adaptive_depth",
-                                            "adaptive_threshold",
-                                            "grid",
-                                            "reflection_depth",
-                                            "clip",
-                                            "seed",
-                                            "box",
-                                            "offset"};
+// Every key of the scene's `render` block: its name and how it is read into RenderSettings,
+// with the values it may take. A new setting is a field of RenderSettings and a row here
+// (and a row in docs/scene-format.md); --set render.KEY follows from this table.
+struct RenderKey {
+    std::string_view name;
+    void (*read)(const JsonReader& value, RenderSettings& s);
+};
+constexpr RenderKey kRenderKeyTable[] = {
+    {"integrator",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.integrator = v.choice({"hemicube", "exact"}) == "exact" ? IntegratorKind::exact
+                                                                   : IntegratorKind::hemicube;
+     }},
+    {"hemicube",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         if (s.hemicube % 2 != 0) v.fail("the hemi-cube resolution must be even");
+     }},
+    {"form_factors",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.form_factors = v.choice({"exact", "centre"}) == "centre" ? FormFactorRule::centre
+                                                                    : FormFactorRule::exact;
+     }},
+    {"xy_jitter", [](const JsonReader& v, RenderSettings& s) { s.xy_jitter = v.boolean(); }},
+    {"orientation_jitter",
+     [](const JsonReader& v, RenderSettings& s) { s.orientation_jitter = v.boolean(); }},
+    {"adaptive_depth",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.adaptive_depth = static_cast<int>(v.integer(0, 4));
+     }},
+    {"adaptive_threshold",
+     [](const JsonReader& v, RenderSettings& s) { s.adaptive_threshold = v.number(0.0, 1e30); }},
+    {"grid",
+     [](const JsonReader& v, RenderSettings& s) { s.grid = static_cast<int>(v.integer(1, 16)); }},
+    {"reflection_depth",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.reflection_depth = static_cast<int>(v.integer(0, 16));
+     }},
+    {"clip", [](const JsonReader& v, RenderSettings& s) { s.clip = v.number(0.0, 1e30); }},
+    {"seed",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.seed = static_cast<uint64_t>(v.integer(0, int64_t{1} << 53));
+     }},
+    {"box",
+     [](const JsonReader& v, RenderSettings& s) { s.box = static_cast<int>(v.integer(4, 1024)); }},
+    {"offset", [](const JsonReader& v, RenderSettings& s) { s.offset = v.number(0.0, 1e-2); }},
+};
+
+constexpr auto kRenderKeys = [] {
+    std::array<std::string_view, std::size(kRenderKeyTable)> names{};
+    for (size_t i = 0; i < names.size(); ++i)
+        names[i] = kRenderKeyTable[i].name;
+    return names;
+}();
 constexpr std::string_view kMaterialKeys[] = {"diffuse", "specular", "gloss",
                                               "frustum", "emission", "two_sided"};
 constexpr std::string_view kObjectTypes[] = {"polygon", "polyhedron", "box",
@@ -204,34 +246,9 @@ class Loader {
     void read_render(const JsonReader& r) {
         r.expect_object();
         r.expect_keys(kRenderKeys);
-        RenderSettings& s = m_scene.render;
-        if (r.has("integrator")) {
-            s.integrator = r.at("integrator").choice({"hemicube", "exact"}) == "exact"
-                               ? IntegratorKind::exact
-                               : IntegratorKind::hemicube;
+        for (const RenderKey& key : kRenderKeyTable) {
+            if (r.has(std::string(key.name))) key.read(r.at(std::string(key.name)), m_scene.render);
         }
-        if (r.has("hemicube")) {
-            const JsonReader h = r.at("hemicube");
-            s.hemicube = static_cast<int>(h.integer(8, kMaxHemicube));
-            if (s.hemicube % 2 != 0) h.fail("the hemi-cube resolution must be even");
-        }
-        if (r.has("form_factors")) {
-            s.form_factors = r.at("form_factors").choice({"exact", "centre"}) == "centre"
-                                 ? FormFactorRule::centre
-                                 : FormFactorRule::exact;
-        }
-        s.xy_jitter = r.boolean_or("xy_jitter", s.xy_jitter);
-        s.orientation_jitter = r.boolean_or("orientation_jitter", s.orientation_jitter);
-        s.adaptive_depth = static_cast<int>(r.integer_or("adaptive_depth", s.adaptive_depth, 0, 4));
-        s.adaptive_threshold = r.number_or("adaptive_threshold", s.adaptive_threshold, 0.0, 1e30);
-        s.grid = static_cast<int>(r.integer_or("grid", s.grid, 1, 16));
-        s.reflection_depth =
-            static_cast<int>(r.integer_or("reflection_depth", s.reflection_depth, 0, 16));
-        s.clip = r.number_or("clip", s.clip, 0.0, 1e30);
-        s.seed = static_cast<uint64_t>(
-            r.integer_or("seed", static_cast<int64_t>(s.seed), 0, (int64_t{1} << 53)));
-        s.box = static_cast<int>(r.integer_or("box", s.box, 4, 1024));
-        s.offset = r.number_or("offset", s.offset, 0.0, 1e-2);
     }
 
     void read_materials(const JsonReader& m) {
