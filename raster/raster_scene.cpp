@@ -192,7 +192,7 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         out.leaf = node.is_leaf();
         out.first = out.leaf ? static_cast<uint32_t>(cluster_of_node[n]) : node.first;
     }
-    HCRT_CHECK_LT(rs.clusters.size(), size_t{1} << 26);  // the rasterizer's cluster entries
+    HCRT_CHECK_LT(rs.clusters.size(), kMaxClusters);  // the rasterizer's cluster entries
     // Children come after their parent, so one backward pass gives every subtree's clusters.
     for (size_t n = rs.nodes.size(); n-- > 0;) {
         RasterNode& node = rs.nodes[n];

@@ -27,6 +27,17 @@ inline constexpr uint32_t kMaxClusterVertices = 64;
 // Per-triangle arrays run this far past the last triangle, so 16-wide loads never leave them.
 inline constexpr int kTrianglePadding = 16;
 
+// A visible-cluster entry, one uint32_t as the rasterizer's culling writes it: the cluster's
+// index in the low kClusterFacesShift bits, the hemi-cube faces it may touch above them (one
+// bit per face), and in the top bit whether it lies wholly inside one face. The scene builder
+// keeps the cluster count within kMaxClusters so that every index fits.
+inline constexpr int kClusterFacesShift = 26;
+inline constexpr uint32_t kClusterIndexMask = (1u << kClusterFacesShift) - 1;
+inline constexpr uint32_t kClusterFacesMask = 31;  // five faces
+inline constexpr uint32_t kClusterInsideBit = 1u << 31;
+inline constexpr size_t kMaxClusters = size_t{1} << kClusterFacesShift;
+static_assert(kClusterFacesShift + 5 == 31, "the faces' bits sit between the index and bit 31");
+
 struct RasterCluster {
     Vec3f lo{0.0f}, hi{0.0f};   // bounds, relative to the scene centre
     uint32_t first_vertex = 0;  // into vx/vy/vz; runs are padded to a multiple of 16

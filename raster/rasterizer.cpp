@@ -221,7 +221,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                             (std::abs(c.x) + std::abs(c.y) + std::abs(c.z) + h.x + h.y + h.z);
         return centre - reach - 1e-5f * scale > view.near;
     };
-    // Visible clusters as entries: index | faces it may touch << 26 | inside one face << 31.
+    // Visible clusters as entries (raster_scene.h): index, faces it may touch, inside one face.
     std::vector<uint32_t>& visible = scratch.visible_clusters;
     if (visible.size() < scene.clusters.size() + kLanes)
         visible.resize(scene.clusters.size() + kLanes);
@@ -279,7 +279,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 const vi touched = ((negative & fn) | (positive & fp)) == 0;
                 twice |= once & touched;
                 once |= touched;
-                entry |= touched & (1 << (26 + f));
+                entry |= touched & (1 << (kClusterFacesShift + f));
                 if (!inside_allowed[f]) continue;
                 const Vec3f& w = rows[f].w;
                 const vf centre = (w.x * cx + w.y * cy) + w.z * cz;
@@ -287,7 +287,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
                 within |= touched & ((positive & fn) == fn) & ((negative & fp) == fp) &
                           ((centre - reach) - 1e-5f * (w_sum[f] * size) > view.near);
             }
-            entry |= within & ~twice & (1 << 31);
+            entry |= within & ~twice & static_cast<int32_t>(kClusterInsideBit);
             const uint32_t count = end - first;
             const uint32_t valid =
                 count >= uint32_t(kLanes) ? (1u << kLanes) - 1 : (1u << count) - 1;
@@ -347,11 +347,11 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
         if (inside) {
             for (uint32_t c = node.clusters_begin; c < node.clusters_end; ++c)
-                visible[visible_count++] = c | (touched << 26) | (1u << 31);
+                visible[visible_count++] = c | (touched << kClusterFacesShift) | kClusterInsideBit;
         } else if (batched && node.clusters_end - node.clusters_begin <= kFlatClusters) {
             test_clusters(node.clusters_begin, node.clusters_end);
         } else if (node.leaf) {
-            visible[visible_count++] = node.first | (touched << 26);
+            visible[visible_count++] = node.first | (touched << kClusterFacesShift);
         } else {
             scratch.node_stack.push_back(node.first + 1);
             scratch.node_stack.push_back(node.first);
@@ -365,9 +365,9 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     std::vector<float>& lz = scratch.lz;
     for (size_t v = 0; v < visible_count; ++v) {
         const uint32_t entry = visible[v];
-        const RasterCluster& cl = scene.clusters[entry & ((1u << 26) - 1)];
-        const uint32_t cluster_faces = (entry >> 26) & 31;
-        const bool cluster_inside = (entry >> 31) != 0;
+        const RasterCluster& cl = scene.clusters[entry & kClusterIndexMask];
+        const uint32_t cluster_faces = (entry >> kClusterFacesShift) & kClusterFacesMask;
+        const bool cluster_inside = (entry & kClusterInsideBit) != 0;
         stats.clusters_inside += cluster_inside;
         ++stats.clusters_drawn;
         const uint32_t nv = (cl.vertex_count + 15) & ~15u;
