@@ -167,8 +167,16 @@ TEST_CASE("good input renders, describes and reports its version") {
                             "nonfinite_b\n",
                             0) == 0);
     const double rmse = std::stod(floor.out.substr(floor.out.find('\n') + 1));
+    // The floor's mean under the exact integrator: the plain report's "mean |B|".
+    const Run plain = hcrt("compare quiet.exr exact.exr --mask 0");
+    const size_t at = plain.out.find("mean |B|");
+    REQUIRE(at != std::string::npos);
+    const double mean = std::stod(plain.out.substr(at + 8));
+    // A hemi-cube of n = 8 misses this light by a few percent (7% RMSE here, with the floor's
+    // grazing far end); a wrong mask, a black image or a broken comparison is off by ~100%.
+    CHECK(mean > 0.05);
     CHECK(rmse > 0.0);
-    CHECK(rmse < 0.5);
+    CHECK(rmse < 0.15 * mean);
     CHECK(fs::exists(work_folder() / "err.exr"));
     CHECK(hcrt("compare quiet.exr exact.exr --mask 7").err.find("no pixel of A shows object 7") !=
           std::string::npos);
