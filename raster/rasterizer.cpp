@@ -493,8 +493,8 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         }
     }
     for (int f = 0; f < view.face_count; ++f) {
-        flush_queue(scratch.queues[f], faces[f], view.cull, targets[f], stats);
-        flush_queue(scratch.queues[kMaxFaces + f], faces[f], view.cull, targets[f], stats);
+        flush_queue(scratch.queues[f], faces[f], targets[f], stats);
+        flush_queue(scratch.queues[kMaxFaces + f], faces[f], targets[f], stats);
     }
     stats.triangle_faces += batch_faces;
     stats.triangles_culled += batch_culled;

@@ -183,8 +183,8 @@ struct TriangleQueue {
     bool packed = false;
 };
 
-inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode cull,
-                         RasterTarget& target, RasterStats& stats);
+inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTarget& target,
+                         RasterStats& stats);
 
 // Counters of cull_batch(), kept by the caller in registers and added to the stats once per
 // view (a counter in memory makes each batch's update wait for the previous one's).
@@ -311,7 +311,7 @@ inline uint32_t cull_batch(const Batch& batch,
     simd::compress_store(q.id + count, bits, ids);
     q.count = count + std::popcount(bits);
     if (q.count >= kLanes) {
-        setup_queued(q, kLanes, fs, cull, target, stats);
+        setup_queued(q, kLanes, fs, target, stats);
         // Fewer than kLanes remain: move one whole vector each (the queue holds two).
         q.count -= kLanes;
         for (int k = 0; k < 3; ++k) {
@@ -325,16 +325,16 @@ inline uint32_t cull_batch(const Batch& batch,
 }
 
 // Rasterizes what is left in a queue.
-inline void flush_queue(TriangleQueue& q, const FaceState& fs, CullMode cull, RasterTarget& target,
+inline void flush_queue(TriangleQueue& q, const FaceState& fs, RasterTarget& target,
                         RasterStats& stats) {
-    if (q.count > 0) setup_queued(q, q.count, fs, cull, target, stats);
+    if (q.count > 0) setup_queued(q, q.count, fs, target, stats);
     q.count = 0;
 }
 
 // Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, whose boxes
 // all hold some pixel centre (a degenerate one among them covers none: see cull_batch()).
-inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, CullMode,
-                         RasterTarget& target, RasterStats& stats) {
+inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTarget& target,
+                         RasterStats& stats) {
     vi x[3], y[3];
     vf z[3];
     for (int k = 0; k < 3; ++k) {
