@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "raster/tile.h"
+
 #if defined(__SSE2__)
 #include <immintrin.h>
 #endif
@@ -272,26 +274,27 @@ inline uint32_t depth_update(uint32_t cov, vf z, vu id, float* zp, uint32_t* ip)
     return k;
 }
 
-// Tiles are 8 x 8 pixels, stored row by row; a tile is kGroups groups of kLanes consecutive
-// pixels. Lane l of a group is column (l % 8) and row (l / 8) from the group's first pixel.
-inline constexpr int kGroups = 64 / kLanes;
+// Tiles are kTileSize x kTileSize pixels, stored row by row; a tile is kGroups groups of kLanes
+// consecutive pixels. Lane l of a group is column (l % kTileSize) and row (l / kTileSize) from
+// the group's first pixel.
+inline constexpr int kGroups = kTilePixels / kLanes;
 inline vi lane_column() {
     vi r;
     for (int l = 0; l < kLanes; ++l)
-        r[l] = l % 8;
+        r[l] = l % kTileSize;
     return r;
 }
 inline vi lane_row() {
     vi r;
     for (int l = 0; l < kLanes; ++l)
-        r[l] = l / 8;
+        r[l] = l / kTileSize;
     return r;
 }
 inline constexpr int group_column(int g) {
-    return (g * kLanes) % 8;
+    return (g * kLanes) % kTileSize;
 }
 inline constexpr int group_row(int g) {
-    return (g * kLanes) / 8;
+    return (g * kLanes) / kTileSize;
 }
 
 }  // namespace hcrt::simd

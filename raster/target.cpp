@@ -9,7 +9,7 @@ void resize_target(RasterTarget& target, int width, int height) {
     target.height = height;
     target.tiles_x = (width + kTileSize - 1) / kTileSize;
     target.tiles_y = (height + kTileSize - 1) / kTileSize;
-    const size_t n = static_cast<size_t>(target.tiles_x) * target.tiles_y * 64;
+    const size_t n = static_cast<size_t>(target.tiles_x) * target.tiles_y * kTilePixels;
     target.depth.resize(n);
     target.id.resize(n);
     clear_target(target);

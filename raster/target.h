@@ -17,11 +17,11 @@
 #include <cstdint>
 
 #include "raster/line_vector.h"
+#include "raster/tile.h"
 
 namespace hcrt {
 
 inline constexpr uint32_t kNoId = 0xFFFFFFFFu;
-inline constexpr int kTileSize = 8;
 
 inline uint32_t encode_id(uint32_t id, bool back) {
     return (id << 1) | (back ? 1u : 0u);
@@ -42,7 +42,8 @@ struct RasterTarget {
     LineVector<uint32_t> id;
 
     static size_t index(int tiles_x, int x, int y) {
-        return (static_cast<size_t>(y >> 3) * tiles_x + (x >> 3)) * 64 + ((y & 7) << 3) + (x & 7);
+        return (static_cast<size_t>(y >> kTileShift) * tiles_x + (x >> kTileShift)) * kTilePixels +
+               ((y & kTileMask) << kTileShift) + (x & kTileMask);
     }
     size_t index(int x, int y) const { return index(tiles_x, x, y); }
     uint32_t id_at(int x, int y) const { return id[index(x, y)]; }

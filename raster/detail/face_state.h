@@ -78,7 +78,7 @@ inline vi scissor_lanes(const FaceState& fs, int x, int y) {
 }
 
 inline bool tile_inside_scissor(const FaceState& fs, int x0, int y0) {
-    return x0 >= fs.sx0 && y0 >= fs.sy0 && x0 + 8 <= fs.sx1 && y0 + 8 <= fs.sy1;
+    return x0 >= fs.sx0 && y0 >= fs.sy0 && x0 + kTileSize <= fs.sx1 && y0 + kTileSize <= fs.sy1;
 }
 
 }  // namespace hcrt::detail

@@ -59,10 +59,11 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
     const vu idv = vu{} + t.stored_id;
     const uint32_t all_lanes = (1u << kLanes) - 1;
     uint64_t tiles = 0, pixels = 0;
-    const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
+    const int tx0 = t.i0 >> kTileShift, tx1 = t.i1 >> kTileShift, ty0 = t.j0 >> kTileShift,
+              ty1 = t.j1 >> kTileShift;
     for (int ty = ty0; ty <= ty1; ++ty) {
         for (int tx = tx0; tx <= tx1; ++tx) {
-            const int x0 = tx * 8, y0 = ty * 8;
+            const int x0 = tx * kTileSize, y0 = ty * kTileSize;
             int32_t e_tile[3];
             int crossing[3];
             int crossings = 0;
@@ -71,9 +72,9 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
                 const int64_t e =
                     t.e_origin[k] + int64_t{t.step_x[k]} * x0 + int64_t{t.step_y[k]} * y0;
                 const int64_t emax =
-                    e + 7 * int64_t{std::max(t.step_x[k], 0) + std::max(t.step_y[k], 0)};
+                    e + kTileMask * int64_t{std::max(t.step_x[k], 0) + std::max(t.step_y[k], 0)};
                 const int64_t emin =
-                    e + 7 * int64_t{std::min(t.step_x[k], 0) + std::min(t.step_y[k], 0)};
+                    e + kTileMask * int64_t{std::min(t.step_x[k], 0) + std::min(t.step_y[k], 0)};
                 empty |= emax < 0;
                 // A crossing edge's corner value lies within 7 (|step_x| + |step_y|) of 0.
                 if (emin < 0) {
@@ -84,7 +85,7 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
             if (empty) continue;
             ++tiles;
             const bool clip = !tile_inside_scissor(fs, x0, y0);
-            const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
+            const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * kTilePixels;
             const double z_tile = t.depth.a * (x0 + 0.5) + t.depth.b * (y0 + 0.5) + t.depth.c;
 #pragma GCC unroll 4
             for (int g = 0; g < kGroups; ++g) {
@@ -232,8 +233,8 @@ inline void setup_small(SnappedVertex v[3], const DepthPlane& plane, uint32_t id
     t.i1 = c.i1;
     t.j0 = c.j0;
     t.j1 = c.j1;
-    t.ri = t.i0 & ~7;
-    t.rj = t.j0 & ~7;
+    t.ri = t.i0 & ~kTileMask;
+    t.rj = t.j0 & ~kTileMask;
     for (int k = 0; k < 3;
          ++k) {  // at the reference pixel's centre (32 bits suffice: kSmallExtent)
         const EdgeFunction e = edge_function(v, k, int64_t{t.ri} * kSubpixel + kHalfPixel,

@@ -1,7 +1,7 @@
 #pragma once
 // Internal to the rasterizer: the kernel for triangles up to kSmallExtent pixels across, with
-// 32-bit edge functions, one pixel per SIMD lane (a group of kLanes pixels at a time). Both the batched path and the general path (for
-// the pieces of clipped triangles) end here.
+// 32-bit edge functions, one pixel per SIMD lane (a group of kLanes pixels at a time). Both the
+// batched path and the general path (for the pieces of clipped triangles) end here.
 
 #include "core/check.h"
 #include "raster/detail/face_state.h"
@@ -31,16 +31,18 @@ struct DrawCounts {
 
 // Steps a group's edge values and depths from group g of a tile to group g + 1.
 inline void next_group(const SmallTriangle& t, int g, vi (&e)[3], vf& z) {
-    if constexpr (kLanes >= 8) {
-        constexpr int rows = kLanes / 8;
+    if constexpr (kLanes >= kTileSize) {
+        constexpr int rows = kLanes / kTileSize;
         for (int k = 0; k < 3; ++k)
             e[k] += t.sy[k] * rows;
         z += t.zy * static_cast<float>(rows);
     } else {
+        // A group is part of a row: step kLanes columns on, or back to the row's start and down.
+        constexpr int back = kTileSize - kLanes;
         const bool next_row = simd::group_column(g + 1) == 0;
         for (int k = 0; k < 3; ++k)
-            e[k] += next_row ? t.sy[k] - 4 * t.sx[k] : 4 * t.sx[k];
-        z += next_row ? t.zy - 4.0f * t.zx : 4.0f * t.zx;
+            e[k] += next_row ? t.sy[k] - back * t.sx[k] : kLanes * t.sx[k];
+        z += next_row ? t.zy - float(back) * t.zx : float(kLanes) * t.zx;
     }
 }
 
@@ -57,21 +59,23 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
     const vf z_lanes = simd::splat(t.zx) * __builtin_convertvector(simd::lane_column(), vf) +
                        simd::splat(t.zy) * __builtin_convertvector(simd::lane_row(), vf);
     const vu idv = vu{} + t.stored_id;
-    const int tx0 = t.i0 >> 3, tx1 = t.i1 >> 3, ty0 = t.j0 >> 3, ty1 = t.j1 >> 3;
+    const int tx0 = t.i0 >> kTileShift, tx1 = t.i1 >> kTileShift, ty0 = t.j0 >> kTileShift,
+              ty1 = t.j1 >> kTileShift;
     const bool single_tile = tx0 == tx1 && ty0 == ty1;
     // A tile is empty for edge k when even its best corner has E < 0.
     int32_t best_corner[3];
     for (int k = 0; k < 3; ++k)
-        best_corner[k] = 7 * std::max(t.sx[k], 0) + 7 * std::max(t.sy[k], 0);
+        best_corner[k] = kTileMask * std::max(t.sx[k], 0) + kTileMask * std::max(t.sy[k], 0);
     // The reference pixel is the first candidate tile's origin.
-    HCRT_DCHECK(t.ri == tx0 * 8 && t.rj == ty0 * 8);
+    HCRT_DCHECK(t.ri == tx0 * kTileSize && t.rj == ty0 * kTileSize);
     int32_t e_row[3] = {t.e[0], t.e[1], t.e[2]};
     float z_row = t.z;
     for (int ty = ty0; ty <= ty1; ++ty) {
-        const int y0 = ty * 8;
+        const int y0 = ty * kTileSize;
         // Only the groups that hold candidate rows.
-        const int row_lo = std::max(t.j0 - y0, 0), row_hi = std::min(t.j1 - y0, 7);
-        const int g_lo = row_lo * 8 / kLanes, g_hi = (row_hi * 8 + 7) / kLanes;
+        const int row_lo = std::max(t.j0 - y0, 0), row_hi = std::min(t.j1 - y0, int{kTileMask});
+        const int g_lo = row_lo * kTileSize / kLanes,
+                  g_hi = (row_hi * kTileSize + kTileMask) / kLanes;
         const int gx0 = simd::group_column(g_lo), gy0 = simd::group_row(g_lo);
         int32_t group_start[3];
         for (int k = 0; k < 3; ++k)
@@ -79,14 +83,14 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
         const float z_group_start = t.zx * static_cast<float>(gx0) + t.zy * static_cast<float>(gy0);
         int32_t e_tile[3] = {e_row[0], e_row[1], e_row[2]};
         float z_tile = z_row;
-        for (int tx = tx0; tx <= tx1; ++tx, z_tile += 8.0f * t.zx) {
-            const int x0 = tx * 8;
+        for (int tx = tx0; tx <= tx1; ++tx, z_tile += float(kTileSize) * t.zx) {
+            const int x0 = tx * kTileSize;
             const bool empty =
                 !single_tile && (e_tile[0] + best_corner[0] < 0 || e_tile[1] + best_corner[1] < 0 ||
                                  e_tile[2] + best_corner[2] < 0);
             if (!empty) {
                 const bool clip = !tile_inside_scissor(fs, x0, y0);
-                const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * 64;
+                const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * kTilePixels;
                 float* zp = target.depth.data() + base;
                 uint32_t* ip = target.id.data() + base;
                 vi e[3];
@@ -110,11 +114,11 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                 counts.tiles += written != 0;
             }
             for (int k = 0; k < 3; ++k)
-                e_tile[k] += 8 * t.sx[k];
+                e_tile[k] += kTileSize * t.sx[k];
         }
         for (int k = 0; k < 3; ++k)
-            e_row[k] += 8 * t.sy[k];
-        z_row += 8.0f * t.zy;
+            e_row[k] += kTileSize * t.sy[k];
+        z_row += float(kTileSize) * t.zy;
     }
 }
 
@@ -131,7 +135,7 @@ struct TileCache {
 
 inline void flush_tile(TileCache& cache, RasterTarget& target) {
     if (cache.tile < 0) return;
-    const size_t base = static_cast<size_t>(cache.tile) * 64;
+    const size_t base = static_cast<size_t>(cache.tile) * kTilePixels;
     for (int g = 0; g < kGroups; ++g) {
         std::memcpy(target.depth.data() + base + g * kLanes, &cache.z[g], sizeof cache.z[g]);
         std::memcpy(target.id.data() + base + g * kLanes, &cache.id[g], sizeof cache.id[g]);
@@ -144,7 +148,7 @@ inline void raster_in_tile(const SmallTriangle& t, int tile, TileCache& cache, R
                            DrawCounts& counts) {
     if (cache.tile != tile) {
         flush_tile(cache, target);
-        const size_t base = static_cast<size_t>(tile) * 64;
+        const size_t base = static_cast<size_t>(tile) * kTilePixels;
         for (int g = 0; g < kGroups; ++g) {
             std::memcpy(&cache.z[g], target.depth.data() + base + g * kLanes, sizeof cache.z[g]);
             std::memcpy(&cache.id[g], target.id.data() + base + g * kLanes, sizeof cache.id[g]);
@@ -153,8 +157,9 @@ inline void raster_in_tile(const SmallTriangle& t, int tile, TileCache& cache, R
     }
     // Edge and depth values stepped group by group from the first candidate group, with
     // raster_small()'s arithmetic (depths must round the same).
-    const int di = (t.i0 & ~7) - t.ri, dj = (t.j0 & ~7) - t.rj;
-    const int g_lo = (t.j0 & 7) * 8 / kLanes, g_hi = ((t.j1 & 7) * 8 + 7) / kLanes;
+    const int di = (t.i0 & ~kTileMask) - t.ri, dj = (t.j0 & ~kTileMask) - t.rj;
+    const int g_lo = (t.j0 & kTileMask) * kTileSize / kLanes,
+              g_hi = ((t.j1 & kTileMask) * kTileSize + kTileMask) / kLanes;
     const int gx0 = simd::group_column(g_lo), gy0 = simd::group_row(g_lo);
     vi e[3];
     for (int k = 0; k < 3; ++k)

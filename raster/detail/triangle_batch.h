@@ -1,9 +1,10 @@
 #pragma once
 // Internal to the rasterizer: the batched path. One triangle of a cluster per SIMD lane (kLanes:
-// 16 with AVX-512, 8 with AVX2, 4 with SSE2) is set up for one face at once: vertices gathered from the cluster's transformed
-// coordinates, projected, snapped, bounded and given 32-bit edge functions and a depth plane.
-// Triangles that cover no pixel centre are dropped here, cheaply. Lanes that need clipping,
-// lie far outside the face or are larger than kSmallExtent (96 pixels) go to the general path.
+// 16 with AVX-512, 8 with AVX2, 4 with SSE2) is set up for one face at once: vertices gathered from
+// the cluster's transformed coordinates, projected, snapped, bounded and given 32-bit edge
+// functions and a depth plane. Triangles that cover no pixel centre are dropped here, cheaply.
+// Lanes that need clipping, lie far outside the face or are larger than kSmallExtent (96 pixels) go
+// to the general path.
 
 #include <type_traits>
 #include <vector>
@@ -382,7 +383,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
     const vi y1 = swap ? y[2] : y[1], y2 = swap ? y[1] : y[2];
     const vf z1 = swap ? z[2] : z[1], z2 = swap ? z[1] : z[2];
     const vi xs[3] = {x[0], x1, x2}, ys[3] = {y[0], y1, y2};
-    const vi ri = i0 & ~7, rj = j0 & ~7;
+    const vi ri = i0 & ~kTileMask, rj = j0 & ~kTileMask;
     vi e[3], sx[3], sy[3];
     for (int k = 0; k < 3; ++k) {
         const int k1 = (k + 1) % 3;
@@ -445,8 +446,9 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
                 const vi pi = i0 + d, pj = j0 + d;
                 col_ok[d] = simd::bitmask(pi <= i1);
                 row_ok[d] = which & simd::bitmask(pj <= j1);
-                col_index[d] = ((pi >> 3) << 6) + (pi & 7);
-                row_index[d] = (((pj >> 3) * target.tiles_x) << 6) + ((pj & 7) << 3);
+                col_index[d] = ((pi >> kTileShift) << kTilePixelsShift) + (pi & kTileMask);
+                row_index[d] = (((pj >> kTileShift) * target.tiles_x) << kTilePixelsShift) +
+                               ((pj & kTileMask) << kTileShift);
                 col_z[d] = zr + zx * __builtin_convertvector(pi - ri, vf);
                 row_z[d] = zy * __builtin_convertvector(pj - rj, vf);
             }
@@ -522,8 +524,9 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
     TileCache cache;
     for (int k = 0; k < count; ++k) {
         const SmallTriangle& t = tri[k];
-        const int tx = t.i0 >> 3, ty = t.j0 >> 3;
-        if (tx == (t.i1 >> 3) && ty == (t.j1 >> 3) && tile_inside_scissor(fs, tx * 8, ty * 8)) {
+        const int tx = t.i0 >> kTileShift, ty = t.j0 >> kTileShift;
+        if (tx == (t.i1 >> kTileShift) && ty == (t.j1 >> kTileShift) &&
+            tile_inside_scissor(fs, tx * kTileSize, ty * kTileSize)) {
             raster_in_tile(t, ty * target.tiles_x + tx, cache, target, counts);
         } else {
             flush_tile(cache, target);
