@@ -35,26 +35,17 @@ struct PositionHash {
     }
 };
 
-}  // namespace
-
-RasterScene make_raster_scene(std::span<const Vec3> positions,
-                              std::span<const std::array<uint32_t, 3>> triangles,
-                              std::span<const uint32_t> ids) {
-    HCRT_CHECK_EQ(triangles.size(), ids.size());
-    RasterScene rs;
-    Aabb all;
-    for (const Vec3& p : positions)
-        all.extend(p);
-    rs.centre = all.empty() ? Vec3(0.0) : all.centre();
-
+// Stage 1: the cluster hierarchy. A fine SAH hierarchy over the triangles (bounds relative to
+// `centre`), cut where subtrees first hold at most kMaxClusterTriangles triangles and
+// kMaxClusterVertices distinct positions: the cut's subtrees are the clusters (leaves of the
+// result; mostly 32 to 64 triangles, all close together), the part above it their hierarchy.
+Bvh cluster_hierarchy(std::span<const Vec3> positions,
+                      std::span<const std::array<uint32_t, 3>> triangles, const Vec3& centre) {
     std::vector<Aabb> bounds(triangles.size());
     for (size_t t = 0; t < triangles.size(); ++t) {
         for (uint32_t v : triangles[t])
-            bounds[t].extend(positions[v] - rs.centre);
+            bounds[t].extend(positions[v] - centre);
     }
-    // A fine SAH hierarchy, cut where subtrees first hold at most kMaxClusterTriangles: the
-    // cut's subtrees are the clusters (mostly 32 to 64 triangles, all close together) and the
-    // part above the cut is the cluster hierarchy.
     const Bvh fine = build_bvh(bounds, BvhBuildParams{.max_leaf_size = 4});
     std::vector<uint32_t> subtree_count(fine.nodes.size(), 0);
     for (size_t n = fine.nodes.size(); n-- > 0;) {
@@ -111,7 +102,15 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         stack.push_back({node.first + 1, left + 1});
         stack.push_back({node.first, left});
     }
-    // Leaves become clusters, in BVH order.
+    return bvh;
+}
+
+// Stage 2: each leaf of the hierarchy becomes a cluster, in hierarchy order: its triangles'
+// vertices shared by position in a table of its own (padded to 16), its triangles as indices
+// into that table, its rounded-out bounds. Returns each node's cluster (-1 for inner nodes).
+std::vector<int> make_clusters(const Bvh& bvh, std::span<const Vec3> positions,
+                               std::span<const std::array<uint32_t, 3>> triangles,
+                               std::span<const uint32_t> ids, RasterScene& rs) {
     std::vector<int> cluster_of_node(bvh.nodes.size(), -1);
     std::unordered_map<Vec3, uint8_t, PositionHash> local;
     for (size_t n = 0; n < bvh.nodes.size(); ++n) {
@@ -157,6 +156,12 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         cluster_of_node[n] = static_cast<int>(rs.clusters.size());
         rs.clusters.push_back(c);
     }
+    return cluster_of_node;
+}
+
+// Stage 3: the clusters' centres and half sizes as arrays for the flat SIMD cluster tests, and
+// the padding that lets batched loads read kLanes entries past the last cluster or triangle.
+void pad_for_batches(RasterScene& rs) {
     for (const RasterCluster& c : rs.clusters) {
         const Vec3f centre = 0.5f * (c.lo + c.hi), half = 0.5f * (c.hi - c.lo);
         rs.cluster_cx.push_back(centre.x);
@@ -179,6 +184,11 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
         rs.i2.push_back(0);
         rs.id.push_back(0);
     }
+}
+
+// Stage 4: the hierarchy's nodes (rounded-out bounds; a leaf names its cluster) and the run of
+// clusters under each node.
+void make_nodes(const Bvh& bvh, const std::vector<int>& cluster_of_node, RasterScene& rs) {
     rs.nodes.resize(bvh.nodes.size());
     for (size_t n = 0; n < bvh.nodes.size(); ++n) {
         const BvhNode& node = bvh.nodes[n];
@@ -209,6 +219,23 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
                 (a.clusters_end - a.clusters_begin) + (b.clusters_end - b.clusters_begin));
         }
     }
+}
+
+}  // namespace
+
+RasterScene make_raster_scene(std::span<const Vec3> positions,
+                              std::span<const std::array<uint32_t, 3>> triangles,
+                              std::span<const uint32_t> ids) {
+    HCRT_CHECK_EQ(triangles.size(), ids.size());
+    RasterScene rs;
+    Aabb all;
+    for (const Vec3& p : positions)
+        all.extend(p);
+    rs.centre = all.empty() ? Vec3(0.0) : all.centre();
+    const Bvh bvh = cluster_hierarchy(positions, triangles, rs.centre);
+    const std::vector<int> cluster_of_node = make_clusters(bvh, positions, triangles, ids, rs);
+    pad_for_batches(rs);
+    make_nodes(bvh, cluster_of_node, rs);
     if (triangles.empty()) rs.nodes.clear();
     return rs;
 }
