@@ -54,7 +54,9 @@ int main(int argc, char** argv) {
         ->add_option("--set", render.sets,
                      "Override a setting: render.KEY=VALUE or camera.KEY=VALUE")
         ->take_all();
-    render_cmd->add_option("--crop", render.crop, "Render only pixels X0,Y0,X1,Y1 (others black)")
+    render_cmd
+        ->add_option("--crop", render.crop,
+                     "Render and write only pixels X0,Y0,X1,Y1 (in EXR placed in the full frame)")
         ->delimiter(',')
         ->expected(4);
     render_cmd

@@ -123,9 +123,23 @@ int run_render(const RenderArgs& args) {
     if (!args.quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
+    if (!args.crop.empty()) {
+        const auto& c = args.crop;
+        if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
+            c[0] >= c[2] || c[1] >= c[3]) {
+            throw InputError(
+                "", "--crop",
+                "expected X0,Y0,X1,Y1 with 0 <= X0 < X1 <= " + std::to_string(scene.camera.width) +
+                    " and 0 <= Y0 < Y1 <= " + std::to_string(scene.camera.height));
+        }
+        options.crop = PixelRect{c[0], c[1], c[2], c[3]};
+    }
     // A huge scene is said before any long work, and one that cannot fit is refused.
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads);
+    const double pixels = options.crop ? double(options.crop->x1 - options.crop->x0) *
+                                             (options.crop->y1 - options.crop->y0)
+                                       : double(scene.camera.width) * scene.camera.height;
+    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, pixels);
     const double physical = physical_memory_bytes();
     if (physical > 0 && memory.total > physical) {
         throw InputError(args.scene, "",
@@ -140,16 +154,12 @@ int run_render(const RenderArgs& args) {
     }
     options.aovs = args.aovs;
     options.vsp = args.vsp == "embree" ? VspKind::embree : VspKind::raster;
-    if (!args.crop.empty()) {
-        const auto& c = args.crop;
-        if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
-            c[0] >= c[2] || c[1] >= c[3]) {
-            throw InputError(
-                "", "--crop",
-                "expected X0,Y0,X1,Y1 with 0 <= X0 < X1 <= " + std::to_string(scene.camera.width) +
-                    " and 0 <= Y0 < Y1 <= " + std::to_string(scene.camera.height));
-        }
-        options.crop = PixelRect{c[0], c[1], c[2], c[3]};
+    if (scanline && options.crop &&
+        (scanline->row < options.crop->y0 || scanline->row >= options.crop->y1)) {
+        throw InputError("", "--scanline",
+                         "row " + std::to_string(scanline->row) + " is outside the crop (rows " +
+                             std::to_string(options.crop->y0) + " to " +
+                             std::to_string(options.crop->y1 - 1) + ")");
     }
     if (scanline && scanline->row >= scene.camera.height) {
         throw InputError("", "--scanline",

@@ -36,6 +36,8 @@ double luminance(const float* rgb) {
 }
 
 void write_scanline(const Scanline& scanline, const Image& image, const std::string& title) {
+    // The row and x are the frame's; a crop holds part of them.
+    const int row = scanline.row - image.y;
     if (scanline.svg) {
         Plot plot;
         plot.title = title + ", row " + std::to_string(scanline.row);
@@ -43,8 +45,8 @@ void write_scanline(const Scanline& scanline, const Image& image, const std::str
         plot.y_label = "luminance";
         PlotSeries s{"image", "#c03030", {}, {}, false};
         for (int x = 0; x < image.width; ++x) {
-            s.x.push_back(x + 0.5);
-            s.y.push_back(luminance(image.at(x, scanline.row)));
+            s.x.push_back(image.x + x + 0.5);
+            s.y.push_back(luminance(image.at(x, row)));
         }
         plot.series.push_back(s);
         write_text_file(scanline.file, render_svg(plot));
@@ -53,8 +55,8 @@ void write_scanline(const Scanline& scanline, const Image& image, const std::str
     std::string text = "x,R,G,B,luminance\n";
     char line[160];
     for (int x = 0; x < image.width; ++x) {
-        const float* p = image.at(x, scanline.row);
-        std::snprintf(line, sizeof line, "%d,%.9g,%.9g,%.9g,%.9g\n", x, p[0], p[1], p[2],
+        const float* p = image.at(x, row);
+        std::snprintf(line, sizeof line, "%d,%.9g,%.9g,%.9g,%.9g\n", image.x + x, p[0], p[1], p[2],
                       luminance(p));
         text += line;
     }

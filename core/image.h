@@ -21,8 +21,12 @@
 namespace hcrt {
 
 struct Image {
-    int width = 0;
+    int width = 0;  // the pixels held
     int height = 0;
+    // Where they lie in the whole frame, for a crop: pixel (0, 0) here is (x, y) there, and the
+    // frame is full_width x full_height (EXR's data and display windows; 0: the image itself).
+    int x = 0, y = 0;
+    int full_width = 0, full_height = 0;
     std::vector<std::string> channels;
     std::vector<float> pixels;
 
@@ -51,7 +55,9 @@ inline bool is_display_format(ImageFormat format) {
 // long render never fails at its end for a typo. Throws InputError.
 void check_output_path(const std::filesystem::path& path);
 
-// Writes the image atomically; throws std::runtime_error when writing fails.
+// Writes the image atomically; throws std::runtime_error when writing fails. A crop keeps its
+// place in the frame in EXR (data window inside the display window); other formats hold the
+// crop's pixels alone.
 void write_image(const std::filesystem::path& path, const Image& image);
 
 // Reads every channel as float; throws InputError when the file is missing, not a regular file,

@@ -97,6 +97,13 @@ bool write_with_oiio(const std::string& path, const Image& image, ImageFormat fo
             if (image.channels[c] == "Z") spec.z_channel = c;
         }
         spec.attribute("compression", "zip");
+        // A crop is its data window inside the whole frame, the display window.
+        spec.x = image.x;
+        spec.y = image.y;
+        spec.full_x = 0;
+        spec.full_y = 0;
+        spec.full_width = image.full_width > 0 ? image.full_width : image.x + image.width;
+        spec.full_height = image.full_height > 0 ? image.full_height : image.y + image.height;
         if (!any_id) data = image.pixels.data();
     } else {
         spec = OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
@@ -164,6 +171,10 @@ bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
     }
     image.width = spec.width;
     image.height = spec.height;
+    image.x = spec.x - spec.full_x;
+    image.y = spec.y - spec.full_y;
+    image.full_width = spec.full_width;
+    image.full_height = spec.full_height;
     image.channels = spec.channelnames;
     image.pixels.assign(static_cast<size_t>(spec.width) * spec.height * spec.nchannels, 0.0f);
     bool ok = true;

@@ -95,7 +95,7 @@ class BoxRenderer {
                     }
                 }
                 const Rgb value = sum / double(m_grid * m_grid);
-                float* out = m_image.at(px, py);
+                float* out = m_image.at(px - m_image.x, py - m_image.y);
                 out[0] = static_cast<float>(value.r);
                 out[1] = static_cast<float>(value.g);
                 out[2] = static_cast<float>(value.b);
@@ -247,7 +247,12 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     }
 
     RenderResult result;
-    result.image = make_image(width, height, image_channels(options.aovs));
+    // Only the crop's pixels are held, placed in the frame.
+    result.image = make_image(crop.x1 - crop.x0, crop.y1 - crop.y0, image_channels(options.aovs));
+    result.image.x = crop.x0;
+    result.image.y = crop.y0;
+    result.image.full_width = width;
+    result.image.full_height = height;
     const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
     // More threads than cores is honoured (TBB otherwise caps its workers at the core count).
     std::optional<tbb::global_control> allow;
@@ -281,7 +286,8 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
                              ++y) {
                             for (int x = std::max(box.x0, crop.x0); x < std::min(box.x1, crop.x1);
                                  ++x) {
-                                write_aovs(*ctx, x, y, result.image.at(x, y) + 3);
+                                write_aovs(*ctx, x, y,
+                                           result.image.at(x - crop.x0, y - crop.y0) + 3);
                             }
                         }
                     }

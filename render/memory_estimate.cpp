@@ -4,7 +4,7 @@
 
 namespace hcrt {
 
-MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads) {
+MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, double pixels) {
     MemoryEstimate m;
     m.scene = double(scene.positions.capacity()) * sizeof(Vec3) +
               double(scene.polygon_vertices.capacity()) * sizeof(uint32_t) +
@@ -14,7 +14,7 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads) {
               double(scene.materials.capacity()) * sizeof(Material);
     m.render = double(scene.triangles.size()) * kRenderBytesPerTriangle;
     const RenderSettings& r = scene.render;
-    const double pixels = double(scene.camera.width) * scene.camera.height;
+    if (pixels < 0) pixels = double(scene.camera.width) * scene.camera.height;
     const int channels = aovs ? int(image_channels(true).size()) : 3;
     m.image = pixels * channels * 4 + pixels * 12;  // the image, and RGB for its file
     const int per_pixel = r.adaptive_depth > 0 ? (r.grid << r.adaptive_depth) : r.grid;

@@ -24,6 +24,7 @@ struct MemoryEstimate {
     double total = 0;       // all of it, for `threads` threads
 };
 
-MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads);
+// `pixels`: the pixels rendered (a crop's), or -1 for the camera's whole image.
+MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, double pixels = -1);
 
 }  // namespace hcrt

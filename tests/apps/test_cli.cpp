@@ -309,6 +309,20 @@ TEST_CASE("a render of over a million triangles says so, with its memory, before
               .err.find("triangles;") == std::string::npos);
 }
 
+TEST_CASE("--crop writes only the crop") {
+    write("good.json", kGood);
+    const Run r = hcrt("render good.json -o crop.pfm -q --crop 4,2,10,7 --scanline 3=row.csv");
+    CHECK(r.status == 0);
+    CHECK(slurp(work_folder() / "crop.pfm").rfind("PF\n6 5\n", 0) == 0);
+    // The scanline's x are the frame's: the crop's first column is x = 4.
+    CHECK(slurp(work_folder() / "row.csv").find("\n4,") != std::string::npos);
+    const Run outside =
+        hcrt("render good.json -o crop.pfm -q --crop 4,2,10,7 --scanline 9=row.csv");
+    CHECK(outside.status == 2);
+    CHECK(outside.err.find("--scanline: row 9 is outside the crop (rows 2 to 6)") !=
+          std::string::npos);
+}
+
 TEST_CASE("plate2 writes every image, plot and the table, and nothing without its scenes") {
     const fs::path out = work_folder() / "plate2";
     fs::remove_all(out);

@@ -102,3 +102,32 @@ TEST_CASE("output paths are checked before rendering") {
     CHECK_THROWS_WITH_AS(read_image("/nonexistent.exr"), doctest::Contains("does not exist"),
                          InputError);
 }
+
+TEST_CASE("a crop keeps its place in the frame in EXR, and is the crop alone elsewhere") {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path();
+    Image crop = make_image(3, 2, {"R", "G", "B"});
+    for (size_t i = 0; i < crop.pixels.size(); ++i)
+        crop.pixels[i] = 0.1f * static_cast<float>(i);
+    crop.x = 10;
+    crop.y = 20;
+    crop.full_width = 64;
+    crop.full_height = 48;
+    const auto exr = dir / ("hcrt_test_crop_" + std::to_string(::getpid()) + ".exr");
+    write_image(exr, crop);
+    const Image back = read_image(exr);
+    CHECK(back.width == 3);
+    CHECK(back.height == 2);
+    CHECK(back.x == 10);
+    CHECK(back.y == 20);
+    CHECK(back.full_width == 64);
+    CHECK(back.full_height == 48);
+    CHECK(back.pixels == crop.pixels);
+    const auto pfm = dir / ("hcrt_test_crop_" + std::to_string(::getpid()) + ".pfm");
+    write_image(pfm, crop);
+    const Image flat = read_image(pfm);
+    CHECK(flat.width == 3);
+    CHECK(flat.height == 2);
+    CHECK(flat.pixels == crop.pixels);
+    std::filesystem::remove(exr);
+    std::filesystem::remove(pfm);
+}

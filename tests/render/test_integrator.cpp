@@ -97,17 +97,19 @@ TEST_CASE("images are bit-identical at 1, 2 and 3 threads, and a crop renders th
     const Image three = render(scene, 3);
     CHECK(one.pixels == two.pixels);
     CHECK(one.pixels == three.pixels);
+    // A crop holds only its own pixels, placed in the frame, equal to the full image's.
     const Image cropped = render(scene, 2, PixelRect{5, 7, 23, 19});
-    for (int y = 0; y < 30; ++y) {
-        for (int x = 0; x < 40; ++x) {
-            const bool in = x >= 5 && x < 23 && y >= 7 && y < 19;
-            for (int c = 0; c < 3; ++c) {
-                if (in) {
-                    REQUIRE(cropped.at(x, y)[c] == one.at(x, y)[c]);
-                } else {
-                    REQUIRE(cropped.at(x, y)[c] == 0.0f);
-                }
-            }
+    REQUIRE(cropped.width == 18);
+    REQUIRE(cropped.height == 12);
+    CHECK(cropped.x == 5);
+    CHECK(cropped.y == 7);
+    CHECK(cropped.full_width == 40);
+    CHECK(cropped.full_height == 30);
+    CHECK(cropped.pixels.size() == size_t{18} * 12 * 3);
+    for (int y = 7; y < 19; ++y) {
+        for (int x = 5; x < 23; ++x) {
+            for (int c = 0; c < 3; ++c)
+                REQUIRE(cropped.at(x - 5, y - 7)[c] == one.at(x, y)[c]);
         }
     }
     // Another seed gives another image.
