@@ -108,6 +108,9 @@ class BoxRenderer {
   private:
     // A sample at image position (x, y); (i, j) is its lattice point when not jittered.
     Rgb sample(double x, double y, int i, int j, uint64_t key) {
+        // Once cancelled, the rest of the pixel costs nothing: the image is dropped anyway, and
+        // a pixel of many samples at a large n would otherwise take its whole time to end.
+        if (m_cancel && m_cancel->load(std::memory_order_relaxed)) return Rgb(0.0);
         ++m_ts.stats.samples;
         const auto hit = primary_hit(m_ctx, m_ibb, x, y, i, j, m_ts.stats);
         if (!hit) return Rgb(0.0);
