@@ -8,7 +8,13 @@ function(hcrt_add_test_program name)
   target_compile_definitions(${name} PRIVATE
     HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     HCRT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  doctest_discover_tests(${name} TEST_PREFIX "${name}: ")
+  if(HCRT_SANITIZE)
+    # Leaks of third-party libraries at exit (tests/lsan.supp) are not hcrt's.
+    doctest_discover_tests(${name} TEST_PREFIX "${name}: "
+      PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  else()
+    doctest_discover_tests(${name} TEST_PREFIX "${name}: ")
+  endif()
 endfunction()
 
 hcrt_add_test_program(test_core

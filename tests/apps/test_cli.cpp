@@ -281,7 +281,8 @@ TEST_CASE("the same scene and seed give the same bytes in every format, a second
     for (int run = 1; run <= 2; ++run) {
         for (const char* ext : formats) {
             const std::string name = "same" + std::to_string(run) + ext;
-            REQUIRE(hcrt("render good.json -o " + name + common).status == 0);
+            const Run r = hcrt("render good.json -o " + name + common);
+            REQUIRE_MESSAGE(r.status == 0, r.err);
         }
         if (run == 1) ::usleep(1100000);  // an embedded date-time would now differ
     }
