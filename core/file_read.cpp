@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -47,6 +48,12 @@ bool starts_with(const std::string& bytes, std::string_view prefix) {
 }
 
 }  // namespace
+
+std::string lowercase_extension(const std::filesystem::path& path) {
+    std::string s = path.extension().string();
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+    return s;
+}
 
 std::string describe_content(const std::string& bytes) {
     if (starts_with(bytes, "ply\n") || starts_with(bytes, "ply\r\n")) return "a PLY mesh";

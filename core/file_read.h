@@ -47,6 +47,9 @@ class WritingOutput {
     WritingOutput& operator=(const WritingOutput&) = delete;
 };
 
+// A path's extension in lower case (".exr", ".ply"): what picks a file's format.
+std::string lowercase_extension(const std::filesystem::path& path);
+
 // What a file's first bytes say it is, for messages ("a PNG image", "a PLY mesh", "JSON
 // text", "binary data"); empty when they say nothing recognisable.
 std::string describe_content(const std::string& bytes);

@@ -23,11 +23,6 @@
 namespace hcrt {
 namespace {
 
-std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-    return s;
-}
-
 void move_into_place(const std::filesystem::path& tmp, const std::filesystem::path& path) {
     std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
@@ -161,7 +156,7 @@ Image make_image(int width, int height, std::vector<std::string> channels) {
 }
 
 ImageFormat image_format_for(const std::filesystem::path& path) {
-    const std::string ext = lower(path.extension().string());
+    const std::string ext = lowercase_extension(path);
     if (ext == ".exr") return ImageFormat::exr;
     if (ext == ".hdr") return ImageFormat::hdr;
     if (ext == ".pfm") return ImageFormat::pfm;
@@ -264,7 +259,7 @@ Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
 Image read_image(const std::filesystem::path& path) {
     check_input_file(path, "image", kMaxImageFileBytes);
     // Any format OpenImageIO reads is read; PFM by hand.
-    if (lower(path.extension().string()) == ".pfm") {
+    if (lowercase_extension(path) == ".pfm") {
         return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes));
     }
     Image image;

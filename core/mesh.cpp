@@ -7,17 +7,9 @@
 #include "core/file_read.h"
 
 namespace hcrt {
-namespace {
-
-std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-    return s;
-}
-
-}  // namespace
 
 MeshFormat mesh_format_for(const std::filesystem::path& path) {
-    const std::string ext = lower(path.extension().string());
+    const std::string ext = lowercase_extension(path);
     if (ext == ".obj") return MeshFormat::obj;
     if (ext == ".ply") return MeshFormat::ply;
     if (ext == ".stl") return MeshFormat::stl;
@@ -36,7 +28,7 @@ std::string MeshData::describe(const MeshFace& face) const {
 MeshData read_mesh(const std::filesystem::path& path, bool materials_needed) {
     const MeshFormat format = mesh_format_for(path);
     const std::string bytes = read_input_file(path, "mesh file", kMaxMeshFileBytes);
-    const std::string ext = lower(path.extension().string());
+    const std::string ext = lowercase_extension(path);
     const std::string seen = describe_content(bytes);
     auto mismatch = [&](const char* expected) {
         throw InputError(path.string(), "",

@@ -265,9 +265,9 @@ TEST_CASE("meshes: glTF accessors are checked against their buffers") {
 }
 
 TEST_CASE("meshes: only regular files are read") {
-    const std::string dev = error_of_mesh("zero.obj", "");  // a file, empty
-    CHECK(dev.find("the mesh has no faces") != std::string::npos);
-    json j = scene_with_mesh("/dev/zero.obj");
+    // An empty regular file is read, and is a mesh without faces.
+    const std::string empty = error_of_mesh("zero.obj", "");
+    CHECK(empty.find("the mesh has no faces") != std::string::npos);
     // /dev/zero itself, through a link named like a mesh.
     const auto link = scratch() / "dev.obj";
     std::filesystem::remove(link);
