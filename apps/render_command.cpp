@@ -66,6 +66,13 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      static_cast<unsigned long long>(s.hemicubes), s.hemicubes / wall,
                      scene.render.hemicube);
     }
+    if (scene.render.light_directed && s.hemicubes > 0) {
+        std::fprintf(stderr,
+                     "  windows        %llu (%.2f per hemi-cube, %.0f pixels per hemi-cube), K = "
+                     "%d\n",
+                     static_cast<unsigned long long>(s.windows), double(s.windows) / s.hemicubes,
+                     double(s.window_pixels) / s.hemicubes, scene.render.emitter_resolution);
+    }
     std::fprintf(stderr, "  frusta         %llu\n", static_cast<unsigned long long>(s.frusta));
     std::fprintf(stderr, "  samples        %llu (%.2f per pixel), %llu adaptive subdivisions\n",
                  static_cast<unsigned long long>(s.samples),

@@ -41,6 +41,12 @@ constexpr RenderKey kRenderKeyTable[] = {
          s.hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
          if (s.hemicube % 2 != 0) v.fail("the hemi-cube resolution must be even");
      }},
+    {"light_directed",
+     [](const JsonReader& v, RenderSettings& s) { s.light_directed = v.boolean(); }},
+    {"emitter_resolution",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.emitter_resolution = static_cast<int>(v.integer(1, 1024));
+     }},
     {"form_factors",
      [](const JsonReader& v, RenderSettings& s) {
          s.form_factors = v.choice({"exact", "centre"}) == "centre" ? FormFactorRule::centre

@@ -72,7 +72,7 @@ class EmbreeVsp final : public VisibleSurfaceProcessor {
         for (int f = 0; f < view.face_count; ++f) {
             const FaceView& face = view.faces[f];
             RasterTarget& target = targets[f];
-            resize_target(target, face.width, face.height);
+            size_target_for(face, target);
             // Direction through pixel position (u, v) with unit W: d = M^-1 (u, v, 1), mapped to
             // the world; linear in (u, v), so rows step by constant vectors.
             const Mat3 m = glm::transpose(Mat3(Vec3(face.mx), Vec3(face.my), Vec3(face.mw)));

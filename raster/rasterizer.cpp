@@ -144,7 +144,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
     ViewPlanes planes;
     for (int f = 0; f < view.face_count; ++f) {
         const FaceView& face = view.faces[f];
-        resize_target(targets[f], face.width, face.height);
+        size_target_for(face, targets[f]);
         faces[f] = make_face_state(face);
         const FaceState& fs = faces[f];
         uint64_t outside = 0;

@@ -8,7 +8,9 @@
 // distance.
 //
 // Memory is tile-major: tile (tx, ty) is 64 consecutive pixels, row by row; a target is padded
-// to whole tiles and the padding is never written.
+// to whole tiles and the padding is never written. A target may hold only a rectangle of tiles
+// of its face (a window of a large face, see FaceView::scissor_storage): tiles tile_x0 ..
+// tile_x0 + tiles_x - 1 across, tile_y0 .. down, addressed in the face's own pixel coordinates.
 //
 // Depth ties: nearer wins; at exactly equal depth the smaller stored ID wins, so results never
 // depend on the order in which triangles arrive.
@@ -38,6 +40,9 @@ struct RasterTarget {
     int height = 0;
     int tiles_x = 0;
     int tiles_y = 0;
+    int tile_x0 = 0;  // the first tile held, in the face's tiles
+    int tile_y0 = 0;
+    size_t tile_origin = 0;   // tile_y0 * tiles_x + tile_x0: subtracted from a tile's number
     LineVector<float> depth;  // (on cache lines: a tile's groups are whole lines)
     LineVector<uint32_t> id;
 
@@ -45,13 +50,23 @@ struct RasterTarget {
         return (static_cast<size_t>(y >> kTileShift) * tiles_x + (x >> kTileShift)) * kTilePixels +
                ((y & kTileMask) << kTileShift) + (x & kTileMask);
     }
-    size_t index(int x, int y) const { return index(tiles_x, x, y); }
+    size_t index(int x, int y) const {
+        return index(tiles_x, x - (tile_x0 << kTileShift), y - (tile_y0 << kTileShift));
+    }
+    // The first pixel of face tile (tx, ty), which the target must hold.
+    size_t tile_base(int tx, int ty) const {
+        return (static_cast<size_t>(ty) * tiles_x + tx - tile_origin) * kTilePixels;
+    }
     uint32_t id_at(int x, int y) const { return id[index(x, y)]; }
     float depth_at(int x, int y) const { return depth[index(x, y)]; }
 };
 
 // Sizes the target (keeping its memory when it is large enough) and clears it.
 void resize_target(RasterTarget& target, int width, int height);
+// The same for a target of a width x height face that holds only the tiles touching pixels
+// [x0, x1) x [y0, y1) (clamped to the face).
+void resize_target_window(RasterTarget& target, int width, int height, int x0, int y0, int x1,
+                          int y1);
 void clear_target(RasterTarget& target);
 
 }  // namespace hcrt

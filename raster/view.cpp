@@ -4,6 +4,15 @@
 
 namespace hcrt {
 
+void size_target_for(const FaceView& face, RasterTarget& target) {
+    if (face.scissor_storage) {
+        resize_target_window(target, face.width, face.height, face.scissor.x0, face.scissor.y0,
+                             face.scissor.x1, face.scissor.y1);
+    } else {
+        resize_target(target, face.width, face.height);
+    }
+}
+
 MultiView make_hemicube_view(const Vec3& origin, const Frame& frame, int n, double near) {
     HCRT_CHECK(n >= 2 && n % 2 == 0);
     MultiView v;
@@ -11,15 +20,27 @@ MultiView make_hemicube_view(const Vec3& origin, const Frame& frame, int n, doub
     v.frame = frame;
     v.near = static_cast<float>(near);
     v.face_count = kHemicubeFaces;
-    const float h = 0.5f * static_cast<float>(n);
-    // Top: a = x, b = y, w = z.
-    v.faces[0] = FaceView{{h, 0, h}, {0, h, h}, {0, 0, 1}, n, n, {}};
-    // Sides: (a, b = z, w): +x (y, z, x), -x (-y, z, -x), +y (-x, z, y), -y (x, z, -y).
-    v.faces[1] = FaceView{{h, h, 0}, {0, 0, h}, {1, 0, 0}, n, n / 2, {}};
-    v.faces[2] = FaceView{{-h, -h, 0}, {0, 0, h}, {-1, 0, 0}, n, n / 2, {}};
-    v.faces[3] = FaceView{{-h, h, 0}, {0, 0, h}, {0, 1, 0}, n, n / 2, {}};
-    v.faces[4] = FaceView{{h, -h, 0}, {0, 0, h}, {0, -1, 0}, n, n / 2, {}};
+    for (int f = 0; f < kHemicubeFaces; ++f)
+        v.faces[f] = make_hemicube_face(f, n, n);
     return v;
+}
+
+FaceView make_hemicube_face(int face, int nx, int ny) {
+    HCRT_CHECK(nx >= 2 && nx % 2 == 0 && ny >= 2 && ny % 2 == 0);
+    const float hx = 0.5f * static_cast<float>(nx), hy = 0.5f * static_cast<float>(ny);
+    switch (face) {
+        case 0:  // top: a = x, b = y, w = z
+            return FaceView{{hx, 0, hx}, {0, hy, hy}, {0, 0, 1}, nx, ny, {}};
+        // Sides: (a, b = z, w): +x (y, z, x), -x (-y, z, -x), +y (-x, z, y), -y (x, z, -y).
+        case 1:
+            return FaceView{{hx, hx, 0}, {0, 0, hy}, {1, 0, 0}, nx, ny / 2, {}};
+        case 2:
+            return FaceView{{-hx, -hx, 0}, {0, 0, hy}, {-1, 0, 0}, nx, ny / 2, {}};
+        case 3:
+            return FaceView{{-hx, hx, 0}, {0, 0, hy}, {0, 1, 0}, nx, ny / 2, {}};
+        default:
+            return FaceView{{hx, -hx, 0}, {0, 0, hy}, {0, -1, 0}, nx, ny / 2, {}};
+    }
 }
 
 MultiView make_camera_view(const CameraFrame& camera, double x0, double y0, double step, int width,

@@ -22,6 +22,7 @@
 
 #include "core/camera.h"
 #include "core/math.h"
+#include "raster/target.h"
 
 namespace hcrt {
 
@@ -42,7 +43,13 @@ struct FaceView {
     int width = 1;
     int height = 1;
     Scissor scissor;  // clamped to the face
+    // The target holds only the tiles the scissor touches (a window of a large face), not the
+    // whole face: see resize_target_window().
+    bool scissor_storage = false;
 };
+
+// Sizes and clears a face's target: the whole face, or its scissor's tiles.
+void size_target_for(const FaceView& face, RasterTarget& target);
 
 inline constexpr int kMaxFaces = 5;
 inline constexpr int kHemicubeFaces = 5;
@@ -58,6 +65,12 @@ struct MultiView {
 
 // The five faces of a hemi-cube of resolution n (even) at `origin`, oriented by `frame`.
 MultiView make_hemicube_view(const Vec3& origin, const Frame& frame, int n, double near);
+
+// Face f of a hemi-cube whose faces are divided into nx columns and ny rows over the whole
+// face width (both even; the sides have ny / 2 rows): the face of make_hemicube_view() when
+// nx = ny = n. Pixel (i, j) covers a in [-1 + 2 i / nx, -1 + 2 (i + 1) / nx] and b in
+// [-1 + 2 j / ny, ...] on the top face, [2 j / ny, 2 (j + 1) / ny] on a side.
+FaceView make_hemicube_face(int face, int nx, int ny);
 
 // A camera item-buffer box: raster pixel (i, j) samples image position
 // (x0 + i * step, y0 + j * step) of the camera (the lattice points of the box).

@@ -5,6 +5,7 @@ add_library(hcrt_render STATIC
   hemicube.cpp
   integrator.cpp
   item_buffer_box.cpp
+  light_directed.cpp
   memory_estimate.cpp
   reflection_frustum.cpp
   render_stats.cpp

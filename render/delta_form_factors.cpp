@@ -34,6 +34,22 @@ double pixel_value(bool top, int n, int i, int j, FormFactorRule rule) {
 
 }  // namespace
 
+double top_corner(double a, double b) {
+    const double qa = 1.0 / std::sqrt(1.0 + a * a), qb = 1.0 / std::sqrt(1.0 + b * b);
+    return (a * qa * std::atan(b * qa) + b * qb * std::atan(a * qb)) / (2.0 * kPi);
+}
+
+double side_corner(double a, double b) {
+    const double q = 1.0 / std::sqrt(1.0 + b * b);
+    return q * std::atan(a * q) / (2.0 * kPi);
+}
+
+double rectangle_form_factor(bool top, double a0, double a1, double b0, double b1) {
+    if (top)
+        return top_corner(a1, b1) - top_corner(a0, b1) - top_corner(a1, b0) + top_corner(a0, b0);
+    return side_corner(a1, b0) - side_corner(a0, b0) - side_corner(a1, b1) + side_corner(a0, b1);
+}
+
 double DeltaFormFactors::face_sum(int f) const {
     double s = 0.0;
     for (double v : face[f])

@@ -34,6 +34,18 @@ struct DeltaFormFactors {
 
 DeltaFormFactors make_delta_form_factors(int n, FormFactorRule rule);
 
+// Exact form factors of any axis-aligned rectangle of a face, in closed form. Each is a sum of
+// signed corner terms: the rectangle [a0, a1] x [b0, b1] of the top face (at unit height) has
+// top_corner(a1, b1) - top_corner(a0, b1) - top_corner(a1, b0) + top_corner(a0, b0), where
+// top_corner(a, b) is the form factor of [0, a] x [0, b] (odd in a and in b); a side face's
+// rectangle (a across, b >= 0 up) has side_corner(a1, b0) - side_corner(a0, b0) -
+// side_corner(a1, b1) + side_corner(a0, b1). Both come from Lambert's contour integral: on a
+// side, the edges of constant a contribute nothing, and an edge at height b spanning a0 .. a1
+// contributes (atan(a1 / s) - atan(a0 / s)) / (2 pi s), s = sqrt(1 + b^2).
+double top_corner(double a, double b);
+double side_corner(double a, double b);
+double rectangle_form_factor(bool top, double a0, double a1, double b0, double b1);
+
 // Computed once per resolution and rule, shared by every thread.
 const DeltaFormFactors& shared_delta_form_factors(int n, FormFactorRule rule);
 

@@ -12,6 +12,7 @@
 #include "core/ray_caster.h"
 #include "raster/visible_surface_processor.h"
 #include "render/hemicube.h"
+#include "render/light_directed.h"
 #include "render/reflection_frustum.h"
 #include "render/render_stats.h"
 
@@ -32,6 +33,7 @@ struct RenderContext {
     EmitterTable emitters;
     const DeltaFormFactors* dff = nullptr;
     HemicubeParams hemicube;
+    LightDirectedParams light_directed;       // used when settings.light_directed
     std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
     std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
 };
@@ -40,6 +42,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
 
 struct ThreadState {
     HemicubeState hemicube;
+    LightDirectedState light_directed;
     std::array<RasterTarget, 1> frustum;
     RasterTarget item_buffer;
     std::vector<Rgb> lattice;  // adaptive supersampling: samples of the current box

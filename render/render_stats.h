@@ -20,7 +20,9 @@ struct RenderStats {
     uint64_t boxes = 0;
     uint64_t samples = 0;       // primary samples evaluated
     uint64_t subdivisions = 0;  // adaptive cells split
-    uint64_t hemicubes = 0;
+    uint64_t hemicubes = 0;     // full or light-directed
+    uint64_t windows = 0;       // light-directed hemi-cubes' windows rasterized
+    uint64_t window_pixels = 0;
     uint64_t frusta = 0;
     uint64_t primary_item_buffer = 0;  // surface read straight from the item buffer
     uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked

@@ -22,6 +22,8 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     ctx->hemicube.offset = scene.render.offset * diagonal;
     // Far below the offset: only geometry closer than this along a face's axis is dropped.
     ctx->hemicube.near = 1e-6 * ctx->hemicube.offset + 1e-15 * diagonal;
+    ctx->light_directed.hemicube = ctx->hemicube;
+    ctx->light_directed.k = scene.render.emitter_resolution;
     for (const Material& m : scene.materials) {
         ReflectionFrustum none;
         none.k = 0;
@@ -43,6 +45,15 @@ Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p
         return ctx.exact->irradiance(p + ctx.hemicube.offset * n, n);
     }
     ++ts.stats.hemicubes;
+    if (ctx.settings.light_directed) {
+        LightDirectedCounts counts;
+        const Rgb sum = light_directed_gather(ctx.scene, *ctx.vsp, ctx.emitters, ctx.light_directed,
+                                              p, n, angle, ts.light_directed, ts.hemicube.scratch,
+                                              ts.stats.raster, counts);
+        ts.stats.windows += counts.windows;
+        ts.stats.window_pixels += counts.window_pixels;
+        return sum;
+    }
     return hemicube_gather(*ctx.vsp, ctx.emitters, *ctx.dff, ctx.hemicube, p, n, angle, ts.hemicube,
                            ts.stats.raster);
 }

@@ -85,7 +85,7 @@ inline void raster_wide(const WideTriangle& t, const FaceState& fs, RasterTarget
             if (empty) continue;
             ++tiles;
             const bool clip = !tile_inside_scissor(fs, x0, y0);
-            const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * kTilePixels;
+            const size_t base = target.tile_base(tx, ty);
             const double z_tile = t.depth.a * (x0 + 0.5) + t.depth.b * (y0 + 0.5) + t.depth.c;
 #pragma GCC unroll 4
             for (int g = 0; g < kGroups; ++g) {

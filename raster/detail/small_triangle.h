@@ -90,7 +90,7 @@ inline void raster_small(const SmallTriangle& t, const FaceState& fs, RasterTarg
                                  e_tile[2] + best_corner[2] < 0);
             if (!empty) {
                 const bool clip = !tile_inside_scissor(fs, x0, y0);
-                const size_t base = (static_cast<size_t>(ty) * target.tiles_x + tx) * kTilePixels;
+                const size_t base = target.tile_base(tx, ty);
                 float* zp = target.depth.data() + base;
                 uint32_t* ip = target.id.data() + base;
                 vi e[3];

@@ -441,6 +441,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
             // arithmetic is (zr + zx di) + zy dj in every candidate.
             uint32_t col_ok[K], row_ok[K];
             vi col_index[K], row_index[K];
+            const int32_t origin = static_cast<int32_t>(target.tile_origin << kTilePixelsShift);
             vf col_z[K], row_z[K];
             for (int d = 0; d < K; ++d) {
                 const vi pi = i0 + d, pj = j0 + d;
@@ -448,7 +449,7 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
                 row_ok[d] = which & simd::bitmask(pj <= j1);
                 col_index[d] = ((pi >> kTileShift) << kTilePixelsShift) + (pi & kTileMask);
                 row_index[d] = (((pj >> kTileShift) * target.tiles_x) << kTilePixelsShift) +
-                               ((pj & kTileMask) << kTileShift);
+                               ((pj & kTileMask) << kTileShift) - origin;
                 col_z[d] = zr + zx * __builtin_convertvector(pi - ri, vf);
                 row_z[d] = zy * __builtin_convertvector(pj - rj, vf);
             }
@@ -527,7 +528,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
         const int tx = t.i0 >> kTileShift, ty = t.j0 >> kTileShift;
         if (tx == (t.i1 >> kTileShift) && ty == (t.j1 >> kTileShift) &&
             tile_inside_scissor(fs, tx * kTileSize, ty * kTileSize)) {
-            raster_in_tile(t, ty * target.tiles_x + tx, cache, target, counts);
+            raster_in_tile(t, ty * target.tiles_x + tx - static_cast<int>(target.tile_origin), cache,
+                           target, counts);
         } else {
             flush_tile(cache, target);
             raster_small(t, fs, target, counts);

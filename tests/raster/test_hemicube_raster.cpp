@@ -432,6 +432,50 @@ TEST_CASE("a scissored hemi-cube matches the full one inside the scissor") {
     CHECK(cut_stats.cluster_faces_packed > cut_stats.clusters_inside + 1000);
 }
 
+TEST_CASE("a window target holds only its scissor's tiles and matches the full face there") {
+    // Light-directed hemi-cubes rasterize windows of faces up to 4096 pixels across into
+    // targets of the window's size (FaceView::scissor_storage).
+    Rng rng(9);
+    TriangleSoup soup = closed_room(10.0, 40);
+    add_random_triangles(soup, 2000, Vec3(1.0), Vec3(9.0), 0.3, 100, rng);
+    for (size_t i = 0; i < soup.ids.size(); ++i)
+        soup.ids[i] = static_cast<uint32_t>(i);
+    const RasterScene rs = raster_scene(soup);
+    RasterScratch scratch;
+    RasterStats stats;
+    RasterTarget full[5], cut[5];
+    size_t compared = 0;
+    for (int trial = 0; trial < 30; ++trial) {
+        const int n = trial % 3 == 0 ? 32 : trial % 3 == 1 ? 200 : 1024;
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        const Frame frame = random_frame(rng);
+        const int f = trial % 5;
+        MultiView view = make_hemicube_view(p, frame, 2, 1e-6);
+        view.face_count = 1;
+        view.faces[0] = make_hemicube_face(f, n, n);
+        const int w = view.faces[0].width, h = view.faces[0].height;
+        const int x0 = static_cast<int>(rng.uniform(0, w - 1)),
+                  y0 = static_cast<int>(rng.uniform(0, h - 1));
+        const Scissor sc{x0, y0, std::min(w, x0 + 1 + static_cast<int>(rng.uniform(0, 70))),
+                         std::min(h, y0 + 1 + static_cast<int>(rng.uniform(0, 70)))};
+        view.faces[0].scissor = sc;
+        rasterize(rs, view, full, scratch, stats);
+        view.faces[0].scissor_storage = true;
+        rasterize(rs, view, cut, scratch, stats);
+        const int tiles_x = (sc.x1 - 1) / kTileSize - sc.x0 / kTileSize + 1;
+        const int tiles_y = (sc.y1 - 1) / kTileSize - sc.y0 / kTileSize + 1;
+        REQUIRE(cut[0].id.size() == size_t(tiles_x) * tiles_y * kTilePixels);
+        for (int y = sc.y0; y < sc.y1; ++y) {
+            for (int x = sc.x0; x < sc.x1; ++x) {
+                REQUIRE(cut[0].id_at(x, y) == full[0].id_at(x, y));
+                REQUIRE(cut[0].depth_at(x, y) == full[0].depth_at(x, y));
+                compared += full[0].id_at(x, y) != kNoId;
+            }
+        }
+    }
+    CHECK(compared > 10000);
+}
+
 TEST_CASE("regression: triangles on the batched and the general path share vertices exactly") {
     // A grid of small triangles (batched path) with some huge ones (general path: over 64
     // pixels) and some crossing the near plane, all sharing vertices, in front of a camera-like

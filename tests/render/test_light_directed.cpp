@@ -1,0 +1,169 @@
+// Light-directed hemi-cubes (render/light_directed.h) against the full hemi-cube, the closed
+// form of a rectangle's form factor, and the exact integrator (docs/rendering.md).
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "core/random.h"
+#include "core/scene_loader.h"
+#include "render/exact_direct_light.h"
+#include "render/light_directed.h"
+#include "render_test_util.h"
+
+using namespace hcrt;
+using namespace hcrt::test;
+
+namespace {
+
+const std::filesystem::path kScenes = std::filesystem::path(HCRT_SOURCE_DIR) / "scenes";
+
+// The light-directed sum at p with normal n, with emitter resolution k.
+struct WindowProbe {
+    explicit WindowProbe(const Scene& s, int k)
+        : scene(s), ctx(make_render_context(s, VspKind::raster)) {
+        params = ctx->light_directed;
+        params.k = k;
+    }
+    Rgb operator()(const Vec3& p, const Vec3& n, double angle) {
+        LightDirectedCounts c;
+        const Rgb e = light_directed_gather(scene, *ctx->vsp, ctx->emitters, params, p, n, angle,
+                                            state, scratch, stats, c);
+        counts.windows += c.windows;
+        counts.window_pixels += c.window_pixels;
+        return e;
+    }
+    const Scene& scene;
+    std::unique_ptr<RenderContext> ctx;
+    LightDirectedParams params;
+    LightDirectedState state;
+    RasterScratch scratch;
+    RasterStats stats;
+    LightDirectedCounts counts;
+};
+
+// A floor with a 2 x 0.1 light at height 2 and a square occluder at height 1 whose shadow's
+// edges cross every window.
+std::string thin_light_scene() {
+    return scene_json(
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{-1, 2, -0.05}, {1, 2, -0.05}, {1, 2, 0.05}, {-1, 2, 0.05}}) + ", " +
+        polygon_json("grey", {{-0.3, 1, -0.3}, {0.3, 1, -0.3}, {0.3, 1, 0.3}, {-0.3, 1, 0.3}}));
+}
+
+}  // namespace
+
+TEST_CASE("a face rectangle's closed-form form factor is the exact delta form factor") {
+    for (int n : {8, 32, 128}) {
+        const DeltaFormFactors& dff = shared_delta_form_factors(n, FormFactorRule::exact);
+        double worst = 0.0;
+        for (int f = 0; f < kHemicubeFaces; ++f) {
+            const bool top = f == 0;
+            for (int j = 0; j < (top ? n : n / 2); ++j) {
+                for (int i = 0; i < n; ++i) {
+                    const double a0 = -1.0 + 2.0 * i / n, a1 = -1.0 + 2.0 * (i + 1) / n;
+                    const double b0 = (top ? -1.0 : 0.0) + 2.0 * j / n, b1 = b0 + 2.0 / n;
+                    worst = std::max(worst, std::abs(rectangle_form_factor(top, a0, a1, b0, b1) -
+                                                     dff.at(f, i, j)));
+                }
+            }
+        }
+        CHECK(worst < 1e-15);
+    }
+    // The whole hemi-cube: the top face and four sides sum to 1.
+    const double top = rectangle_form_factor(true, -1, 1, -1, 1);
+    const double side = rectangle_form_factor(false, -1, 1, 0, 1);
+    CHECK(std::abs(top + 4 * side - 1.0) < 1e-15);
+    // A side face reaching the zenith and the whole horizon: half the hemisphere's cosine.
+    CHECK(std::abs(rectangle_form_factor(false, -1e12, 1e12, 0, 1e12) - 0.5) < 1e-11);
+}
+
+TEST_CASE("windows on the hemi-cube's own grid give the full hemi-cube's sum to 1e-12") {
+    // Occluders cross the windows' edges in all three scenes; orientations are random.
+    const Scene thin = scene_from_json(thin_light_scene());
+    const Scene room = load_scene(kScenes / "room.json");
+    const Scene cornell = load_scene(kScenes / "cornell-box.json");
+    for (const Scene* s : {&thin, &room, &cornell}) {
+        WindowProbe windows(*s, 0);
+        HemicubeProbe full(*s);
+        Rng rng(7);
+        const Aabb& box = s->bounds;
+        double worst = 0.0, total = 0.0;
+        for (int i = 0; i < 200; ++i) {
+            Vec3 p, d;
+            for (int k = 0; k < 3; ++k)
+                p[k] = rng.uniform(box.lo[k], box.hi[k]);
+            for (int k = 0; k < 3; ++k)
+                d[k] = rng.uniform(-1, 1);
+            if (s == &thin) p.y = 0.0, d = Vec3(rng.uniform(-0.3, 0.3), 1, rng.uniform(-0.3, 0.3));
+            const Vec3 n = glm::normalize(d);
+            const double angle = rng.uniform(0, 2 * kPi);
+            const Rgb a = windows(p, n, angle), b = full(p, n, angle);
+            worst =
+                std::max({worst, std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+            total += b.r + b.g + b.b;
+        }
+        CHECK(worst < 1e-12);
+        CHECK(total > 0.0);  // (the points see light)
+        CHECK(windows.counts.windows > 0);
+    }
+}
+
+TEST_CASE("raising the emitter resolution converges to the exact integrator") {
+    const Scene s = scene_from_json(thin_light_scene());
+    const ExactDirectLight exact(s);
+    double previous = 1e30;
+    for (int k : {4, 16, 64, 256}) {
+        WindowProbe windows(s, k);
+        windows.params.max_window_pixels = 1 << 30;
+        Rng rng(11);
+        double error = 0.0, mean = 0.0;
+        for (int i = 0; i < 60; ++i) {
+            // Points across the penumbra of the occluder and the lit floor beyond.
+            const Vec3 p(rng.uniform(-1.5, 1.5), 0.0, rng.uniform(-1.0, 1.0));
+            const Vec3 n(0, 1, 0);
+            const Rgb a = windows(p, n, rng.uniform(0, 2 * kPi));
+            const double e = exact.irradiance(p + windows.params.hemicube.offset * n, n).r;
+            error += (a.r - e) * (a.r - e);
+            mean += e;
+        }
+        const double rmse = std::sqrt(error / 60) / (mean / 60);
+        MESSAGE("K = ", k, ": RMSE ", rmse);
+        CHECK(rmse < previous);
+        previous = rmse;
+    }
+    CHECK(previous < 1e-3);
+}
+
+TEST_CASE("emitters behind the point, or facing away, get no window and add nothing") {
+    const Scene s = scene_from_json(thin_light_scene());
+    WindowProbe windows(s, 16);
+    // Above the one-sided light, which faces down; and on the floor facing down.
+    CHECK(windows(Vec3(0, 3, 0), Vec3(0, 1, 0), 0.3) == Rgb(0.0));
+    CHECK(windows(Vec3(0, 3, 0), Vec3(0, -1, 0), 0.3) == Rgb(0.0));
+    CHECK(windows(Vec3(0, 0, 0), Vec3(0, -1, 0), 0.3) == Rgb(0.0));
+    CHECK(windows.counts.windows == 0);
+    // Under it: one window, on the top face.
+    CHECK(windows(Vec3(3, 0, 0), Vec3(0, 1, 0), 0.3).r > 0.0);
+    CHECK(windows.counts.windows >= 1);
+}
+
+TEST_CASE("a window gives its emitter about K x K pixels, and never more than the cap") {
+    const Scene s = scene_from_json(thin_light_scene());
+    for (int k : {8, 32, 1024}) {
+        WindowProbe windows(s, k);
+        const Vec3 eye(2.5, 1e-6, 0.0);
+        std::vector<EmitterWindow> out;
+        find_emitter_windows(s, windows.ctx->emitters, windows.params, eye, Frame{}, windows.state,
+                             out);
+        REQUIRE(!out.empty());
+        for (const EmitterWindow& w : out) {
+            CHECK(w.pixels() <= std::max(kMaxWindowPixels * 2, 4 * k * k));
+            CHECK(w.nx >= 32);
+            CHECK(w.ny >= 32);
+            CHECK(w.nx <= kMaxWindowResolution);
+            CHECK(w.ny <= kMaxWindowResolution);
+            if (k <= 32) CHECK(w.pixels() >= k * k);
+        }
+    }
+}
