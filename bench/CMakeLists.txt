@@ -26,3 +26,8 @@ target_link_libraries(load_image_io PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(load_image_io PRIVATE
   HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>")
 add_dependencies(load_image_io hcrt_image_io)
+
+# Light-directed hemi-cubes: error and cost against the full hemi-cube and the exact integrator.
+add_executable(bench_light_directed bench_light_directed.cpp)
+target_link_libraries(bench_light_directed PRIVATE hcrt_render benchmark::benchmark)
+target_compile_definitions(bench_light_directed PRIVATE HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,6 +22,7 @@ struct RenderSettings {
     int hemicube = 32;            // n: top face n x n, side faces n x n/2; even, 8 to 512
     bool light_directed = false;  // hemi-cubes rasterized only in windows over the emitters
     int emitter_resolution = 16;  // K: light-directed windows give each emitter ~K x K pixels
+    bool exact_outline = true;    // light-directed: emitters' outlines exact, not sampled
     FormFactorRule form_factors = FormFactorRule::exact;
     bool xy_jitter = false;           // primary rays jittered within their (sub)pixel
     bool orientation_jitter = false;  // each hemi-cube turned at random about its normal

@@ -47,6 +47,10 @@ constexpr RenderKey kRenderKeyTable[] = {
      [](const JsonReader& v, RenderSettings& s) {
          s.emitter_resolution = static_cast<int>(v.integer(1, 1024));
      }},
+    {"emitter_outline",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.exact_outline = v.choice({"exact", "sampled"}) == "exact";
+     }},
     {"form_factors",
      [](const JsonReader& v, RenderSettings& s) {
          s.form_factors = v.choice({"exact", "centre"}) == "centre" ? FormFactorRule::centre

@@ -46,6 +46,10 @@ struct LightDirectedParams {
     // where the sum is the full hemi-cube's (for tests)
     int k = 16;
     int max_window_pixels = kMaxWindowPixels;
+    // How a window's pixels weigh (render.emitter_outline): false sums the pixels that see the
+    // emitter, as the full hemi-cube does; true takes the emitter's outline exactly (see
+    // sum_window()).
+    bool exact_outline = true;
 };
 
 // One window: emitter `emitter`'s pixels [x0, x1) x [y0, y1) of face `face` divided nx x ny.
@@ -54,6 +58,14 @@ struct EmitterWindow {
     uint32_t emitter = 0;
     int nx = 0, ny = 0;
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    uint32_t stored = 0;  // the stored ID of the emitter's side the eye sees
+    // The emitter's part in this face: its projection (u = a + 1, v = b + 1 on the top face,
+    // v = b on a side), state.outline[first_vertex ..], and its exact form factor.
+    int first_vertex = 0, vertex_count = 0;
+    double form_factor = 0.0;
+    // The emitter's plane in depth: 1 / W of the plane through the pixel at (u, v) is
+    // dot(plane_depth, (u, v, 1)).
+    Vec3 plane_depth{0.0};
     int pixels() const { return (x1 - x0) * (y1 - y0); }
 };
 
@@ -62,6 +74,9 @@ struct LightDirectedState {
     std::array<RasterTarget, kWindowsPerView> targets;
     std::vector<EmitterWindow> windows;
     std::vector<Vec3> polygon, clipped, clipped2;
+    std::vector<Vec2> outline;        // per window, see EmitterWindow
+    std::vector<Vec2> piece, piece2;  // scratch of sum_window()
+    std::vector<Vec3> lifted;
     std::vector<double> line_a, line_qa, line_b, line_qb;
 };
 
@@ -82,7 +97,14 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
                           const Vec3& p, const Vec3& n, double angle, LightDirectedState& state,
                           RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts);
 
-// Eq. (4)'s sum over one rasterized window (its target as the rasterizer left it).
+// Eq. (4)'s sum over one rasterized window (its target as the rasterizer left it). With an
+// exact outline, a pixel is occluded when it sees a surface nearer than the emitter's plane
+// (through the pixel centre); the emitter's light is its exact form factor in this face less,
+// for each run of occluded pixels along a row, the exact form factor of the part of the
+// emitter's projection that the run's rectangle covers. A point that sees the whole emitter
+// gets exactly its form factor, a point in umbra exactly nothing; only occluders' outlines are
+// sampled. Without, the pixels that see the emitter count, with their rectangles' exact form
+// factors.
 Rgb sum_window(const EmitterWindow& w, const RasterTarget& target, const EmitterTable& emitters,
                LightDirectedState& state);
 

@@ -24,6 +24,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     ctx->hemicube.near = 1e-6 * ctx->hemicube.offset + 1e-15 * diagonal;
     ctx->light_directed.hemicube = ctx->hemicube;
     ctx->light_directed.k = scene.render.emitter_resolution;
+    ctx->light_directed.exact_outline = scene.render.exact_outline;
     for (const Material& m : scene.materials) {
         ReflectionFrustum none;
         none.k = 0;

@@ -20,10 +20,11 @@ const std::filesystem::path kScenes = std::filesystem::path(HCRT_SOURCE_DIR) / "
 
 // The light-directed sum at p with normal n, with emitter resolution k.
 struct WindowProbe {
-    explicit WindowProbe(const Scene& s, int k)
+    explicit WindowProbe(const Scene& s, int k, bool exact_outline = true)
         : scene(s), ctx(make_render_context(s, VspKind::raster)) {
         params = ctx->light_directed;
         params.k = k;
+        params.exact_outline = exact_outline;
     }
     Rgb operator()(const Vec3& p, const Vec3& n, double angle) {
         LightDirectedCounts c;
@@ -84,7 +85,7 @@ TEST_CASE("windows on the hemi-cube's own grid give the full hemi-cube's sum to 
     const Scene room = load_scene(kScenes / "room.json");
     const Scene cornell = load_scene(kScenes / "cornell-box.json");
     for (const Scene* s : {&thin, &room, &cornell}) {
-        WindowProbe windows(*s, 0);
+        WindowProbe windows(*s, 0, false);
         HemicubeProbe full(*s);
         Rng rng(7);
         const Aabb& box = s->bounds;
@@ -112,27 +113,30 @@ TEST_CASE("windows on the hemi-cube's own grid give the full hemi-cube's sum to 
 TEST_CASE("raising the emitter resolution converges to the exact integrator") {
     const Scene s = scene_from_json(thin_light_scene());
     const ExactDirectLight exact(s);
-    double previous = 1e30;
-    for (int k : {4, 16, 64, 256}) {
-        WindowProbe windows(s, k);
-        windows.params.max_window_pixels = 1 << 30;
-        Rng rng(11);
-        double error = 0.0, mean = 0.0;
-        for (int i = 0; i < 60; ++i) {
-            // Points across the penumbra of the occluder and the lit floor beyond.
-            const Vec3 p(rng.uniform(-1.5, 1.5), 0.0, rng.uniform(-1.0, 1.0));
-            const Vec3 n(0, 1, 0);
-            const Rgb a = windows(p, n, rng.uniform(0, 2 * kPi));
-            const double e = exact.irradiance(p + windows.params.hemicube.offset * n, n).r;
-            error += (a.r - e) * (a.r - e);
-            mean += e;
+    for (bool outline : {false, true}) {
+        CAPTURE(outline);
+        double previous = 1e30;
+        for (int k : {4, 16, 64, 256}) {
+            WindowProbe windows(s, k, outline);
+            windows.params.max_window_pixels = 1 << 30;
+            Rng rng(11);
+            double error = 0.0, mean = 0.0;
+            for (int i = 0; i < 60; ++i) {
+                // Points across the penumbra of the occluder and the lit floor beyond.
+                const Vec3 p(rng.uniform(-1.5, 1.5), 0.0, rng.uniform(-1.0, 1.0));
+                const Vec3 n(0, 1, 0);
+                const Rgb a = windows(p, n, rng.uniform(0, 2 * kPi));
+                const double e = exact.irradiance(p + windows.params.hemicube.offset * n, n).r;
+                error += (a.r - e) * (a.r - e);
+                mean += e;
+            }
+            const double rmse = std::sqrt(error / 60) / (mean / 60);
+            MESSAGE("outline ", outline, ", K = ", k, ": RMSE ", rmse);
+            CHECK(rmse < previous);
+            previous = rmse;
         }
-        const double rmse = std::sqrt(error / 60) / (mean / 60);
-        MESSAGE("K = ", k, ": RMSE ", rmse);
-        CHECK(rmse < previous);
-        previous = rmse;
+        CHECK(previous < 1e-3);
     }
-    CHECK(previous < 1e-3);
 }
 
 TEST_CASE("emitters behind the point, or facing away, get no window and add nothing") {
