@@ -66,22 +66,32 @@ int round_up_even(double x) {
 
 }  // namespace
 
-void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
-                          const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
-                          LightDirectedState& state, std::vector<EmitterWindow>& out) {
+namespace {
+
+// The side of emitter e the eye sees (its stored ID), or false when the eye sees no light from
+// it: on its plane, or on a side that does not emit.
+bool seen_side(const Polygon& pg, const EmitterTable& emitters, uint32_t e, const Vec3& eye,
+               uint32_t& stored, double& distance) {
+    distance = glm::dot(pg.normal, eye) - pg.offset;
+    stored = 2 * e + (distance > 0.0 ? 0 : 1);
+    return distance != 0.0 && emitters.intensity[stored] != Rgb(0.0);
+}
+
+// Windows on the hemi-cube's faces (sampled outline): see the header.
+void find_face_windows(const Scene& scene, const EmitterTable& emitters,
+                       const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
+                       LightDirectedState& state, std::vector<EmitterWindow>& out) {
     const int n = params.hemicube.n;
     const double k = params.k;
     for (uint32_t e = 0; e < emitters.count(); ++e) {
         const int poly = static_cast<int>(emitters.polygon_of[e]);
         const Polygon& pg = scene.polygons[poly];
-        // Only the side of the emitter the eye is on can be seen.
-        const double side = glm::dot(pg.normal, eye) - pg.offset;
-        const Rgb& intensity = emitters.intensity[2 * e + (side > 0.0 ? 0 : 1)];
-        if (side == 0.0 || intensity == Rgb(0.0)) continue;
+        uint32_t stored;
+        double distance;
+        if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
         state.polygon.clear();
         for (int i = 0; i < pg.vertex_count; ++i)
             state.polygon.push_back(frame.to_local(scene.polygon_vertex(poly, i) - eye));
-        const Vec3 normal = frame.to_local(pg.normal);
         for (int f = 0; f < kHemicubeFaces; ++f) {
             // The face at two pixels across: u = X / W in [0, 2] is a + 1, v = Y / W is b + 1
             // (top) or b (sides). Clip to the face's pyramid: 0 <= X <= 2 W, 0 <= Y <= h W.
@@ -95,33 +105,30 @@ void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
             clip_polygon(b, my, a);
             clip_polygon(a, h * mw - my, b);
             if (b.size() < 3) continue;
-            // Bounding box and area of the projection.
+            // Bounding box and area of the projection; a vertex at the eye (W = 0) may spread
+            // it over the whole face.
             double u0 = 2.0, u1 = 0.0, v0 = h, v1 = 0.0, area = 0.0;
             bool unbounded = false;
-            double pu = 0.0, pv = 0.0, fu = 0.0, fv = 0.0;
-            const size_t first_vertex = state.outline.size();
+            Vec2 first(0.0), previous(0.0);
             for (size_t i = 0; i < b.size(); ++i) {
                 const double w = glm::dot(mw, b[i]);
                 if (!(w > 0.0)) {
-                    unbounded = true;  // a vertex at the eye: the projection may fill the face
+                    unbounded = true;
                     break;
                 }
-                const double u = glm::dot(mx, b[i]) / w, v = glm::dot(my, b[i]) / w;
-                state.outline.emplace_back(u, v);
-                u0 = std::min(u0, u);
-                u1 = std::max(u1, u);
-                v0 = std::min(v0, v);
-                v1 = std::max(v1, v);
+                const Vec2 q(glm::dot(mx, b[i]) / w, glm::dot(my, b[i]) / w);
+                u0 = std::min(u0, q.x);
+                u1 = std::max(u1, q.x);
+                v0 = std::min(v0, q.y);
+                v1 = std::max(v1, q.y);
                 if (i == 0) {
-                    fu = u;
-                    fv = v;
+                    first = q;
                 } else {
-                    area += pu * v - u * pv;
+                    area += previous.x * q.y - q.x * previous.y;
                 }
-                pu = u;
-                pv = v;
+                previous = q;
             }
-            area = std::abs(0.5 * (area + pu * fv - fu * pv));
+            area = std::abs(0.5 * (area + previous.x * first.y - first.x * previous.y));
             if (unbounded) {
                 u0 = 0.0;
                 u1 = 2.0;
@@ -134,12 +141,9 @@ void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
             v0 = std::clamp(v0, 0.0, h);
             v1 = std::clamp(v1, 0.0, h);
             const double eu = u1 - u0, ev = v1 - v0;
-            if (unbounded || !(eu > 0.0) || !(ev > 0.0) || !(area > 0.0)) {
-                state.outline.resize(first_vertex);
-                if (!unbounded) continue;
-            }
+            if (!(eu > 0.0) || !(ev > 0.0) || !(area > 0.0)) continue;
             // Pixels shaped like the box, so that the projection covers about k x k of them;
-            // then at most kMaxWindowPixels over the box.
+            // then at most max_window_pixels over the box.
             const double fill = std::min(area / (eu * ev), 1.0);
             double scale = std::sqrt(fill) / std::max(k, 1.0);  // pixel side over box side
             const double pixels = 1.0 / (scale * scale);
@@ -148,15 +152,7 @@ void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
             EmitterWindow win;
             win.face = f;
             win.emitter = e;
-            win.stored = 2 * e + (side > 0.0 ? 0 : 1);
-            win.first_vertex = static_cast<int>(first_vertex);
-            win.vertex_count = static_cast<int>(state.outline.size() - first_vertex);
-            if (!params.exact_outline) {
-                win.vertex_count = 0;
-                state.outline.resize(first_vertex);
-            }
-            win.form_factor = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), b));
-            win.plane_depth = glm::transpose(unit.inverse) * normal / (-side);
+            win.stored = stored;
             win.nx =
                 k > 0 ? std::clamp(round_up_even(2.0 / (eu * scale)), n, kMaxWindowResolution) : n;
             win.ny =
@@ -173,65 +169,194 @@ void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
             win.x1 = hi(u1, win.nx, width);
             win.y0 = lo(v0, win.ny, height);
             win.y1 = hi(v1, win.ny, height);
-            if (win.x1 > win.x0 && win.y1 > win.y0) {
-                out.push_back(win);
-            } else {
-                state.outline.resize(first_vertex);
-            }
+            if (win.x1 <= win.x0 || win.y1 <= win.y0) continue;
+            win.view = make_hemicube_face(f, win.nx, win.ny);
+            win.view.scissor = Scissor{win.x0, win.y0, win.x1, win.y1};
+            win.view.scissor_storage = true;
+            out.push_back(win);
         }
     }
 }
 
-namespace {
+// Windows on the emitters' planes (exact outline): see the header.
+void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
+                        const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
+                        double jitter, LightDirectedState& state, std::vector<EmitterWindow>& out) {
+    const double k = std::max(params.k, 1);
+    // The grid's offset, a fraction of a pixel each way, and its turn, from the hemi-cube's
+    // turn's random number (uniform in [0, 1), so are these).
+    const double offset_s = jitter * 4096.0 - std::floor(jitter * 4096.0);
+    const double offset_t = jitter * 16777216.0 - std::floor(jitter * 16777216.0);
+    for (uint32_t e = 0; e < emitters.count(); ++e) {
+        const int poly = static_cast<int>(emitters.polygon_of[e]);
+        const Polygon& pg = scene.polygons[poly];
+        uint32_t stored;
+        double distance;
+        if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
+        // The plane's normal towards the eye, and the grid's axes along the longest edge.
+        const Vec3 towards = frame.to_local(distance > 0.0 ? pg.normal : -pg.normal);
+        const double d = std::abs(distance);
+        state.polygon.clear();
+        double longest = -1.0;
+        Vec3 along(0.0);
+        for (int i = 0; i < pg.vertex_count; ++i) {
+            state.polygon.push_back(frame.to_local(scene.polygon_vertex(poly, i) - eye));
+            if (i > 0) {
+                const Vec3 edge = state.polygon[i] - state.polygon[i - 1];
+                if (glm::dot(edge, edge) > longest) {
+                    longest = glm::dot(edge, edge);
+                    along = edge;
+                }
+            }
+        }
+        // The part above the point's tangent plane.
+        clip_polygon(state.polygon, Vec3(0, 0, 1), state.clipped);
+        if (state.clipped.size() < 3) continue;
+        const Vec3 es0 = glm::normalize(along - glm::dot(along, towards) * towards);
+        const Vec3 et0 = glm::cross(es0, towards);
+        const double turn = kMaxGridTurn * (2.0 * jitter - 1.0);
+        const Vec3 es = std::cos(turn) * es0 + std::sin(turn) * et0;
+        const Vec3 et = glm::cross(es, towards);  // es x et is the viewing direction, -towards
+        double s0 = kInfinity, s1 = -kInfinity, t0 = kInfinity, t1 = -kInfinity, area = 0.0;
+        for (size_t i = 0; i < state.clipped.size(); ++i) {
+            const Vec3& q = state.clipped[i];
+            const Vec3& r = state.clipped[(i + 1) % state.clipped.size()];
+            s0 = std::min(s0, glm::dot(es, q));
+            s1 = std::max(s1, glm::dot(es, q));
+            t0 = std::min(t0, glm::dot(et, q));
+            t1 = std::max(t1, glm::dot(et, q));
+            area += glm::dot(es, q) * glm::dot(et, r) - glm::dot(es, r) * glm::dot(et, q);
+        }
+        area = 0.5 * std::abs(area);
+        if (!(s1 > s0) || !(t1 > t0) || !(area > 0.0)) continue;
+        // Square pixels, k x k of them over the emitter's area, at most max_window_pixels
+        // over its box (each way at least one and at most kMaxWindowResolution).
+        double cell = std::sqrt(area) / k;
+        const double box = (s1 - s0) * (t1 - t0) / (cell * cell);
+        if (box > params.max_window_pixels) cell *= std::sqrt(box / params.max_window_pixels);
+        const double cs = std::max(cell, (s1 - s0) / kMaxWindowResolution);
+        const double ct = std::max(cell, (t1 - t0) / kMaxWindowResolution);
+        s0 -= offset_s * cs;
+        t0 -= offset_t * ct;
+        EmitterWindow win;
+        win.emitter = e;
+        win.stored = stored;
+        win.x1 = std::max(static_cast<int>(std::ceil((s1 - s0) / cs)), 1);
+        win.y1 = std::max(static_cast<int>(std::ceil((t1 - t0) / ct)), 1);
+        // The grid's corner on the plane, and its pixel steps.
+        win.corner = -d * towards + s0 * es + t0 * et;
+        win.step_s = cs * es;
+        win.step_t = ct * et;
+        win.plane_distance = d;
+        // W is the distance along -towards (d on the plane); a point l on the plane is at
+        // grid position (es . (l - corner) / cs, et . (l - corner) / ct), and a point off it
+        // where the ray from the eye meets the plane: X = (es d - (es . corner) g) . l / cs,
+        // with W = g . l, g = -towards.
+        const Vec3 g = -towards;
+        win.view.mx = Vec3f((d * es - glm::dot(es, win.corner) * g) / cs);
+        win.view.my = Vec3f((d * et - glm::dot(et, win.corner) * g) / ct);
+        win.view.mw = Vec3f(g);
+        win.view.width = win.x1;
+        win.view.height = win.y1;
+        win.form_factor = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.clipped));
+        win.first_vertex = static_cast<int>(state.outline.size());
+        for (const Vec3& q : state.clipped)
+            state.outline.emplace_back(glm::dot(es, q - win.corner) / cs,
+                                       glm::dot(et, q - win.corner) / ct);
+        win.vertex_count = static_cast<int>(state.clipped.size());
+        out.push_back(win);
+    }
+}
 
-// The exact outline's sum (see sum_window()).
-Rgb sum_window_outline(const EmitterWindow& w, const RasterTarget& target,
-                       const EmitterTable& emitters, LightDirectedState& state) {
-    const double du = 2.0 / w.nx, dv = 2.0 / w.ny;
+// The exact outline's sum over a plane window (see the header).
+Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
+                     const EmitterTable& emitters, LightDirectedState& state) {
     const uint32_t front = w.stored & ~1u, back = front + 1;
-    const Mat3& inverse = unit_face(w.face).inverse;
     const std::span<const Vec2> outline(state.outline.data() + w.first_vertex,
                                         static_cast<size_t>(w.vertex_count));
-    // A pixel is occluded when it sees a surface nearer than the emitter's plane (1 / W larger
-    // by more than float rounding).
-    auto occluded = [&](int x, int y, double u, double v) {
-        const uint32_t stored = target.id_at(x, y);
-        if (stored == front || stored == back || stored == kNoId) return false;
-        const double plane = glm::dot(w.plane_depth, Vec3(u, v, 1.0));
-        return !(plane > 0.0) || double(target.depth_at(x, y)) > plane * (1.0 + 1e-5);
-    };
+    // Occluded: the pixel sees a surface nearer than the emitter's plane (depth 1 / W larger
+    // than the plane's by more than float rounding).
+    const float plane = static_cast<float>((1.0 + 1e-5) / w.plane_distance);
     double hidden = 0.0;
-    for (int y = w.y0; y < w.y1; ++y) {
-        const double v = (y + 0.5) * dv;
-        int x = w.x0;
-        while (x < w.x1) {
-            if (!occluded(x, y, (x + 0.5) * du, v)) {
-                ++x;
-                continue;
+    // The part of the emitter's outline under pixels [s, e) x [y0, y1).
+    auto hide = [&](const OccludedBlock& b, int y1) {
+        clip_outline(outline, 0, b.s, 1.0, state.piece);
+        clip_outline(state.piece, 0, b.e, -1.0, state.piece2);
+        clip_outline(state.piece2, 1, b.y0, 1.0, state.piece);
+        clip_outline(state.piece, 1, y1, -1.0, state.piece2);
+        if (state.piece2.size() < 3) return;
+        state.lifted.clear();
+        for (const Vec2& q : state.piece2)
+            state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
+        hidden += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
+    };
+    // Runs of occluded pixels along each row; a run with the same ends as one in the row above
+    // extends it into a block, so that each block is clipped once.
+    const int width = w.x1 - w.x0;
+    state.row.resize(static_cast<size_t>(width) + 1);
+    std::vector<OccludedBlock>& open = state.blocks;
+    std::vector<OccludedBlock>& next = state.next_blocks;
+    open.clear();
+    for (int y = w.y0; y <= w.y1; ++y) {
+        next.clear();
+        if (y < w.y1) {
+            // The row's occluded flags, 8 pixels (one tile row) at a time.
+            uint8_t* row = state.row.data();
+            for (int x = w.x0; x < w.x1; x += kTileSize) {
+                const size_t base = target.index(x, y);
+                const int count = std::min(kTileSize, w.x1 - x);
+                for (int i = 0; i < count; ++i) {
+                    const uint32_t stored = target.id[base + i];
+                    row[x - w.x0 + i] = stored != front && stored != back && stored != kNoId &&
+                                        target.depth[base + i] > plane;
+                }
             }
-            const int s = x;
-            while (x < w.x1 && occluded(x, y, (x + 0.5) * du, v))
-                ++x;
-            // The part of the emitter's projection under the run's rectangle.
-            clip_outline(outline, 0, s * du, 1.0, state.piece);
-            clip_outline(state.piece, 0, x * du, -1.0, state.piece2);
-            clip_outline(state.piece2, 1, y * dv, 1.0, state.piece);
-            clip_outline(state.piece, 1, (y + 1) * dv, -1.0, state.piece2);
-            if (state.piece2.size() < 3) continue;
-            state.lifted.clear();
-            for (const Vec2& q : state.piece2)
-                state.lifted.push_back(inverse * Vec3(q, 1.0));
-            hidden += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
+            row[width] = 0;
+            for (int x = 0; x < width;) {
+                if (!row[x]) {
+                    ++x;
+                    continue;
+                }
+                const int s = x;
+                while (row[x])
+                    ++x;
+                next.push_back({s + w.x0, x + w.x0, y});
+            }
         }
+        // Match this row's runs with the blocks above (both sorted by s).
+        size_t i = 0, j = 0;
+        while (i < open.size()) {
+            while (j < next.size() && next[j].s < open[i].s)
+                ++j;
+            if (j < next.size() && next[j].s == open[i].s && next[j].e == open[i].e) {
+                next[j].y0 = open[i].y0;
+                ++j;
+            } else {
+                hide(open[i], y);
+            }
+            ++i;
+        }
+        std::swap(open, next);
     }
     return (w.form_factor - hidden) * emitters.intensity[w.stored];
 }
 
 }  // namespace
 
+void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
+                          const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
+                          double jitter, LightDirectedState& state,
+                          std::vector<EmitterWindow>& out) {
+    if (params.exact_outline) {
+        find_plane_windows(scene, emitters, params, eye, frame, jitter, state, out);
+    } else {
+        find_face_windows(scene, emitters, params, eye, frame, state, out);
+    }
+}
+
 Rgb sum_window(const EmitterWindow& w, const RasterTarget& target, const EmitterTable& emitters,
                LightDirectedState& state) {
-    if (w.vertex_count >= 3) return sum_window_outline(w, target, emitters, state);
+    if (w.face < 0) return sum_plane_window(w, target, emitters, state);
     const bool top = w.face == 0;
     const int cols = w.x1 - w.x0 + 1, rows = w.y1 - w.y0 + 1;
     // The window's grid lines: a = -1 + 2 i / nx; b = -1 + 2 j / ny (top) or 2 j / ny.
@@ -300,7 +425,8 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
     const Vec3 eye = p + params.hemicube.offset * n;
     state.windows.clear();
     state.outline.clear();
-    find_emitter_windows(scene, emitters, params, eye, frame, state, state.windows);
+    find_emitter_windows(scene, emitters, params, eye, frame, angle / (2.0 * kPi), state,
+                         state.windows);
     Rgb sum(0.0);
     const size_t count = state.windows.size();
     for (size_t first = 0; first < count; first += kWindowsPerView) {
@@ -311,12 +437,8 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
         view.near = static_cast<float>(params.hemicube.near);
         view.face_count = faces;
         for (int k = 0; k < faces; ++k) {
-            const EmitterWindow& w = state.windows[first + k];
-            FaceView face = make_hemicube_face(w.face, w.nx, w.ny);
-            face.scissor = Scissor{w.x0, w.y0, w.x1, w.y1};
-            face.scissor_storage = true;
-            view.faces[k] = face;
-            counts.window_pixels += static_cast<uint64_t>(w.pixels());
+            view.faces[k] = state.windows[first + k].view;
+            counts.window_pixels += static_cast<uint64_t>(state.windows[first + k].pixels());
         }
         vsp.render(view, state.targets, scratch, stats);
         for (int k = 0; k < faces; ++k)

@@ -36,6 +36,11 @@ namespace hcrt {
 
 inline constexpr int kMaxWindowResolution = 4096;  // nx, ny: the rasterizer's fast paths
 inline constexpr int kMaxWindowPixels = 16384;
+// Plane windows' grids turn at random by up to this much either way from the emitter's longest
+// edge: occluders' edges then cross the grid at varied angles, and the quantization of where
+// they cross averages out (an edge along a grid line is quantized to whole pixels), while a
+// thin emitter's box stays close to it (radians: an eighth of a turn in all).
+inline constexpr double kMaxGridTurn = kPi / 8.0;
 // Windows rasterized in one view: each adds its own scissor planes, and the rasterizer's
 // batched path takes views of at most 16 distinct planes.
 inline constexpr int kWindowsPerView = 3;
@@ -52,21 +57,28 @@ struct LightDirectedParams {
     bool exact_outline = true;
 };
 
-// One window: emitter `emitter`'s pixels [x0, x1) x [y0, y1) of face `face` divided nx x ny.
+// One window: what the rasterizer draws (its pixels [x0, x1) x [y0, y1)) and what its pixels
+// mean. A face window (face >= 0) divides hemi-cube face `face` into nx x ny pixels; a plane
+// window (face = -1) lays a grid of pixels step_s x step_t on the emitter's plane from `corner`
+// (local coordinates, relative to the eye), the emitter's outline above the tangent plane in
+// pixel units in state.outline[first_vertex ..], its exact form factor `form_factor`.
 struct EmitterWindow {
-    int face = 0;
+    FaceView view;
     uint32_t emitter = 0;
+    uint32_t stored = 0;  // the stored ID of the emitter's side the eye sees
+    int face = -1;
     int nx = 0, ny = 0;
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-    uint32_t stored = 0;  // the stored ID of the emitter's side the eye sees
-    // The emitter's part in this face: its projection (u = a + 1, v = b + 1 on the top face,
-    // v = b on a side), state.outline[first_vertex ..], and its exact form factor.
+    Vec3 corner{0.0}, step_s{0.0}, step_t{0.0};
+    double plane_distance = 0.0;
     int first_vertex = 0, vertex_count = 0;
     double form_factor = 0.0;
-    // The emitter's plane in depth: 1 / W of the plane through the pixel at (u, v) is
-    // dot(plane_depth, (u, v, 1)).
-    Vec3 plane_depth{0.0};
     int pixels() const { return (x1 - x0) * (y1 - y0); }
+};
+
+// Pixels [s, e) x [y0, ...) of a window that see occluders (scratch of sum_window()).
+struct OccludedBlock {
+    int s = 0, e = 0, y0 = 0;
 };
 
 // Per-thread memory.
@@ -77,6 +89,8 @@ struct LightDirectedState {
     std::vector<Vec2> outline;        // per window, see EmitterWindow
     std::vector<Vec2> piece, piece2;  // scratch of sum_window()
     std::vector<Vec3> lifted;
+    std::vector<uint8_t> row;
+    std::vector<OccludedBlock> blocks, next_blocks;
     std::vector<double> line_a, line_qa, line_b, line_qb;
 };
 
@@ -85,10 +99,12 @@ struct LightDirectedCounts {
     uint64_t window_pixels = 0;
 };
 
-// The windows of the emitters seen from `eye` in `frame` (appended to `out`).
+// The windows of the emitters seen from `eye` in `frame` (appended to `out`); `jitter` in
+// [0, 1) offsets plane windows' grids.
 void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
                           const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
-                          LightDirectedState& state, std::vector<EmitterWindow>& out);
+                          double jitter, LightDirectedState& state,
+                          std::vector<EmitterWindow>& out);
 
 // The sum over the windows' pixels q of I_q dF_q (eq. 4 without rho_d) at p with normal n, the
 // hemi-cube turned by `angle` about n.

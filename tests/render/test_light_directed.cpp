@@ -154,14 +154,16 @@ TEST_CASE("emitters behind the point, or facing away, get no window and add noth
 
 TEST_CASE("a window gives its emitter about K x K pixels, and never more than the cap") {
     const Scene s = scene_from_json(thin_light_scene());
+    const Vec3 eye(2.5, 1e-6, 0.0);
     for (int k : {8, 32, 1024}) {
-        WindowProbe windows(s, k);
-        const Vec3 eye(2.5, 1e-6, 0.0);
+        // Face windows (sampled outline): pixels shaped like the projection's box.
+        WindowProbe faces(s, k, false);
         std::vector<EmitterWindow> out;
-        find_emitter_windows(s, windows.ctx->emitters, windows.params, eye, Frame{}, windows.state,
+        find_emitter_windows(s, faces.ctx->emitters, faces.params, eye, Frame{}, 0.0, faces.state,
                              out);
         REQUIRE(!out.empty());
         for (const EmitterWindow& w : out) {
+            CHECK(w.face >= 0);
             CHECK(w.pixels() <= std::max(kMaxWindowPixels * 2, 4 * k * k));
             CHECK(w.nx >= 32);
             CHECK(w.ny >= 32);
@@ -169,5 +171,17 @@ TEST_CASE("a window gives its emitter about K x K pixels, and never more than th
             CHECK(w.ny <= kMaxWindowResolution);
             if (k <= 32) CHECK(w.pixels() >= k * k);
         }
+        // Plane windows (exact outline): square pixels, k x k of them over the 2 x 0.1 light,
+        // more over its box (the grid is turned), at most the cap (and two rows and columns
+        // for the grid's offset).
+        WindowProbe plane(s, k, true);
+        out.clear();
+        find_emitter_windows(s, plane.ctx->emitters, plane.params, eye, make_frame(Vec3(0, 1, 0)),
+                             0.37, plane.state, out);
+        REQUIRE(out.size() == 1);
+        CHECK(out[0].face == -1);
+        CHECK(out[0].pixels() >= std::min(k * k, kMaxWindowPixels));
+        CHECK(out[0].pixels() <= kMaxWindowPixels + 2 * (out[0].x1 + out[0].y1) + 4);
+        CHECK(out[0].x1 > 4 * out[0].y1);  // the grid follows the light's length
     }
 }
