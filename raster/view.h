@@ -19,6 +19,7 @@
 
 #include <array>
 #include <climits>
+#include <limits>
 
 #include "core/camera.h"
 #include "core/math.h"
@@ -46,6 +47,9 @@ struct FaceView {
     // The target holds only the tiles the scissor touches (a window of a large face), not the
     // whole face: see resize_target_window().
     bool scissor_storage = false;
+    // Triangles with every vertex farther than this along W are not drawn (nothing beyond an
+    // emitter's plane can hide it).
+    float far_cull = std::numeric_limits<float>::infinity();
 };
 
 // Sizes and clears a face's target: the whole face, or its scissor's tiles.

@@ -59,6 +59,10 @@ const UnitFace& unit_face(int f) {
     return faces[f];
 }
 
+// A surface hides an emitter where it lies nearer than the emitter's plane by more than this
+// fraction of the plane's distance: far above float rounding, below any modelled gap.
+constexpr double kPlaneMargin = 1e-5;
+
 int round_up_even(double x) {
     const double c = std::ceil(0.5 * std::min(x, 1e9));
     return 2 * static_cast<int>(std::max(c, 1.0));
@@ -258,6 +262,9 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         win.view.mw = Vec3f(g);
         win.view.width = win.x1;
         win.view.height = win.y1;
+        // Only what lies nearer than the plane can hide the emitter (see sum_plane_window()):
+        // not the emitter itself, nor a ceiling it is set into.
+        win.view.far_cull = static_cast<float>(d / (1.0 + kPlaneMargin));
         win.form_factor = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.clipped));
         win.first_vertex = static_cast<int>(state.outline.size());
         for (const Vec3& q : state.clipped)
@@ -276,7 +283,21 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                                         static_cast<size_t>(w.vertex_count));
     // Occluded: the pixel sees a surface nearer than the emitter's plane (depth 1 / W larger
     // than the plane's by more than float rounding).
-    const float plane = static_cast<float>((1.0 + 1e-5) / w.plane_distance);
+    const float plane = static_cast<float>((1.0 + kPlaneMargin) / w.plane_distance);
+    // Most windows have no occluded pixel: one pass over the whole target (its padding holds
+    // kNoId) says so.
+    {
+        const uint32_t* ids = target.id.data();
+        const float* depth = target.depth.data();
+        const size_t n = target.id.size();
+        uint32_t any = 0;
+        for (size_t i = 0; i < n; ++i) {
+            const uint32_t stored = ids[i];
+            any |= static_cast<uint32_t>((stored | 1u) != back) &
+                   static_cast<uint32_t>(stored != kNoId) & static_cast<uint32_t>(depth[i] > plane);
+        }
+        if (any == 0) return w.form_factor * emitters.intensity[w.stored];
+    }
     double hidden = 0.0;
     // The part of the emitter's outline under pixels [s, e) x [y0, y1).
     auto hide = [&](const OccludedBlock& b, int y1) {

@@ -26,6 +26,7 @@ struct FaceState {
     const FaceView* face = nullptr;
     int sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
     uint64_t outside = 0;
+    float far_depth = 0.0f;  // 1 / face.far_cull: triangles whose depths are all below are culled
     // Faces with packed vertices (see kPackedExtent, triangle_batch.h): the guard band in
     // subpixels, a whole number of pixels, and the scissor's first and one-past-last pixel column
     // and row, offset by it, packed as column | row << 16.
@@ -40,6 +41,7 @@ inline FaceState make_face_state(const FaceView& face) {
     fs.sy0 = std::clamp(face.scissor.y0, 0, face.height);
     fs.sx1 = std::clamp(face.scissor.x1, fs.sx0, face.width);
     fs.sy1 = std::clamp(face.scissor.y1, fs.sy0, face.height);
+    fs.far_depth = 1.0f / face.far_cull;
     return fs;
 }
 

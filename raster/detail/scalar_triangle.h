@@ -345,7 +345,8 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
 // The general path for one triangle in a face's homogeneous coordinates.
 inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float near,
                           const FaceState& fs, RasterTarget& target, RasterStats& stats) {
-    if (v[0].z < near && v[1].z < near && v[2].z < near) {
+    if ((v[0].z < near && v[1].z < near && v[2].z < near) ||
+        (v[0].z > fs.face->far_cull && v[1].z > fs.face->far_cull && v[2].z > fs.face->far_cull)) {
         ++stats.triangles_empty;
         return;
     }

@@ -285,6 +285,9 @@ inline uint32_t cull_batch(const Batch& batch,
                                   simd::bits_as<vu>(x[2] - x[0]) * simd::bits_as<vu>(y[1] - y[0]));
         nonempty &= simd::bitmask(area2 != 0);
     }
+    // Beyond the face's far_cull: every depth below its reciprocal.
+    const vf z01 = z[0] > z[1] ? z[0] : z[1];
+    nonempty &= simd::bitmask((z01 > z[2] ? z01 : z[2]) >= simd::splat(fs.far_depth));
     uint32_t bits = live_bits & nonempty;
     counts.empty += static_cast<uint64_t>(std::popcount(live_bits & ~bits));
     // A front face has negative area in pixel space (raster/view.h).
@@ -528,8 +531,8 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
         const int tx = t.i0 >> kTileShift, ty = t.j0 >> kTileShift;
         if (tx == (t.i1 >> kTileShift) && ty == (t.j1 >> kTileShift) &&
             tile_inside_scissor(fs, tx * kTileSize, ty * kTileSize)) {
-            raster_in_tile(t, ty * target.tiles_x + tx - static_cast<int>(target.tile_origin), cache,
-                           target, counts);
+            raster_in_tile(t, ty * target.tiles_x + tx - static_cast<int>(target.tile_origin),
+                           cache, target, counts);
         } else {
             flush_tile(cache, target);
             raster_small(t, fs, target, counts);
