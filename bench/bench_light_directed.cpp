@@ -141,6 +141,8 @@ void run(benchmark::State& state, Workload& w, int mode, int n, int k) {
                                           : 0.0;
     state.counters["tris/pt"] = double(s.raster.triangles_submitted) / points;
     state.counters["win/pt"] = double(s.windows) / points;
+    state.counters["clip/pt"] = double(s.raster.triangles_clipped) / points;
+    state.counters["setup/pt"] = double(s.raster.triangles_setup) / points;
 }
 
 constexpr int kDefaultK = 16;
@@ -172,6 +174,12 @@ void register_all() {
         benchmark::RegisterBenchmark((name + "/directed").c_str(), [scene](benchmark::State& s) {
             run(s, shipped_workload(scene), 1, 32, kDefaultK);
         })->Unit(benchmark::kMillisecond);
+        for (int k : {4, 8}) {
+            benchmark::RegisterBenchmark(
+                (name + "/directed" + std::to_string(k)).c_str(),
+                [scene, k](benchmark::State& s) { run(s, shipped_workload(scene), 1, 32, k); })
+                ->Unit(benchmark::kMillisecond);
+        }
         benchmark::RegisterBenchmark((name + "/exact").c_str(), [scene](benchmark::State& s) {
             run(s, shipped_workload(scene), 2, 32, 0);
         })->Unit(benchmark::kMillisecond);

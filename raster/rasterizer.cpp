@@ -153,6 +153,7 @@ void rasterize(const RasterScene& scene, const MultiView& view, std::span<Raster
         outside |= add_constraint(planes, face.my - static_cast<float>(fs.sy0) * face.mw);
         outside |= add_constraint(planes, static_cast<float>(fs.sy1) * face.mw - face.my);
         outside |= add_constraint(planes, face.mw);
+        outside |= add_constraint(planes, face.keep);
         faces[f].outside = outside;
     }
     if (scene.nodes.empty()) return;

@@ -50,6 +50,9 @@ struct FaceView {
     // Triangles with every vertex farther than this along W are not drawn (nothing beyond an
     // emitter's plane can hide it).
     float far_cull = std::numeric_limits<float>::infinity();
+    // One more half-space of the view's local frame, dot(keep, l) >= 0, outside which
+    // geometry may be culled (zero: none). Pixels that look outside it are undefined.
+    Vec3f keep{0.0f};
 };
 
 // Sizes and clears a face's target: the whole face, or its scissor's tiles.

@@ -265,6 +265,8 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         // Only what lies nearer than the plane can hide the emitter (see sum_plane_window()):
         // not the emitter itself, nor a ceiling it is set into.
         win.view.far_cull = static_cast<float>(d / (1.0 + kPlaneMargin));
+        // Nor what lies below the tangent plane, where the outline has no part.
+        win.view.keep = Vec3f(0, 0, 1);
         win.form_factor = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.clipped));
         win.first_vertex = static_cast<int>(state.outline.size());
         for (const Vec3& q : state.clipped)

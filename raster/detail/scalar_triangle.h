@@ -325,6 +325,45 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
         ++stats.triangles_empty;
         return;
     }
+    // What is left in front of the eye may lie wholly beyond an edge of the scissor (a large
+    // triangle whose vertices straddle the eye escapes the outcode tests).
+    bool beyond[4] = {true, true, true, true};
+    for (int k = 0; k < count; ++k) {
+        const Vec3& p = poly[k].h;
+        beyond[0] &= p.x < fs.sx0 * p.z;
+        beyond[1] &= p.x > fs.sx1 * p.z;
+        beyond[2] &= p.y < fs.sy0 * p.z;
+        beyond[3] &= p.y > fs.sy1 * p.z;
+    }
+    if (beyond[0] || beyond[1] || beyond[2] || beyond[3]) {
+        ++stats.triangles_empty;
+        return;
+    }
+    // Or beyond one of its own edges, in pixel space: a sliver seen nearly edge-on passing by
+    // the scissor's corner would otherwise have every tile of its box walked for nothing.
+    double px[16], py[16], area2 = 0.0;
+    for (int k = 0; k < count; ++k) {
+        px[k] = poly[k].h.x / poly[k].h.z;
+        py[k] = poly[k].h.y / poly[k].h.z;
+    }
+    for (int k = 0; k < count; ++k) {
+        const int n = (k + 1) % count;
+        area2 += px[k] * py[n] - px[n] * py[k];
+    }
+    const double sign = area2 < 0.0 ? -1.0 : 1.0;
+    const double corner_x[4] = {double(fs.sx0), double(fs.sx1), double(fs.sx0), double(fs.sx1)};
+    const double corner_y[4] = {double(fs.sy0), double(fs.sy0), double(fs.sy1), double(fs.sy1)};
+    for (int k = 0; k < count; ++k) {
+        const int n = (k + 1) % count;
+        const double ex = px[n] - px[k], ey = py[n] - py[k];
+        bool outside = true;
+        for (int c = 0; c < 4 && outside; ++c)
+            outside = sign * (ex * (corner_y[c] - py[k]) - ey * (corner_x[c] - px[k])) < 0.0;
+        if (outside) {
+            ++stats.triangles_empty;
+            return;
+        }
+    }
     SnappedVertex snapped[16];
     for (int k = 0; k < count; ++k) {
         if (poly[k].original >= 0) {
