@@ -27,6 +27,7 @@ struct Config {
     bool orientation_jitter = false;
     int adaptive_depth = 0;
     int grid = 1;
+    bool light_directed = false;  // rows beyond the paper's: render/light_directed.h
 };
 
 // Plate 2 of the paper (section 4). The paper does not say whether g keeps orientation
@@ -40,6 +41,10 @@ const Config kConfigs[] = {
     {"f", "x-y and orientation jitter, adaptive (depth 2)", false, true, true, 2},
     {"g", "jittered 2x2 grid, orientation jitter, adaptive (depth 2)", false, true, true, 2, 2},
     {"h", "larger light, no anti-aliasing", true},
+    {"i", "light-directed, orientation jitter", false, false, true, 0, 1, true},
+    {"j", "light-directed, x-y and orientation jitter, adaptive (depth 2)", false, true, true, 2, 1,
+     true},
+    {"k", "light-directed, larger light, orientation jitter", true, false, true, 0, 1, true},
 };
 
 constexpr double kAdaptiveThreshold = 0.02;
@@ -129,7 +134,8 @@ int run_plate2(const Plate2Args& args) {
     int threads_used = 0;
     double compared = 0;  // pixels in the error mask (the same for every configuration)
     std::string table =
-        "| plate | configuration | n | time (s) | hemi-cubes | samples/pixel | RMSE | max error | "
+        "| plate | configuration | n or K | time (s) | hemi-cubes | samples/pixel | RMSE | max "
+        "error | "
         "mean rel. error |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
     for (const Config& c : kConfigs) {
@@ -138,9 +144,13 @@ int run_plate2(const Plate2Args& args) {
                      std::to_string(row);
         plot.x_label = "x (pixels)";
         plot.y_label = "luminance";
-        for (int n : {32, 64}) {
+        // The light-directed rows at the default emitter resolution (n does not matter to them).
+        const std::vector<int> resolutions =
+            c.light_directed ? std::vector<int>{32} : std::vector<int>{32, 64};
+        for (int n : resolutions) {
             Scene s = load(args.scenes, c.large_light, resolution);
             RenderSettings& r = s.render;
+            r.light_directed = c.light_directed;
             r.hemicube = n;
             r.xy_jitter = c.xy_jitter;
             r.orientation_jitter = c.orientation_jitter;
@@ -158,15 +168,21 @@ int run_plate2(const Plate2Args& args) {
             const ImageErrors e = compare_images(interior_of(result.image, 0), exact[c.large_light],
                                                  0, name, "exact");
             char line[512];
+            const std::string resolution_column =
+                c.light_directed ? "K = " + std::to_string(r.emitter_resolution)
+                                 : std::to_string(n);
             std::snprintf(
-                line, sizeof line, "| %s | %s | %d | %.2f | %llu | %.2f | %.4f | %.4f | %.4f |\n",
-                c.plate, c.description, n, result.stats.wall_seconds,
+                line, sizeof line, "| %s | %s | %s | %.2f | %llu | %.2f | %.4f | %.4f | %.4f |\n",
+                c.plate, c.description, resolution_column.c_str(), result.stats.wall_seconds,
                 static_cast<unsigned long long>(result.stats.hemicubes),
                 double(result.stats.samples) / result.stats.pixels, e.rmse, e.max_abs, e.mean_rel);
             table += line;
             compared = e.pixels;
-            PlotSeries series{
-                "n = " + std::to_string(n), n == 32 ? "#d04020" : "#2060c0", {}, {}, false};
+            PlotSeries series{c.light_directed ? resolution_column : "n = " + std::to_string(n),
+                              n == 32 ? "#d04020" : "#2060c0",
+                              {},
+                              {},
+                              false};
             series.y = row_luminance(result.image, row);
             for (int x = 0; x < width; ++x)
                 series.x.push_back(x + 0.5);

@@ -20,7 +20,7 @@ enum class IntegratorKind {
 struct RenderSettings {
     IntegratorKind integrator = IntegratorKind::hemicube;
     int hemicube = 32;            // n: top face n x n, side faces n x n/2; even, 8 to 512
-    bool light_directed = false;  // hemi-cubes rasterized only in windows over the emitters
+    bool light_directed = true;   // hemi-cubes rasterized only in windows over the emitters
     int emitter_resolution = 16;  // K: light-directed windows give each emitter ~K x K pixels
     bool exact_outline = true;    // light-directed: emitters' outlines exact, not sampled
     FormFactorRule form_factors = FormFactorRule::exact;

@@ -63,6 +63,9 @@ const UnitFace& unit_face(int f) {
 // fraction of the plane's distance: far above float rounding, below any modelled gap.
 constexpr double kPlaneMargin = 1e-5;
 
+// How far a pixel that straddles an emitter's outline looks for pixels inside it.
+constexpr int kVoteRadius = 4;
+
 int round_up_even(double x) {
     const double c = std::ceil(0.5 * std::min(x, 1e9));
     return 2 * static_cast<int>(std::max(c, 1.0));
@@ -313,37 +316,138 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
         hidden += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
     };
-    // Runs of occluded pixels along each row; a run with the same ends as one in the row above
+    // Per pixel: whether it sees an occluder, and whether its centre lies inside the outline
+    // (even-odd, from the outline's crossings of the row's centre line); per row, the
+    // outline's extent across the row's band [y, y + 1] (pixels beyond it do not touch the
+    // outline, and whether they are hidden does not matter).
+    const int width = w.x1 - w.x0, height = w.y1 - w.y0;
+    const size_t cells = static_cast<size_t>(width) * height;
+    state.occluded.assign(cells, 0);
+    state.inside.assign(cells, 0);
+    state.band_lo.assign(height, width);
+    state.band_hi.assign(height, -1);
+    for (int y = 0; y < height; ++y) {
+        uint8_t* occ = state.occluded.data() + static_cast<size_t>(y) * width;
+        for (int x = 0; x < width; x += kTileSize) {
+            const size_t base = target.index(w.x0 + x, w.y0 + y);
+            const int count = std::min(kTileSize, width - x);
+            for (int i = 0; i < count; ++i) {
+                const uint32_t stored = target.id[base + i];
+                occ[x + i] =
+                    (stored | 1u) != back && stored != kNoId && target.depth[base + i] > plane;
+            }
+        }
+    }
+    auto extend_band = [&](int row, double x) {
+        if (row < 0 || row >= height) return;
+        state.band_lo[row] = std::min(state.band_lo[row], static_cast<int>(std::floor(x)));
+        state.band_hi[row] = std::max(state.band_hi[row], static_cast<int>(std::ceil(x)));
+    };
+    state.crossings.clear();
+    for (size_t i = 0; i < outline.size(); ++i) {
+        const Vec2& a = outline[i];
+        const Vec2& b = outline[(i + 1) % outline.size()];
+        extend_band(static_cast<int>(std::floor(a.y)), a.x);
+        if (a.y == b.y) continue;
+        const double y0 = std::min(a.y, b.y), y1 = std::max(a.y, b.y);
+        auto x_at = [&](double v) { return a.x + (v - a.y) / (b.y - a.y) * (b.x - a.x); };
+        // Integer lines: the bands on both sides.
+        for (int j = std::max(0, static_cast<int>(std::ceil(y0)));
+             j <= std::min(height, static_cast<int>(std::floor(y1))); ++j) {
+            const double x = x_at(j);
+            extend_band(j - 1, x);
+            extend_band(j, x);
+        }
+        // Centre lines v = r + 0.5 in [y0, y1).
+        for (int r = std::max(0, static_cast<int>(std::ceil(y0 - 0.5)));
+             r < height && r + 0.5 < y1; ++r) {
+            state.crossings.push_back({r, x_at(r + 0.5)});
+        }
+    }
+    std::sort(state.crossings.begin(), state.crossings.end(),
+              [](const LightDirectedState::Crossing& p, const LightDirectedState::Crossing& q) {
+                  return p.row != q.row ? p.row < q.row : p.x < q.x;
+              });
+    for (size_t i = 0; i + 1 < state.crossings.size(); i += 2) {
+        const LightDirectedState::Crossing& c0 = state.crossings[i];
+        const LightDirectedState::Crossing& c1 = state.crossings[i + 1];
+        if (c0.row != c1.row) {  // (rounding at a vertex: resynchronize)
+            --i;
+            continue;
+        }
+        // Centres x + 0.5 in [c0, c1).
+        uint8_t* in = state.inside.data() + static_cast<size_t>(c0.row) * width;
+        const int x0 = std::max(0, static_cast<int>(std::ceil(c0.x - 0.5)));
+        const int x1 = std::min(width, static_cast<int>(std::ceil(c1.x - 0.5)));
+        for (int x = x0; x < x1; ++x)
+            in[x] = 1;
+    }
+    // Hidden: a pixel whose centre sees an occluder through the emitter. One whose centre lies
+    // outside the outline (it straddles the outline) says nothing about the emitter's part of
+    // it: a wall the emitter is set against is nearer than its plane there. It takes the word
+    // of its nearest neighbours whose centres lie inside (4-neighbours, else diagonal ones,
+    // else the rings out to kVoteRadius pixels), and its own only when it has none.
+    auto at = [&](const std::vector<uint8_t>& a, int x, int y) {
+        return x >= 0 && y >= 0 && x < width && y < height
+                   ? a[static_cast<size_t>(y) * width + x] != 0
+                   : false;
+    };
+    state.hidden.assign(cells, 0);
+    for (int y = 0; y < height; ++y) {
+        for (int x = std::max(state.band_lo[y], 0); x < std::min(state.band_hi[y], width); ++x) {
+            const size_t i = static_cast<size_t>(y) * width + x;
+            if (!state.occluded[i]) continue;
+            if (state.inside[i]) {
+                state.hidden[i] = 1;
+                continue;
+            }
+            int voters = 0, votes = 0;
+            for (const auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+                if (at(state.inside, x + dx, y + dy)) {
+                    ++voters;
+                    votes += at(state.occluded, x + dx, y + dy);
+                }
+            }
+            if (voters == 0) {
+                for (const auto [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
+                    if (at(state.inside, x + dx, y + dy)) {
+                        ++voters;
+                        votes += at(state.occluded, x + dx, y + dy);
+                    }
+                }
+            }
+            for (int r = 2; r <= kVoteRadius && voters == 0; ++r) {
+                for (int dy = -r; dy <= r; ++dy) {
+                    for (int dx = -r; dx <= r; ++dx) {
+                        if ((std::abs(dx) == r || std::abs(dy) == r) &&
+                            at(state.inside, x + dx, y + dy)) {
+                            ++voters;
+                            votes += at(state.occluded, x + dx, y + dy);
+                        }
+                    }
+                }
+            }
+            state.hidden[i] = voters == 0 || votes > 0;
+        }
+    }
+    // Runs of hidden pixels along each row; a run with the same ends as one in the row above
     // extends it into a block, so that each block is clipped once.
-    const int width = w.x1 - w.x0;
-    state.row.resize(static_cast<size_t>(width) + 1);
     std::vector<OccludedBlock>& open = state.blocks;
     std::vector<OccludedBlock>& next = state.next_blocks;
     open.clear();
-    for (int y = w.y0; y <= w.y1; ++y) {
+    for (int y = 0; y <= height; ++y) {
         next.clear();
-        if (y < w.y1) {
-            // The row's occluded flags, 8 pixels (one tile row) at a time.
-            uint8_t* row = state.row.data();
-            for (int x = w.x0; x < w.x1; x += kTileSize) {
-                const size_t base = target.index(x, y);
-                const int count = std::min(kTileSize, w.x1 - x);
-                for (int i = 0; i < count; ++i) {
-                    const uint32_t stored = target.id[base + i];
-                    row[x - w.x0 + i] = stored != front && stored != back && stored != kNoId &&
-                                        target.depth[base + i] > plane;
-                }
-            }
-            row[width] = 0;
+        if (y < height) {
+            const uint8_t* row = state.hidden.data() + static_cast<size_t>(y) * width;
             for (int x = 0; x < width;) {
                 if (!row[x]) {
                     ++x;
                     continue;
                 }
                 const int s = x;
-                while (row[x])
+                while (x < width && row[x])
                     ++x;
-                next.push_back({s + w.x0, x + w.x0, y});
+                next.push_back({s + w.x0, x + w.x0, y + w.y0});
             }
         }
         // Match this row's runs with the blocks above (both sorted by s).
@@ -355,13 +459,16 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 next[j].y0 = open[i].y0;
                 ++j;
             } else {
-                hide(open[i], y);
+                hide(open[i], y + w.y0);
             }
             ++i;
         }
         std::swap(open, next);
     }
-    return (w.form_factor - hidden) * emitters.intensity[w.stored];
+    // The pieces partition the outline, so the difference is exact up to rounding: a point in
+    // umbra gets zero.
+    const double visible = w.form_factor - hidden;
+    return (visible > 1e-12 * w.form_factor ? visible : 0.0) * emitters.intensity[w.stored];
 }
 
 }  // namespace

@@ -89,7 +89,13 @@ struct LightDirectedState {
     std::vector<Vec2> outline;        // per window, see EmitterWindow
     std::vector<Vec2> piece, piece2;  // scratch of sum_window()
     std::vector<Vec3> lifted;
-    std::vector<uint8_t> row;
+    std::vector<uint8_t> occluded, inside, hidden;
+    struct Crossing {
+        int row;
+        double x;
+    };
+    std::vector<Crossing> crossings;
+    std::vector<int> band_lo, band_hi;
     std::vector<OccludedBlock> blocks, next_blocks;
     std::vector<double> line_a, line_qa, line_b, line_qb;
 };

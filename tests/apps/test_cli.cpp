@@ -172,11 +172,20 @@ TEST_CASE("good input renders, describes and reports its version") {
     const size_t at = plain.out.find("mean |B|");
     REQUIRE(at != std::string::npos);
     const double mean = std::stod(plain.out.substr(at + 8));
-    // A hemi-cube of n = 8 misses this light by a few percent (7% RMSE here, with the floor's
-    // grazing far end); a wrong mask, a black image or a broken comparison is off by ~100%.
+    // The light-directed hemi-cube (the default) takes the unoccluded light's outline exactly.
     CHECK(mean > 0.05);
-    CHECK(rmse > 0.0);
-    CHECK(rmse < 0.15 * mean);
+    CHECK(rmse < 1e-6 * mean);
+    // The paper's full hemi-cube of n = 8 misses it by a few percent (7% RMSE here, with the
+    // floor's grazing far end); a wrong mask, a black image or a broken comparison is off by
+    // ~100%.
+    CHECK(hcrt("render good.json -o full.exr -q --aov --threads 1 --seed 5 --hemicube 8 "
+               "--resolution 12x8 --set render.light_directed=false")
+              .status == 0);
+    const Run full = hcrt("compare full.exr exact.exr --mask 0 --csv");
+    REQUIRE(full.status == 0);
+    const double full_rmse = std::stod(full.out.substr(full.out.find('\n') + 1));
+    CHECK(full_rmse > 0.0);
+    CHECK(full_rmse < 0.15 * mean);
     CHECK(fs::exists(work_folder() / "err.exr"));
     CHECK(hcrt("compare quiet.exr exact.exr --mask 7").err.find("no pixel of A shows object 7") !=
           std::string::npos);

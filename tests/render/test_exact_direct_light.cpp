@@ -164,8 +164,8 @@ TEST_CASE("the hemi-cube converges to the exact value") {
     const ExactDirectLight exact(exact_scene);
     double previous = 1.0;
     for (int n : {16, 32, 64, 128, 256}) {
-        const Scene s =
-            scene_from_json(scene_json(objects, R"({"hemicube": )" + std::to_string(n) + "}"));
+        const Scene s = scene_from_json(scene_json(
+            objects, R"({"light_directed": false, "hemicube": )" + std::to_string(n) + "}"));
         HemicubeProbe probe(s);
         Rng rng(11);
         double error = 0.0;

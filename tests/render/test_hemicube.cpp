@@ -17,8 +17,9 @@ std::string light_json(const Vec3& c, double w, double d, const std::string& mat
                                    c + Vec3(w / 2, 0, d / 2), c + Vec3(-w / 2, 0, d / 2)});
 }
 
+// The paper's hemi-cube (eq. 4), not the light-directed one.
 std::string render_block(int n) {
-    return R"({"hemicube": )" + std::to_string(n) + "}";
+    return R"({"light_directed": false, "hemicube": )" + std::to_string(n) + "}";
 }
 
 double lambert(const Scene& s, int polygon, const Vec3& p, const Vec3& n) {

@@ -116,12 +116,12 @@ TEST_CASE("images are bit-identical at 1, 2 and 3 threads, and a crop renders th
     Scene other = scene;
     other.render.seed = 4;
     CHECK(render(other, 2).pixels != one.pixels);
-    // Light-directed hemi-cubes too.
-    Scene directed = scene;
-    directed.render.light_directed = true;
-    const Image d1 = render(directed, 1);
-    CHECK(d1.pixels == render(directed, 3).pixels);
-    CHECK(d1.pixels != one.pixels);
+    // The paper's full hemi-cubes too (the light-directed ones are the default).
+    Scene full = scene;
+    full.render.light_directed = false;
+    const Image f1 = render(full, 1);
+    CHECK(f1.pixels == render(full, 3).pixels);
+    CHECK(f1.pixels != one.pixels);
 }
 
 TEST_CASE("the picture: light brightest, shadow darker than lit floor, mirror shows the room") {

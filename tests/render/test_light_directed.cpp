@@ -81,10 +81,11 @@ TEST_CASE("a face rectangle's closed-form form factor is the exact delta form fa
 
 TEST_CASE("windows on the hemi-cube's own grid give the full hemi-cube's sum to 1e-12") {
     // Occluders cross the windows' edges in all three scenes; orientations are random.
-    const Scene thin = scene_from_json(thin_light_scene());
-    const Scene room = load_scene(kScenes / "room.json");
-    const Scene cornell = load_scene(kScenes / "cornell-box.json");
-    for (const Scene* s : {&thin, &room, &cornell}) {
+    Scene thin = scene_from_json(thin_light_scene());
+    Scene room = load_scene(kScenes / "room.json");
+    Scene cornell = load_scene(kScenes / "cornell-box.json");
+    for (Scene* s : {&thin, &room, &cornell}) {
+        s->render.light_directed = false;  // for the full hemi-cube's probe
         WindowProbe windows(*s, 0, false);
         HemicubeProbe full(*s);
         Rng rng(7);
@@ -183,5 +184,52 @@ TEST_CASE("a window gives its emitter about K x K pixels, and never more than th
         CHECK(out[0].pixels() >= std::min(k * k, kMaxWindowPixels));
         CHECK(out[0].pixels() <= kMaxWindowPixels + 2 * (out[0].x1 + out[0].y1) + 4);
         CHECK(out[0].x1 > 4 * out[0].y1);  // the grid follows the light's length
+    }
+}
+
+TEST_CASE("exact outlines: an unoccluded light is Lambert's value, umbra is exactly dark") {
+    // Lights at several distances and tilts with nothing in the way, from floor points: the
+    // exact integrator's value (Lambert's formula) to 1e-12, at any turn of the grid.
+    const Scene open = scene_from_json(scene_json(
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{-1, 2, -0.5}, {0.5, 2.4, -0.5}, {0.5, 2.4, 0.5}, {-1, 2, 0.5}}) +
+        ", " + polygon_json("lamp2", {{2, 0.5, 1}, {2, 1.5, 1}, {2, 1.5, 2}, {2, 0.5, 2}})));
+    const ExactDirectLight exact(open);
+    WindowProbe probe(open, 16);
+    Rng rng(3);
+    for (int i = 0; i < 50; ++i) {
+        const Vec3 p(rng.uniform(-3, 1.5), 0.0, rng.uniform(-3, 3)), n(0, 1, 0);
+        const Rgb a = probe(p, n, rng.uniform(0, 2 * kPi));
+        const Rgb e = exact.irradiance(p + probe.params.hemicube.offset * n, n);
+        CHECK(std::abs(a.r - e.r) <= 1e-12 * e.r);
+        CHECK(std::abs(a.b - e.b) <= 1e-12 * e.b);
+    }
+    // Under a large occluder every window pixel over the light is hidden: exactly zero.
+    const Scene umbra = scene_from_json(scene_json(
+        polygon_json("lamp", {{-0.5, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {-0.5, 2, 0.5}}) +
+        ", " + polygon_json("grey", {{-1, 1, -1}, {1, 1, -1}, {1, 1, 1}, {-1, 1, 1}})));
+    WindowProbe under(umbra, 16);
+    for (int i = 0; i < 20; ++i) {
+        const Vec3 p(rng.uniform(-0.01, 0.01), 0.0, rng.uniform(-0.01, 0.01));
+        CHECK(under(p, Vec3(0, 1, 0), rng.uniform(0, 2 * kPi)) == Rgb(0.0));
+    }
+}
+
+TEST_CASE("exact outlines: inside a closed emitting box the sum is the box's intensity") {
+    // Every face emits; each window's edge pixels see the neighbouring faces, nearer than the
+    // face's plane outside its outline, which must not count as occluders.
+    const Scene s = scene_from_json(scene_json(
+        R"({"type": "box", "material": "lamp2", "min": [-1, -1, -1], "max": [2, 1.5, 1]})"));
+    WindowProbe probe(s, 16);
+    Rng rng(4);
+    for (int i = 0; i < 40; ++i) {
+        Vec3 p, d;
+        for (int k = 0; k < 3; ++k)
+            p[k] = rng.uniform(-0.9, 0.9);
+        for (int k = 0; k < 3; ++k)
+            d[k] = rng.uniform(-1, 1);
+        const Rgb e = probe(p, glm::normalize(d), rng.uniform(0, 2 * kPi));
+        CHECK(std::abs(e.r - 2.0) < 1e-9 * 2);
+        CHECK(std::abs(e.b - 4.0) < 1e-9 * 4);
     }
 }
