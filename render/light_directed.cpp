@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <span>
 
 #include "core/check.h"
@@ -289,19 +290,20 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // Occluded: the pixel sees a surface nearer than the emitter's plane (depth 1 / W larger
     // than the plane's by more than float rounding).
     const float plane = static_cast<float>((1.0 + kPlaneMargin) / w.plane_distance);
-    // Most windows have no occluded pixel: one pass over the whole target (its padding holds
-    // kNoId) says so.
+    // Most windows have no occluded pixel: one pass over the whole target's depths (its
+    // padding holds 0) says so. Depths are 0 or positive, so their bits compare as integers
+    // (a reduction the compiler vectorizes).
     {
-        const uint32_t* ids = target.id.data();
-        const float* depth = target.depth.data();
-        const size_t n = target.id.size();
-        uint32_t any = 0;
-        for (size_t i = 0; i < n; ++i) {
-            const uint32_t stored = ids[i];
-            any |= static_cast<uint32_t>((stored | 1u) != back) &
-                   static_cast<uint32_t>(stored != kNoId) & static_cast<uint32_t>(depth[i] > plane);
-        }
-        if (any == 0) return w.form_factor * emitters.intensity[w.stored];
+        const size_t n = target.depth.size();
+        std::vector<int32_t>& bits = state.depth_bits;
+        bits.resize(n);
+        std::memcpy(bits.data(), target.depth.data(), n * sizeof(float));
+        int32_t nearest = 0;
+        for (size_t i = 0; i < n; ++i)
+            nearest = std::max(nearest, bits[i]);
+        int32_t plane_bits;
+        std::memcpy(&plane_bits, &plane, sizeof plane);
+        if (nearest <= plane_bits) return w.form_factor * emitters.intensity[w.stored];
     }
     double hidden = 0.0;
     // The part of the emitter's outline under pixels [s, e) x [y0, y1).
@@ -326,15 +328,20 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     state.inside.assign(cells, 0);
     state.band_lo.assign(height, width);
     state.band_hi.assign(height, -1);
-    for (int y = 0; y < height; ++y) {
-        uint8_t* occ = state.occluded.data() + static_cast<size_t>(y) * width;
-        for (int x = 0; x < width; x += kTileSize) {
-            const size_t base = target.index(w.x0 + x, w.y0 + y);
-            const int count = std::min(kTileSize, width - x);
-            for (int i = 0; i < count; ++i) {
-                const uint32_t stored = target.id[base + i];
-                occ[x + i] =
-                    (stored | 1u) != back && stored != kNoId && target.depth[base + i] > plane;
+    {
+        uint8_t* const occ_flags = state.occluded.data();
+        const uint32_t* const ids = target.id.data();
+        const float* const depths = target.depth.data();
+        for (int y = 0; y < height; ++y) {
+            uint8_t* occ = occ_flags + static_cast<size_t>(y) * width;
+            for (int x = 0; x < width; x += kTileSize) {
+                const size_t base = target.index(w.x0 + x, w.y0 + y);
+                const int count = std::min(kTileSize, width - x);
+                for (int i = 0; i < count; ++i) {
+                    const uint32_t stored = ids[base + i];
+                    occ[x + i] =
+                        (stored | 1u) != back && stored != kNoId && depths[base + i] > plane;
+                }
             }
         }
     }
@@ -359,8 +366,8 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             extend_band(j, x);
         }
         // Centre lines v = r + 0.5 in [y0, y1).
-        for (int r = std::max(0, static_cast<int>(std::ceil(y0 - 0.5)));
-             r < height && r + 0.5 < y1; ++r) {
+        for (int r = std::max(0, static_cast<int>(std::ceil(y0 - 0.5))); r < height && r + 0.5 < y1;
+             ++r) {
             state.crossings.push_back({r, x_at(r + 0.5)});
         }
     }
@@ -379,40 +386,49 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         uint8_t* in = state.inside.data() + static_cast<size_t>(c0.row) * width;
         const int x0 = std::max(0, static_cast<int>(std::ceil(c0.x - 0.5)));
         const int x1 = std::min(width, static_cast<int>(std::ceil(c1.x - 0.5)));
-        for (int x = x0; x < x1; ++x)
-            in[x] = 1;
+        if (x1 > x0) std::memset(in + x0, 1, static_cast<size_t>(x1 - x0));
     }
     // Hidden: a pixel whose centre sees an occluder through the emitter. One whose centre lies
     // outside the outline (it straddles the outline) says nothing about the emitter's part of
     // it: a wall the emitter is set against is nearer than its plane there. It takes the word
     // of its nearest neighbours whose centres lie inside (4-neighbours, else diagonal ones,
     // else the rings out to kVoteRadius pixels), and its own only when it has none.
-    auto at = [&](const std::vector<uint8_t>& a, int x, int y) {
-        return x >= 0 && y >= 0 && x < width && y < height
-                   ? a[static_cast<size_t>(y) * width + x] != 0
-                   : false;
-    };
+    // (Local pointers: stores through uint8_t may alias anything, and would make the compiler
+    // reload every vector's data pointer.)
+    const uint8_t* const occluded = state.occluded.data();
+    const uint8_t* const inside = state.inside.data();
     state.hidden.assign(cells, 0);
+    uint8_t* const hidden_flags = state.hidden.data();
+    const int* const band_lo = state.band_lo.data();
+    const int* const band_hi = state.band_hi.data();
+    auto at = [&](const uint8_t* a, int x, int y) {
+        return x >= 0 && y >= 0 && x < width && y < height && a[static_cast<size_t>(y) * width + x];
+    };
     for (int y = 0; y < height; ++y) {
-        for (int x = std::max(state.band_lo[y], 0); x < std::min(state.band_hi[y], width); ++x) {
+        const uint8_t* const row = occluded + static_cast<size_t>(y) * width;
+        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
+        for (int x = x_begin; x < x_end; ++x) {
+            // The next occluded pixel of the row's band.
+            const void* next_occluded = std::memchr(row + x, 1, static_cast<size_t>(x_end - x));
+            if (next_occluded == nullptr) break;
+            x = static_cast<int>(static_cast<const uint8_t*>(next_occluded) - row);
             const size_t i = static_cast<size_t>(y) * width + x;
-            if (!state.occluded[i]) continue;
-            if (state.inside[i]) {
-                state.hidden[i] = 1;
+            if (inside[i]) {
+                hidden_flags[i] = 1;
                 continue;
             }
             int voters = 0, votes = 0;
             for (const auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-                if (at(state.inside, x + dx, y + dy)) {
+                if (at(inside, x + dx, y + dy)) {
                     ++voters;
-                    votes += at(state.occluded, x + dx, y + dy);
+                    votes += at(occluded, x + dx, y + dy);
                 }
             }
             if (voters == 0) {
                 for (const auto [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
-                    if (at(state.inside, x + dx, y + dy)) {
+                    if (at(inside, x + dx, y + dy)) {
                         ++voters;
-                        votes += at(state.occluded, x + dx, y + dy);
+                        votes += at(occluded, x + dx, y + dy);
                     }
                 }
             }
@@ -420,14 +436,14 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 for (int dy = -r; dy <= r; ++dy) {
                     for (int dx = -r; dx <= r; ++dx) {
                         if ((std::abs(dx) == r || std::abs(dy) == r) &&
-                            at(state.inside, x + dx, y + dy)) {
+                            at(inside, x + dx, y + dy)) {
                             ++voters;
-                            votes += at(state.occluded, x + dx, y + dy);
+                            votes += at(occluded, x + dx, y + dy);
                         }
                     }
                 }
             }
-            state.hidden[i] = voters == 0 || votes > 0;
+            hidden_flags[i] = voters == 0 || votes > 0;
         }
     }
     // Runs of hidden pixels along each row; a run with the same ends as one in the row above
@@ -438,7 +454,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     for (int y = 0; y <= height; ++y) {
         next.clear();
         if (y < height) {
-            const uint8_t* row = state.hidden.data() + static_cast<size_t>(y) * width;
+            const uint8_t* row = hidden_flags + static_cast<size_t>(y) * width;
             for (int x = 0; x < width;) {
                 if (!row[x]) {
                     ++x;

@@ -96,6 +96,7 @@ struct LightDirectedState {
     };
     std::vector<Crossing> crossings;
     std::vector<int> band_lo, band_hi;
+    std::vector<int32_t> depth_bits;
     std::vector<OccludedBlock> blocks, next_blocks;
     std::vector<double> line_a, line_qa, line_b, line_qb;
 };
