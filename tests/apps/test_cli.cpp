@@ -348,10 +348,12 @@ TEST_CASE("plate2 writes every image, plot and the table, and nothing without it
         png += e.path().extension() == ".png";
         svg += e.path().extension() == ".svg";
     }
-    CHECK(png == 18);  // a-h at n = 32 and 64, and the two exact references
-    CHECK(svg == 8);
+    // a-h at n = 32 and 64, the light-directed i-k once each, and the two exact references.
+    CHECK(png == 21);
+    CHECK(svg == 11);
     const std::string table = slurp(out / "plate2.md");
     CHECK(table.find("| h | larger light, no anti-aliasing | 64 |") != std::string::npos);
+    CHECK(table.find("| i | light-directed, orientation jitter | K = 16 |") != std::string::npos);
     CHECK(table.find("12x12 pixels") != std::string::npos);
 }
 
