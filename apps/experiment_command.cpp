@@ -156,6 +156,7 @@ int run_plate2(const Plate2Args& args) {
             r.orientation_jitter = c.orientation_jitter;
             r.adaptive_depth = c.adaptive_depth;
             r.adaptive_threshold = kAdaptiveThreshold;
+            r.adaptive_measure = AdaptiveMeasure::linear;  // the paper's intensity difference
             r.grid = c.grid;
             r.clip = 1.0;
             say(std::string("plate 2 ") + c.plate + ", n = " + std::to_string(n) + ": " +

@@ -17,6 +17,12 @@ enum class IntegratorKind {
     exact,     // analytic direct light from polygonal emitters (the reference)
 };
 
+// What adaptive supersampling compares between a cell's corners.
+enum class AdaptiveMeasure {
+    display,  // the values a display shows: clipped to [0, 1] and sRGB-encoded (default)
+    linear,   // the linear intensities themselves (the paper's absolute difference)
+};
+
 struct RenderSettings {
     IntegratorKind integrator = IntegratorKind::hemicube;
     int hemicube = 32;            // n: top face n x n, side faces n x n/2; even, 8 to 512
@@ -27,7 +33,8 @@ struct RenderSettings {
     bool xy_jitter = false;           // primary rays jittered within their (sub)pixel
     bool orientation_jitter = false;  // each hemi-cube turned at random about its normal
     int adaptive_depth = 0;           // adaptive supersampling: maximum subdivisions, 0 = off
-    double adaptive_threshold = 0.1;  // subdivide where corner intensities differ by more
+    double adaptive_threshold = 0.08;  // subdivide where corners differ by more, measured as:
+    AdaptiveMeasure adaptive_measure = AdaptiveMeasure::display;
     int grid = 1;                     // m x m jittered (when xy_jitter) grid per pixel
     int reflection_depth = 2;         // reflection frusta nested at most this deep
     double clip = 0.0;                // intensity clipping: clamp each sample to this, 0 = off

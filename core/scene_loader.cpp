@@ -65,6 +65,11 @@ constexpr RenderKey kRenderKeyTable[] = {
      }},
     {"adaptive_threshold",
      [](const JsonReader& v, RenderSettings& s) { s.adaptive_threshold = v.number(0.0, 1e30); }},
+    {"adaptive_measure",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.adaptive_measure = v.choice({"display", "linear"}) == "linear" ? AdaptiveMeasure::linear
+                                                                          : AdaptiveMeasure::display;
+     }},
     {"grid",
      [](const JsonReader& v, RenderSettings& s) { s.grid = static_cast<int>(v.integer(1, 16)); }},
     {"reflection_depth",

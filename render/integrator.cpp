@@ -18,6 +18,12 @@
 namespace hcrt {
 namespace {
 
+// A linear value as a display shows it: clipped to [0, 1], sRGB-encoded.
+double display_value(double linear) {
+    const double v = std::clamp(linear, 0.0, 1.0);
+    return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
+}
+
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
@@ -160,6 +166,17 @@ class BoxRenderer {
         return m_ts.lattice[index];
     }
 
+    // The largest difference between a cell's corners, channel by channel, in the units of
+    // render.adaptive_measure: on a display, a difference of 0.03 is about 8 of 255 steps at
+    // any brightness, so a dim scene subdivides where a bright one would.
+    double corner_difference(const Rgb& lo, const Rgb& hi) const {
+        if (m_s.adaptive_measure == AdaptiveMeasure::linear) return max_component(hi - lo);
+        double d = 0.0;
+        for (int c = 0; c < 3; ++c)
+            d = std::max(d, display_value(hi[c]) - display_value(lo[c]));
+        return d;
+    }
+
     // Adaptive supersampling of the cell with corner (gi, gj) and side `size` lattice steps.
     Rgb cell_value(int level, int64_t gi, int64_t gj, int64_t size) {
         const Rgb c[4] = {corner_sample(gi, gj), corner_sample(gi + size, gj),
@@ -167,7 +184,7 @@ class BoxRenderer {
         if (level < m_depth) {
             const Rgb lo = glm::min(glm::min(c[0], c[1]), glm::min(c[2], c[3]));
             const Rgb hi = glm::max(glm::max(c[0], c[1]), glm::max(c[2], c[3]));
-            if (max_component(hi - lo) > m_s.adaptive_threshold) {
+            if (corner_difference(lo, hi) > m_s.adaptive_threshold) {
                 ++m_ts.stats.subdivisions;
                 const int64_t half = size / 2;
                 return 0.25 * (cell_value(level + 1, gi, gj, half) +

@@ -101,7 +101,7 @@ def main():
         "camera": {"eye": [1.022846, -3.177154, -2.174512], "look_at": [-0.004103, -0.004103, 0.216539],
                    "up": [-0.816497, -0.816497, 0.816497], "fov": 45, "resolution": [512, 512]},
         "render": {"hemicube": 64, "xy_jitter": True, "orientation_jitter": True, "adaptive_depth": 2,
-                   "adaptive_threshold": 0.04, "reflection_depth": 2, "clip": 1, "seed": 4},
+                   "reflection_depth": 2, "clip": 1, "seed": 4},
         "materials": {
             "gold": {"diffuse": [0.55, 0.38, 0.12], "specular": [0.35, 0.3, 0.2], "frustum": {"angle": 8, "resolution": 3}},
             "glossy floor": {"diffuse": [0.35, 0.35, 0.38], "specular": [0.45, 0.45, 0.45],

@@ -193,3 +193,24 @@ TEST_CASE("a render stops inside an item-buffer box once its cancel flag is set"
     CHECK_NOTHROW(render_image(scene, options));
     CHECK(calls == 1);
 }
+
+TEST_CASE("adaptive supersampling subdivides dim scenes on display values, not on linear ones") {
+    // A light of emission 0.05: no value in the image is above it. On linear values no
+    // corner difference reaches 0.08; on display values (sRGB) the shadow's edges do.
+    Scene scene = scene_from_json(busy_scene(
+        R"({"hemicube": 16, "adaptive_depth": 2, "adaptive_threshold": 0.08, "seed": 3})"));
+    for (Material& m : scene.materials)
+        m.emission *= 0.05 / std::max(max_component(m.emission), 1e-30);
+    RenderOptions options;
+    options.threads = 2;
+    scene.render.adaptive_measure = AdaptiveMeasure::linear;
+    const RenderResult linear = render_image(scene, options);
+    scene.render.adaptive_measure = AdaptiveMeasure::display;
+    const RenderResult display = render_image(scene, options);
+    float brightest = 0.0f;
+    for (float v : linear.image.pixels)
+        brightest = std::max(brightest, v);
+    CHECK(brightest <= 0.05f);  // (the light itself)
+    CHECK(linear.stats.subdivisions == 0);
+    CHECK(display.stats.subdivisions > 20);
+}
