@@ -43,8 +43,9 @@ int main(int argc, char** argv) {
                            "Hemi-cube resolution n (even, 8 to 512)");
     render_cmd
         ->add_option("--integrator", render.integrator,
-                     "hemicube (the paper's method) or exact (the reference)")
-        ->check(CLI::IsMember({"hemicube", "exact"}));
+                     "hemicube (the paper's method), exact (the reference) or auto (per light, "
+                     "the cheaper)")
+        ->check(CLI::IsMember({"hemicube", "exact", "auto"}));
     render_cmd
         ->add_option("--threads", render.threads,
                      "Worker threads (default: all; 1 renders serially; 0 is all)")

@@ -57,7 +57,13 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
     std::fprintf(stderr, "  wall time      %s with %d thread%s (%s kernels)\n",
                  format_duration(wall).c_str(), s.threads, s.threads == 1 ? "" : "s",
                  simd::instruction_set());
-    if (s.exact_evaluations > 0) {
+    if (scene.render.integrator == IntegratorKind::automatic) {
+        std::fprintf(stderr,
+                     "  direct light   %llu exact (emitter, point) terms, %llu light-directed "
+                     "hemi-cubes\n",
+                     static_cast<unsigned long long>(s.exact_evaluations),
+                     static_cast<unsigned long long>(s.hemicubes));
+    } else if (s.exact_evaluations > 0) {
         std::fprintf(stderr, "  exact direct   %llu point evaluations (%.0f per second)\n",
                      static_cast<unsigned long long>(s.exact_evaluations),
                      s.exact_evaluations / wall);
@@ -66,7 +72,8 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      static_cast<unsigned long long>(s.hemicubes), s.hemicubes / wall,
                      scene.render.hemicube);
     }
-    if (scene.render.light_directed && s.hemicubes > 0) {
+    if ((scene.render.light_directed || scene.render.integrator == IntegratorKind::automatic) &&
+        s.hemicubes > 0) {
         std::fprintf(stderr,
                      "  windows        %llu (%.2f per hemi-cube, %.0f pixels per hemi-cube), K = "
                      "%d\n",

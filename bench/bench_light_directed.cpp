@@ -108,13 +108,15 @@ Workload& shipped_workload(const std::string& name) {
     return cache.emplace(name, std::move(w)).first->second;
 }
 
-// How direct light is gathered: 0 full hemi-cube (n), 1 light-directed (n, K), 2 exact.
+// How direct light is gathered: 0 full hemi-cube (n), 1 light-directed (n, K), 2 exact, 3 auto.
 void run(benchmark::State& state, Workload& w, int mode, int n, int k) {
     Scene scene = w.scene;
     scene.render.hemicube = n;
     scene.render.light_directed = mode == 1;
     scene.render.emitter_resolution = k;
-    scene.render.integrator = mode == 2 ? IntegratorKind::exact : IntegratorKind::hemicube;
+    scene.render.integrator = mode == 2   ? IntegratorKind::exact
+                              : mode == 3 ? IntegratorKind::automatic
+                                          : IntegratorKind::hemicube;
     auto ctx = make_render_context(scene, VspKind::raster);
     ThreadState ts;
     std::vector<double> values(w.points.size());
@@ -182,6 +184,9 @@ void register_all() {
         }
         benchmark::RegisterBenchmark((name + "/exact").c_str(), [scene](benchmark::State& s) {
             run(s, shipped_workload(scene), 2, 32, 0);
+        })->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((name + "/auto").c_str(), [scene](benchmark::State& s) {
+            run(s, shipped_workload(scene), 3, 32, kDefaultK);
         })->Unit(benchmark::kMillisecond);
     }
 }

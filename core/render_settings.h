@@ -13,8 +13,9 @@ enum class FormFactorRule {
 };
 
 enum class IntegratorKind {
-    hemicube,  // the paper's method, eq. (4) and (5)
-    exact,     // analytic direct light from polygonal emitters (the reference)
+    hemicube,   // the paper's method, eq. (4) and (5)
+    exact,      // analytic direct light from polygonal emitters (the reference)
+    automatic,  // per emitter and point, the cheaper of the two ("auto")
 };
 
 // What adaptive supersampling compares between a cell's corners.
@@ -30,14 +31,14 @@ struct RenderSettings {
     int emitter_resolution = 16;  // K: light-directed windows give each emitter ~K x K pixels
     bool exact_outline = true;    // light-directed: emitters' outlines exact, not sampled
     FormFactorRule form_factors = FormFactorRule::exact;
-    bool xy_jitter = false;           // primary rays jittered within their (sub)pixel
-    bool orientation_jitter = false;  // each hemi-cube turned at random about its normal
-    int adaptive_depth = 0;           // adaptive supersampling: maximum subdivisions, 0 = off
+    bool xy_jitter = false;            // primary rays jittered within their (sub)pixel
+    bool orientation_jitter = false;   // each hemi-cube turned at random about its normal
+    int adaptive_depth = 0;            // adaptive supersampling: maximum subdivisions, 0 = off
     double adaptive_threshold = 0.08;  // subdivide where corners differ by more, measured as:
     AdaptiveMeasure adaptive_measure = AdaptiveMeasure::display;
-    int grid = 1;                     // m x m jittered (when xy_jitter) grid per pixel
-    int reflection_depth = 2;         // reflection frusta nested at most this deep
-    double clip = 0.0;                // intensity clipping: clamp each sample to this, 0 = off
+    int grid = 1;              // m x m jittered (when xy_jitter) grid per pixel
+    int reflection_depth = 2;  // reflection frusta nested at most this deep
+    double clip = 0.0;         // intensity clipping: clamp each sample to this, 0 = off
     uint64_t seed = 1;
     int box = 64;          // item-buffer box size in image pixels
     double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal

@@ -33,8 +33,10 @@ struct RenderKey {
 constexpr RenderKey kRenderKeyTable[] = {
     {"integrator",
      [](const JsonReader& v, RenderSettings& s) {
-         s.integrator = v.choice({"hemicube", "exact"}) == "exact" ? IntegratorKind::exact
-                                                                   : IntegratorKind::hemicube;
+         const std::string kind = v.choice({"hemicube", "exact", "auto"});
+         s.integrator = kind == "exact"  ? IntegratorKind::exact
+                        : kind == "auto" ? IntegratorKind::automatic
+                                         : IntegratorKind::hemicube;
      }},
     {"hemicube",
      [](const JsonReader& v, RenderSettings& s) {
@@ -67,8 +69,9 @@ constexpr RenderKey kRenderKeyTable[] = {
      [](const JsonReader& v, RenderSettings& s) { s.adaptive_threshold = v.number(0.0, 1e30); }},
     {"adaptive_measure",
      [](const JsonReader& v, RenderSettings& s) {
-         s.adaptive_measure = v.choice({"display", "linear"}) == "linear" ? AdaptiveMeasure::linear
-                                                                          : AdaptiveMeasure::display;
+         s.adaptive_measure = v.choice({"display", "linear"}) == "linear"
+                                  ? AdaptiveMeasure::linear
+                                  : AdaptiveMeasure::display;
      }},
     {"grid",
      [](const JsonReader& v, RenderSettings& s) { s.grid = static_cast<int>(v.integer(1, 16)); }},

@@ -85,7 +85,14 @@ double ExactDirectLight::visible_form_factor(int polygon, const Vec3& p, const V
     return e < 0 ? 0.0 : emitter_form_factor(m_emitters[e], p, n);
 }
 
-double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n) const {
+double ExactDirectLight::visible_form_factor_within(int polygon, const Vec3& p, const Vec3& n,
+                                                    size_t budget) const {
+    const int e = m_emitter_of_polygon.at(polygon);
+    return e < 0 ? 0.0 : emitter_form_factor(m_emitters[e], p, n, budget);
+}
+
+double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n,
+                                             size_t budget) const {
     // Signed distance to the emitter's plane P, positive on p's side.
     double sp = glm::dot(e.frame.n, p - e.origin);
     const Vec3 plane_n = sp > 0.0 ? e.frame.n : -e.frame.n;
@@ -152,6 +159,9 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
         below = clip_polygon_to_plane(below, -n, -horizon);
         if (below.size() >= 3) hidden.push_back(grid.path(below));
     }
+    // The triangles whose boxes meet the pyramid's slab, first; beyond the budget, nothing more.
+    thread_local std::vector<uint32_t> candidates;
+    candidates.clear();
     uint32_t stack[kMaxBvhDepth];  // enough: see core/bvh.h
     int top = 0;
     if (!m_bvh.nodes.empty()) stack[top++] = 0;
@@ -175,8 +185,14 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
             continue;
         }
         for (uint32_t i = node.first; i < node.first + node.count; ++i) {
-            const Triangle& tri = m_scene.triangles[m_bvh.order[i]];
-            if (static_cast<int>(tri.polygon) == e.polygon) continue;
+            if (static_cast<int>(m_scene.triangles[m_bvh.order[i]].polygon) == e.polygon) continue;
+            candidates.push_back(m_bvh.order[i]);
+        }
+        if (candidates.size() > budget) return -1.0;
+    }
+    {
+        for (const uint32_t t : candidates) {
+            const Triangle& tri = m_scene.triangles[t];
             std::vector<Vec3> piece = {m_scene.positions[tri.v[0]], m_scene.positions[tri.v[1]],
                                        m_scene.positions[tri.v[2]]};
             // 0 <= s <= sp with s = dot(plane_n, x) - plane_offset; the end planes themselves add

@@ -15,6 +15,7 @@
 // costs about the occluders that matter, not the scene's size.
 
 #include <atomic>
+#include <cstdint>
 #include <vector>
 
 #include "core/bvh.h"
@@ -32,6 +33,13 @@ class ExactDirectLight {
     // The form factor of the part of emitter polygon `polygon` that p sees (either side).
     double visible_form_factor(int polygon, const Vec3& p, const Vec3& n) const;
 
+    // The same when at most `budget` triangles can hide part of it (those whose boxes meet the
+    // pyramid from p through it, between p and its plane: the cost of the exact term), and a
+    // negative value, at the cost of finding them, when more can. render.integrator = auto
+    // chooses by this.
+    double visible_form_factor_within(int polygon, const Vec3& p, const Vec3& n,
+                                      size_t budget) const;
+
     // Boolean operations that failed (counted, never hidden); 0 in every test scene.
     uint64_t failures() const { return m_failures.load(); }
 
@@ -44,7 +52,8 @@ class ExactDirectLight {
         Rgb front{0.0}, back{0.0};
     };
 
-    double emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n) const;
+    double emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n,
+                               size_t budget = SIZE_MAX) const;
 
     const Scene& m_scene;
     std::vector<Emitter> m_emitters;

@@ -96,6 +96,7 @@ void find_face_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
+        if (!state.skip.empty() && state.skip[e]) continue;
         if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
         state.polygon.clear();
         for (int i = 0; i < pg.vertex_count; ++i)
@@ -200,6 +201,7 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
+        if (!state.skip.empty() && state.skip[e]) continue;
         if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
         // The plane's normal towards the eye, and the grid's axes along the longest edge.
         const Vec3 towards = frame.to_local(distance > 0.0 ? pg.normal : -pg.normal);

@@ -85,6 +85,9 @@ struct OccludedBlock {
 struct LightDirectedState {
     std::array<RasterTarget, kWindowsPerView> targets;
     std::vector<EmitterWindow> windows;
+    // Emitters the caller has summed itself (render.integrator = auto), by emitter index;
+    // empty: none.
+    std::vector<uint8_t> skip;
     std::vector<Vec3> polygon, clipped, clipped2;
     std::vector<Vec2> outline;        // per window, see EmitterWindow
     std::vector<Vec2> piece, piece2;  // scratch of sum_window()

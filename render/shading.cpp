@@ -33,13 +33,61 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
                 ? make_reflection_frustum(m.frustum_angle, m.frustum_resolution, m.lobe_exponent)
                 : none);
     }
-    if (scene.render.integrator == IntegratorKind::exact)
+    if (scene.render.integrator != IntegratorKind::hemicube)
         ctx->exact = std::make_unique<ExactDirectLight>(scene);
     return ctx;
 }
 
+namespace {
+
+// render.integrator = auto: per emitter, the exact term where few triangles can hide it (at
+// most kAutoBudget, whose boxes meet its pyramid), the light-directed window elsewhere. At
+// this budget the Cornell box is exact everywhere at the exact integrator's cost, and a
+// crowded scene pays only the search for the budget's triangles (docs/benchmarks.md).
+constexpr size_t kAutoBudget = 16;
+
+Rgb gather_auto(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
+                double angle) {
+    const Vec3 eye = p + ctx.hemicube.offset * n;
+    const EmitterTable& emitters = ctx.emitters;
+    std::vector<uint8_t>& skip = ts.light_directed.skip;
+    skip.assign(emitters.count(), 1);
+    Rgb sum(0.0);
+    bool windows = false;
+    for (uint32_t e = 0; e < emitters.count(); ++e) {
+        const int polygon = static_cast<int>(emitters.polygon_of[e]);
+        const Polygon& pg = ctx.scene.polygons[polygon];
+        const double side = glm::dot(pg.normal, eye) - pg.offset;
+        const Rgb& intensity = emitters.intensity[2 * e + (side > 0.0 ? 0 : 1)];
+        if (side == 0.0 || intensity == Rgb(0.0)) continue;
+        const double f = ctx.exact->visible_form_factor_within(polygon, eye, n, kAutoBudget);
+        if (f >= 0.0) {
+            ++ts.stats.exact_evaluations;
+            sum += intensity * f;
+        } else {
+            skip[e] = 0;
+            windows = true;
+        }
+    }
+    if (windows) {
+        ++ts.stats.hemicubes;
+        LightDirectedCounts counts;
+        sum +=
+            light_directed_gather(ctx.scene, *ctx.vsp, emitters, ctx.light_directed, p, n, angle,
+                                  ts.light_directed, ts.hemicube.scratch, ts.stats.raster, counts);
+        ts.stats.windows += counts.windows;
+        ts.stats.window_pixels += counts.window_pixels;
+    }
+    skip.clear();
+    return sum;
+}
+
+}  // namespace
+
 Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
                         double angle) {
+    if (ctx.settings.integrator == IntegratorKind::automatic)
+        return gather_auto(ctx, ts, p, n, angle);
     if (ctx.exact) {
         // The exact term at the hemi-cube's own eye point, so both integrators see the same p.
         ++ts.stats.exact_evaluations;

@@ -122,6 +122,12 @@ TEST_CASE("images are bit-identical at 1, 2 and 3 threads, and a crop renders th
     const Image f1 = render(full, 1);
     CHECK(f1.pixels == render(full, 3).pixels);
     CHECK(f1.pixels != one.pixels);
+    // And render.integrator = auto.
+    Scene automatic = scene;
+    automatic.render.integrator = IntegratorKind::automatic;
+    const Image a1 = render(automatic, 1);
+    CHECK(a1.pixels == render(automatic, 3).pixels);
+    CHECK(a1.pixels != one.pixels);
 }
 
 TEST_CASE("the picture: light brightest, shadow darker than lit floor, mirror shows the room") {

@@ -233,3 +233,44 @@ TEST_CASE("exact outlines: inside a closed emitting box the sum is the box's int
         CHECK(std::abs(e.b - 4.0) < 1e-9 * 4);
     }
 }
+
+TEST_CASE(
+    "integrator = auto: the exact term where few triangles can hide a light, windows elsewhere") {
+    // One light over a floor: with one occluder the exact term is cheap and auto is exact; under
+    // a grid of 40 small occluders (80 triangles in the light's pyramid) it is the window's.
+    std::string objects =
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{-0.5, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {-0.5, 2, 0.5}});
+    const std::string one =
+        objects + ", " +
+        polygon_json("grey", {{-0.2, 1, -0.2}, {0.2, 1, -0.2}, {0.2, 1, 0.2}, {-0.2, 1, 0.2}});
+    std::string many = objects;
+    for (int i = 0; i < 8; ++i) {
+        for (int j = 0; j < 5; ++j) {
+            const double x = -0.4 + 0.1 * i, z = -0.25 + 0.1 * j, y = 1.0 + 0.01 * (i + j);
+            many += ", " +
+                    polygon_json(
+                        "grey",
+                        {{x, y, z}, {x + 0.04, y, z}, {x + 0.04, y, z + 0.04}, {x, y, z + 0.04}});
+        }
+    }
+    for (const bool crowded : {false, true}) {
+        CAPTURE(crowded);
+        const Scene s =
+            scene_from_json(scene_json(crowded ? many : one, R"({"integrator": "auto"})"));
+        Scene exact_scene = s;
+        exact_scene.render.integrator = IntegratorKind::exact;
+        Scene window_scene = s;
+        window_scene.render.integrator = IntegratorKind::hemicube;
+        HemicubeProbe automatic(s), exact(exact_scene), windows(window_scene);
+        Rng rng(8);
+        for (int i = 0; i < 20; ++i) {
+            const Vec3 p(rng.uniform(-0.3, 0.3), 0.0, rng.uniform(-0.3, 0.3)), n(0, 1, 0);
+            const double angle = rng.uniform(0, 2 * kPi);
+            const Rgb a = automatic(p, n, angle);
+            CHECK(a == (crowded ? windows(p, n, angle) : exact(p, n, angle)));
+        }
+        CHECK((automatic.ts.stats.exact_evaluations > 0) == !crowded);
+        CHECK((automatic.ts.stats.hemicubes > 0) == crowded);
+    }
+}
