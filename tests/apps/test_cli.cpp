@@ -461,7 +461,7 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"render good.json -o a.png --scanline 3=row.txt", "the file must end in .csv or .svg"},
         {"render good.json -o a.png --frobnicate", "frobnicate"},
         {"render good.json -o a.png --integrator fast",
-         "--integrator: fast not in {hemicube,exact}"},
+         "--integrator: fast not in {hemicube,exact,auto}"},
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
         {"compare a.exr good.json", "a.exr: the image does not exist"},
