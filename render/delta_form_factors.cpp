@@ -78,7 +78,7 @@ DeltaFormFactors make_delta_form_factors(int n, FormFactorRule rule) {
     for (int f = 0; f < kHemicubeFaces; ++f) {
         const int h = f == 0 ? n : n / 2;
         const int tiles_y = (h + kTileSize - 1) / kTileSize;
-        t.face[f].assign(static_cast<size_t>(tiles_x) * tiles_y * 64, 0.0);
+        t.face[f].assign(static_cast<size_t>(tiles_x) * tiles_y * kTilePixels, 0.0);
     }
     // Top face, and one side computed once and copied to all four.
     for (int j = 0; j < n; ++j) {

@@ -91,6 +91,9 @@ TEST_CASE("tables are symmetric and zero in the tile padding") {
                 padded += v;
         }
         CHECK(padded == doctest::Approx(t.total()));
-        CHECK(t.face[1].size() == 3 * 2 * 64);  // 24 x 12 pixels in 3 x 2 tiles
+        // 24 x 12 pixels in whole tiles (3 x 2 of 8 x 8).
+        const size_t tiles = static_cast<size_t>((24 + kTileMask) / kTileSize) *
+                             static_cast<size_t>((12 + kTileMask) / kTileSize);
+        CHECK(t.face[1].size() == tiles * kTilePixels);
     }
 }
