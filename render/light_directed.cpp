@@ -224,7 +224,20 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         if (state.clipped.size() < 3) continue;
         const Vec3 es0 = glm::normalize(along - glm::dot(along, towards) * towards);
         const Vec3 et0 = glm::cross(es0, towards);
-        const double turn = kMaxGridTurn * (2.0 * jitter - 1.0);
+        // A long thin emitter turns less: its box widens by about its length times the turn's
+        // sine, so the turn is held to twice the angle its width subtends along its length
+        // (the box then widens by at most about twice the emitter's width).
+        double along_lo = kInfinity, along_hi = -kInfinity, across_lo = kInfinity,
+               across_hi = -kInfinity;
+        for (const Vec3& q : state.clipped) {
+            along_lo = std::min(along_lo, glm::dot(es0, q));
+            along_hi = std::max(along_hi, glm::dot(es0, q));
+            across_lo = std::min(across_lo, glm::dot(et0, q));
+            across_hi = std::max(across_hi, glm::dot(et0, q));
+        }
+        const double max_turn =
+            std::min(kMaxGridTurn, 2.0 * std::atan2(across_hi - across_lo, along_hi - along_lo));
+        const double turn = max_turn * (2.0 * jitter - 1.0);
         const Vec3 es = std::cos(turn) * es0 + std::sin(turn) * et0;
         const Vec3 et = glm::cross(es, towards);  // es x et is the viewing direction, -towards
         double s0 = kInfinity, s1 = -kInfinity, t0 = kInfinity, t1 = -kInfinity, area = 0.0;

@@ -38,8 +38,9 @@ inline constexpr int kMaxWindowResolution = 4096;  // nx, ny: the rasterizer's f
 inline constexpr int kMaxWindowPixels = 16384;
 // Plane windows' grids turn at random by up to this much either way from the emitter's longest
 // edge: occluders' edges then cross the grid at varied angles, and the quantization of where
-// they cross averages out (an edge along a grid line is quantized to whole pixels), while a
-// thin emitter's box stays close to it (radians: an eighth of a turn in all).
+// they cross averages out (an edge along a grid line is quantized to whole pixels). A long thin
+// emitter turns by less, so that its box stays close to it (radians: an eighth of a turn in
+// all).
 inline constexpr double kMaxGridTurn = kPi / 8.0;
 // Windows rasterized in one view: each adds its own scissor planes, and the rasterizer's
 // batched path takes views of at most 16 distinct planes.
