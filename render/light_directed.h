@@ -2,28 +2,30 @@
 // Light-directed hemi-cubes: the sum of eq. (4), Meyer 1990, taken only where the emitters are.
 //
 // A hemi-cube spends its pixels evenly over the hemisphere, but only the pixels that see an
-// emitter add to eq. (4). A light-directed hemi-cube keeps the hemi-cube's eye, frame
-// (orientation jitter included) and five faces, and rasterizes the scene only into windows:
-// for each emitter polygon and each face its projection reaches, the rectangle of that face
-// that holds the projection (clipped to the face), at a resolution of its own. Faces that no
-// emitter reaches are not rasterized at all.
+// emitter add to eq. (4). A light-directed hemi-cube keeps the hemi-cube's eye (p + offset n)
+// and its turn (orientation jitter), and rasterizes the scene only into windows, one per
+// emitter polygon (and face), each at a resolution of its own. docs/rendering.md has the
+// whole story; in short, two kinds:
 //
-// Resolution. The window of emitter e on face f divides the whole face into nx columns and
-// ny rows (the sides ny / 2 rows, raster/view.h make_hemicube_face()) and holds only the
-// pixels over e's projection. nx and ny are at least the hemi-cube's n, and are raised until the
-// projection covers about K x K pixels (K = render.emitter_resolution), with pixels shaped
-// like the projection's bounding box (a thin light seen along a face's axis gets thin pixels).
-// A window holds at most kMaxWindowPixels pixels and nx, ny are at most kMaxWindowResolution,
-// so a large emitter costs no more than the face it fills did, and a tiny one no more than
-// the cap.
+// Plane windows (exact outline, the default). A grid of square pixels on the emitter's own
+// plane, over its part above p's tangent plane: K x K pixels over its area (K =
+// render.emitter_resolution), at most kMaxWindowPixels over its box, along its longest edge
+// turned at random by up to kMaxGridTurn and offset by a random fraction of a pixel. Only what
+// lies between p's tangent plane and the emitter's plane is drawn. The emitter's light is its
+// exact form factor less that of its part under the hidden pixels (those whose centre sees a
+// surface nearer than its plane), so an unoccluded emitter is exact, umbra exactly dark, and
+// only occluders' outlines are sampled.
 //
-// Sum. In its window only emitter e's pixels count, so windows that overlap count nothing
-// twice: e's whole projection on f lies inside its window. Each pixel weighs the exact form
-// factor of its rectangle (render/delta_form_factors.h rectangle_form_factor()), and a run of
-// consecutive pixels along a row that see the same stored ID is one rectangle: four corner
-// terms, however long the run. When K is small enough that nx = ny = n everywhere, every
-// window lies on the hemi-cube's own pixel grid and samples the same pixel centres, so the sum
-// is the full hemi-cube's (exact rule) up to rounding.
+// Face windows (sampled outline). For each face of the hemi-cube the emitter's projection
+// reaches, the rectangle of the face that holds it, with the face divided into nx x ny pixels
+// (the sides ny / 2 rows, raster/view.h make_hemicube_face()): nx, ny at least the hemi-cube's
+// n, raised until the projection covers about K x K pixels, at most kMaxWindowResolution. In its
+// window only the emitter's own pixels count (its whole projection on the face lies inside, so
+// overlapping windows count nothing twice), each with the exact form factor of its rectangle
+// (render/delta_form_factors.h rectangle_form_factor()); a run of pixels along a row that see
+// the same stored ID is one rectangle. With K = 0 every window lies on the hemi-cube's own
+// n x n grid and samples the same pixel centres, so the sum is the full hemi-cube's (exact
+// rule) up to rounding.
 
 #include <array>
 #include <vector>
@@ -124,13 +126,14 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
                           const Vec3& p, const Vec3& n, double angle, LightDirectedState& state,
                           RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts);
 
-// Eq. (4)'s sum over one rasterized window (its target as the rasterizer left it). With an
-// exact outline, a pixel is occluded when it sees a surface nearer than the emitter's plane
-// (through the pixel centre); the emitter's light is its exact form factor in this face less,
-// for each run of occluded pixels along a row, the exact form factor of the part of the
-// emitter's projection that the run's rectangle covers. A point that sees the whole emitter
-// gets exactly its form factor, a point in umbra exactly nothing; only occluders' outlines are
-// sampled. Without, the pixels that see the emitter count, with their rectangles' exact form
+// Eq. (4)'s sum over one rasterized window (its target as the rasterizer left it). A plane
+// window: a pixel is hidden when its centre sees a surface nearer than the emitter's plane (a
+// pixel that straddles the outline with its centre outside takes the word of its nearest
+// neighbours inside); the emitter's light is its exact form factor less, for each block of
+// hidden pixels (runs along rows, merged down while their ends agree), the exact form factor
+// of the part of its outline under the block. A point that sees the whole emitter gets exactly
+// its form factor, a point in umbra exactly nothing; only occluders' outlines are sampled. A
+// face window: the pixels that see the emitter count, with their rectangles' exact form
 // factors.
 Rgb sum_window(const EmitterWindow& w, const RasterTarget& target, const EmitterTable& emitters,
                LightDirectedState& state);
