@@ -87,7 +87,7 @@ template <bool kInside>
     uint32_t outside = 0;
     // (Unrolled, so that the tables stay in registers.)
 #pragma GCC unroll 16
-    for (int b = 0; b < kMaxClusterVertices / kLanes; ++b) {
+    for (int b = 0; b < static_cast<int>(kMaxClusterVertices) / kLanes; ++b) {
         const uint32_t first = static_cast<uint32_t>(b * kLanes);
         if (first >= cl.vertex_count) {  // (lookups never read these)
             tables.xy.t[b] = tables.z.t[b] = simd::splat(0);

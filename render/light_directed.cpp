@@ -1,6 +1,7 @@
 #include "render/light_directed.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <span>
@@ -72,19 +73,6 @@ int round_up_even(double x) {
     return 2 * static_cast<int>(std::max(c, 1.0));
 }
 
-}  // namespace
-
-namespace {
-
-// The side of emitter e the eye sees (its stored ID), or false when the eye sees no light from
-// it: on its plane, or on a side that does not emit.
-bool seen_side(const Polygon& pg, const EmitterTable& emitters, uint32_t e, const Vec3& eye,
-               uint32_t& stored, double& distance) {
-    distance = glm::dot(pg.normal, eye) - pg.offset;
-    stored = 2 * e + (distance > 0.0 ? 0 : 1);
-    return distance != 0.0 && emitters.intensity[stored] != Rgb(0.0);
-}
-
 // Windows on the hemi-cube's faces (sampled outline): see the header.
 void find_face_windows(const Scene& scene, const EmitterTable& emitters,
                        const LightDirectedParams& params, const Vec3& eye, const Frame& frame,
@@ -96,8 +84,10 @@ void find_face_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
-        if (!state.skip.empty() && state.skip[e]) continue;
-        if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
+        if ((!state.skip.empty() && state.skip[e]) ||
+            !emitter_side_seen(scene, emitters, e, eye, stored, distance)) {
+            continue;
+        }
         state.polygon.clear();
         for (int i = 0; i < pg.vertex_count; ++i)
             state.polygon.push_back(frame.to_local(scene.polygon_vertex(poly, i) - eye));
@@ -201,8 +191,10 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
-        if (!state.skip.empty() && state.skip[e]) continue;
-        if (!seen_side(pg, emitters, e, eye, stored, distance)) continue;
+        if ((!state.skip.empty() && state.skip[e]) ||
+            !emitter_side_seen(scene, emitters, e, eye, stored, distance)) {
+            continue;
+        }
         // The plane's normal towards the eye, and the grid's axes along the longest edge.
         const Vec3 towards = frame.to_local(distance > 0.0 ? pg.normal : -pg.normal);
         const double d = std::abs(distance);
@@ -309,16 +301,13 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // padding holds 0) says so. Depths are 0 or positive, so their bits compare as integers
     // (a reduction the compiler vectorizes).
     {
+        const float* depth = target.depth.data();
         const size_t n = target.depth.size();
-        std::vector<int32_t>& bits = state.depth_bits;
-        bits.resize(n);
-        std::memcpy(bits.data(), target.depth.data(), n * sizeof(float));
         int32_t nearest = 0;
         for (size_t i = 0; i < n; ++i)
-            nearest = std::max(nearest, bits[i]);
-        int32_t plane_bits;
-        std::memcpy(&plane_bits, &plane, sizeof plane);
-        if (nearest <= plane_bits) return w.form_factor * emitters.intensity[w.stored];
+            nearest = std::max(nearest, std::bit_cast<int32_t>(depth[i]));
+        if (nearest <= std::bit_cast<int32_t>(plane))
+            return w.form_factor * emitters.intensity[w.stored];
     }
     double hidden = 0.0;
     // The part of the emitter's outline under pixels [s, e) x [y0, y1).
@@ -433,14 +422,14 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 continue;
             }
             int voters = 0, votes = 0;
-            for (const auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+            for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
                 if (at(inside, x + dx, y + dy)) {
                     ++voters;
                     votes += at(occluded, x + dx, y + dy);
                 }
             }
             if (voters == 0) {
-                for (const auto [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
+                for (const auto& [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
                     if (at(inside, x + dx, y + dy)) {
                         ++voters;
                         votes += at(occluded, x + dx, y + dy);
@@ -503,6 +492,14 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
 }
 
 }  // namespace
+
+bool emitter_side_seen(const Scene& scene, const EmitterTable& emitters, uint32_t e,
+                       const Vec3& eye, uint32_t& stored, double& distance) {
+    const Polygon& pg = scene.polygons[emitters.polygon_of[e]];
+    distance = glm::dot(pg.normal, eye) - pg.offset;
+    stored = 2 * e + (distance > 0.0 ? 0 : 1);
+    return distance != 0.0 && emitters.intensity[stored] != Rgb(0.0);
+}
 
 void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
                           const LightDirectedParams& params, const Vec3& eye, const Frame& frame,

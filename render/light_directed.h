@@ -102,7 +102,6 @@ struct LightDirectedState {
     };
     std::vector<Crossing> crossings;
     std::vector<int> band_lo, band_hi;
-    std::vector<int32_t> depth_bits;
     std::vector<OccludedBlock> blocks, next_blocks;
     std::vector<double> line_a, line_qa, line_b, line_qb;
 };
@@ -111,6 +110,11 @@ struct LightDirectedCounts {
     uint64_t windows = 0;
     uint64_t window_pixels = 0;
 };
+
+// Whether `eye` receives light from emitter e: off its plane, on a side that emits (`stored`,
+// its stored ID; `distance`, the signed distance to its plane).
+bool emitter_side_seen(const Scene& scene, const EmitterTable& emitters, uint32_t e,
+                       const Vec3& eye, uint32_t& stored, double& distance);
 
 // The windows of the emitters seen from `eye` in `frame` (appended to `out`); `jitter` in
 // [0, 1) offsets plane windows' grids.

@@ -46,6 +46,19 @@ namespace {
 // crowded scene pays only the search for the budget's triangles (docs/benchmarks.md).
 constexpr size_t kAutoBudget = 16;
 
+// One light-directed hemi-cube, counted.
+Rgb gather_windows(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
+                   double angle) {
+    ++ts.stats.hemicubes;
+    LightDirectedCounts counts;
+    const Rgb sum =
+        light_directed_gather(ctx.scene, *ctx.vsp, ctx.emitters, ctx.light_directed, p, n, angle,
+                              ts.light_directed, ts.hemicube.scratch, ts.stats.raster, counts);
+    ts.stats.windows += counts.windows;
+    ts.stats.window_pixels += counts.window_pixels;
+    return sum;
+}
+
 Rgb gather_auto(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
                 double angle) {
     const Vec3 eye = p + ctx.hemicube.offset * n;
@@ -55,29 +68,20 @@ Rgb gather_auto(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const 
     Rgb sum(0.0);
     bool windows = false;
     for (uint32_t e = 0; e < emitters.count(); ++e) {
+        uint32_t stored;
+        double distance;
+        if (!emitter_side_seen(ctx.scene, emitters, e, eye, stored, distance)) continue;
         const int polygon = static_cast<int>(emitters.polygon_of[e]);
-        const Polygon& pg = ctx.scene.polygons[polygon];
-        const double side = glm::dot(pg.normal, eye) - pg.offset;
-        const Rgb& intensity = emitters.intensity[2 * e + (side > 0.0 ? 0 : 1)];
-        if (side == 0.0 || intensity == Rgb(0.0)) continue;
         const double f = ctx.exact->visible_form_factor_within(polygon, eye, n, kAutoBudget);
         if (f >= 0.0) {
             ++ts.stats.exact_evaluations;
-            sum += intensity * f;
+            sum += emitters.intensity[stored] * f;
         } else {
             skip[e] = 0;
             windows = true;
         }
     }
-    if (windows) {
-        ++ts.stats.hemicubes;
-        LightDirectedCounts counts;
-        sum +=
-            light_directed_gather(ctx.scene, *ctx.vsp, emitters, ctx.light_directed, p, n, angle,
-                                  ts.light_directed, ts.hemicube.scratch, ts.stats.raster, counts);
-        ts.stats.windows += counts.windows;
-        ts.stats.window_pixels += counts.window_pixels;
-    }
+    if (windows) sum += gather_windows(ctx, ts, p, n, angle);
     skip.clear();
     return sum;
 }
@@ -93,16 +97,8 @@ Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p
         ++ts.stats.exact_evaluations;
         return ctx.exact->irradiance(p + ctx.hemicube.offset * n, n);
     }
+    if (ctx.settings.light_directed) return gather_windows(ctx, ts, p, n, angle);
     ++ts.stats.hemicubes;
-    if (ctx.settings.light_directed) {
-        LightDirectedCounts counts;
-        const Rgb sum = light_directed_gather(ctx.scene, *ctx.vsp, ctx.emitters, ctx.light_directed,
-                                              p, n, angle, ts.light_directed, ts.hemicube.scratch,
-                                              ts.stats.raster, counts);
-        ts.stats.windows += counts.windows;
-        ts.stats.window_pixels += counts.window_pixels;
-        return sum;
-    }
     return hemicube_gather(*ctx.vsp, ctx.emitters, *ctx.dff, ctx.hemicube, p, n, angle, ts.hemicube,
                            ts.stats.raster);
 }
