@@ -309,9 +309,9 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         if (nearest <= std::bit_cast<int32_t>(plane))
             return w.form_factor * emitters.intensity[w.stored];
     }
-    double hidden = 0.0;
-    // The part of the emitter's outline under pixels [s, e) x [y0, y1).
-    auto hide = [&](const OccludedBlock& b, int y1) {
+    double summed = 0.0;
+    // The form factor of the part of the emitter's outline under pixels [s, e) x [y0, y1).
+    auto under = [&](const OccludedBlock& b, int y1) {
         clip_outline(outline, 0, b.s, 1.0, state.piece);
         clip_outline(state.piece, 0, b.e, -1.0, state.piece2);
         clip_outline(state.piece2, 1, b.y0, 1.0, state.piece);
@@ -320,7 +320,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         state.lifted.clear();
         for (const Vec2& q : state.piece2)
             state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
-        hidden += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
+        summed += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
     };
     // Per pixel: whether it sees an occluder, and whether its centre lies inside the outline
     // (even-odd, from the outline's crossings of the row's centre line); per row, the
@@ -408,49 +408,64 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     auto at = [&](const uint8_t* a, int x, int y) {
         return x >= 0 && y >= 0 && x < width && y < height && a[static_cast<size_t>(y) * width + x];
     };
-    for (int y = 0; y < height; ++y) {
-        const uint8_t* const row = occluded + static_cast<size_t>(y) * width;
-        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
-        for (int x = x_begin; x < x_end; ++x) {
-            // The next occluded pixel of the row's band.
-            const void* next_occluded = std::memchr(row + x, 1, static_cast<size_t>(x_end - x));
-            if (next_occluded == nullptr) break;
-            x = static_cast<int>(static_cast<const uint8_t*>(next_occluded) - row);
-            const size_t i = static_cast<size_t>(y) * width + x;
-            if (inside[i]) {
-                hidden_flags[i] = 1;
-                continue;
+    auto vote = [&](int x, int y) {
+        int voters = 0, votes = 0;
+        for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+            if (at(inside, x + dx, y + dy)) {
+                ++voters;
+                votes += at(occluded, x + dx, y + dy);
             }
-            int voters = 0, votes = 0;
-            for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        }
+        if (voters == 0) {
+            for (const auto& [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
                 if (at(inside, x + dx, y + dy)) {
                     ++voters;
                     votes += at(occluded, x + dx, y + dy);
                 }
             }
-            if (voters == 0) {
-                for (const auto& [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
-                    if (at(inside, x + dx, y + dy)) {
+        }
+        for (int r = 2; r <= kVoteRadius && voters == 0; ++r) {
+            for (int dy = -r; dy <= r; ++dy) {
+                for (int dx = -r; dx <= r; ++dx) {
+                    if ((std::abs(dx) == r || std::abs(dy) == r) && at(inside, x + dx, y + dy)) {
                         ++voters;
                         votes += at(occluded, x + dx, y + dy);
                     }
                 }
             }
-            for (int r = 2; r <= kVoteRadius && voters == 0; ++r) {
-                for (int dy = -r; dy <= r; ++dy) {
-                    for (int dx = -r; dx <= r; ++dx) {
-                        if ((std::abs(dx) == r || std::abs(dy) == r) &&
-                            at(inside, x + dx, y + dy)) {
-                            ++voters;
-                            votes += at(occluded, x + dx, y + dy);
-                        }
-                    }
-                }
-            }
-            hidden_flags[i] = voters == 0 || votes > 0;
+        }
+        return static_cast<uint8_t>(voters == 0 || votes > 0);
+    };
+    for (int y = 0; y < height; ++y) {
+        const size_t row = static_cast<size_t>(y) * width;
+        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
+        // Inside pixels (the most) in one pass the compiler vectorizes; then the few that
+        // straddle the outline.
+        for (int x = x_begin; x < x_end; ++x)
+            hidden_flags[row + x] = occluded[row + x] & inside[row + x];
+        for (int x = x_begin; x < x_end; ++x) {
+            if (occluded[row + x] > inside[row + x]) [[unlikely]]
+                hidden_flags[row + x] = vote(x, y);
         }
     }
-    // Runs of hidden pixels along each row; a run with the same ends as one in the row above
+    // The pixels of the band partition the outline (those beyond it hold none of it), so the
+    // emitter's visible form factor is its exact one less that of its part under the hidden
+    // pixels, or the sum of that of its part under the others: whichever takes fewer runs.
+    // Both are exact up to rounding, and in umbra the second is exactly zero.
+    size_t hidden_runs = 0, visible_runs = 0;
+    for (int y = 0; y < height; ++y) {
+        const uint8_t* row = hidden_flags + static_cast<size_t>(y) * width;
+        unsigned starts_hidden = row[0], starts_visible = row[0] ^ 1u;
+        for (int x = 1; x < width; ++x) {
+            starts_hidden += row[x] & (row[x - 1] ^ 1u);
+            starts_visible += row[x - 1] & (row[x] ^ 1u);
+        }
+        hidden_runs += starts_hidden;
+        visible_runs += starts_visible;
+    }
+    if (hidden_runs == 0) return w.form_factor * emitters.intensity[w.stored];
+    const uint8_t counted = hidden_runs <= visible_runs ? 1 : 0;
+    // Runs of counted pixels along each row; a run with the same ends as one in the row above
     // extends it into a block, so that each block is clipped once.
     std::vector<OccludedBlock>& open = state.blocks;
     std::vector<OccludedBlock>& next = state.next_blocks;
@@ -460,12 +475,12 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         if (y < height) {
             const uint8_t* row = hidden_flags + static_cast<size_t>(y) * width;
             for (int x = 0; x < width;) {
-                if (!row[x]) {
+                if (row[x] != counted) {
                     ++x;
                     continue;
                 }
                 const int s = x;
-                while (x < width && row[x])
+                while (x < width && row[x] == counted)
                     ++x;
                 next.push_back({s + w.x0, x + w.x0, y + w.y0});
             }
@@ -479,15 +494,13 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 next[j].y0 = open[i].y0;
                 ++j;
             } else {
-                hide(open[i], y + w.y0);
+                under(open[i], y + w.y0);
             }
             ++i;
         }
         std::swap(open, next);
     }
-    // The pieces partition the outline, so the difference is exact up to rounding: a point in
-    // umbra gets zero.
-    const double visible = w.form_factor - hidden;
+    const double visible = counted ? w.form_factor - summed : summed;
     return (visible > 1e-12 * w.form_factor ? visible : 0.0) * emitters.intensity[w.stored];
 }
 
