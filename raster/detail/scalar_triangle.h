@@ -273,6 +273,39 @@ inline void setup_snapped(SnappedVertex v[3], const DepthPlane& plane, uint32_t 
 // unclipped keep their float snapping (shared with neighbours on other paths); new vertices are
 // computed from the edge's inside end, so two triangles sharing a clipped edge get identical
 // ones.
+// Whether the triangle's plane has the whole of the view on one side: the scissor's pyramid
+// from near to the face's far_cull (its eight corners; or, with no far_cull, the four at near
+// and the corner directions). A large triangle whose vertices straddle the pyramid's planes
+// (a wall beside the view, reaching behind the eye) escapes the outcode tests and would
+// otherwise be clipped for nothing. Only a clear margin culls, far above rounding.
+inline bool misses_view(const Vec3f in[3], float near, const FaceState& fs) {
+    const Vec3 a(in[0]), b(in[1]), c(in[2]);
+    const Vec3 n = glm::cross(b - a, c - a);
+    const double offset = glm::dot(n, a);
+    const double n_size = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+    const double far = fs.face->far_cull;
+    const bool finite = std::isfinite(far);
+    int positive = 0, negative = 0;
+    auto side = [&](double s, double tolerance) {
+        positive += s > tolerance;
+        negative += s < -tolerance;
+    };
+    for (const int x : {fs.sx0, fs.sx1}) {
+        for (const int y : {fs.sy0, fs.sy1}) {
+            const double along = n.x * x + n.y * y + n.z;
+            const double size = 1e-9 * n_size * (std::abs(x) + std::abs(y) + 1.0);
+            // The corner at W = near, and at far_cull (or, with none, its direction).
+            side(near * along - offset, near * size + 1e-9 * std::abs(offset));
+            if (finite) {
+                side(far * along - offset, far * size + 1e-9 * std::abs(offset));
+            } else {
+                side(along, size);
+            }
+        }
+    }
+    return positive == 8 || negative == 8;
+}
+
 inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t id, CullMode cull,
                            float near, const FaceState& fs, RasterTarget& target,
                            RasterStats& stats) {
@@ -282,6 +315,10 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
     };
     const double cx = 0.5 * fs.face->width, cy = 0.5 * fs.face->height, g = kGuardBand,
                  w_min = near;
+    if (misses_view(in, near, fs)) {
+        ++stats.triangles_empty;
+        return;
+    }
     auto distance = [&](const Vec3& p, int plane) {
         switch (plane) {
             case 0:

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 #include "raster/rasterizer.h"
@@ -373,4 +374,49 @@ TEST_CASE("regression: clipping to a tiny near plane wrapped an edge-on wall acr
         for (int x = 0; x < 64; ++x)
             CHECK((target.id_at(x, y) != kNoId) == (x >= 32));
     }
+}
+
+TEST_CASE("a large triangle beside a narrow view is dropped before clipping, not when it enters") {
+    // A narrow view (scissor 8 x 8 pixels about the axis) ending at far_cull W = 10, and walls
+    // x = const reaching from behind the eye to far ahead: they straddle the view's planes, so
+    // the outcodes keep them, and only the wall that meets the pyramid may write pixels.
+    FaceView face;
+    face.mx = {16, 0, 16};
+    face.my = {0, 16, 16};
+    face.mw = {0, 0, 1};
+    face.width = face.height = 32;
+    face.scissor = Scissor{12, 12, 20, 20};
+    face.far_cull = 10.0f;
+    auto hom = [&](Vec3f l) {
+        return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
+    };
+    auto wall = [&](float x, uint32_t id) {
+        HomogeneousTriangle t;
+        t.v[0] = hom({x, -5, -5});
+        t.v[1] = hom({x, 5, -5});
+        t.v[2] = hom({x, 0, 50});
+        t.id = id;
+        return t;
+    };
+    auto drawn = [&](const HomogeneousTriangle& t, RasterStats& stats) {
+        RasterTarget target;
+        resize_target(target, 32, 32);
+        rasterize_triangles(std::span(&t, 1), face, 1e-4f, CullMode::none, target, stats);
+        return 32 * 32 - std::count(target.id.begin(), target.id.end(), kNoId);
+    };
+    // x = 3: the pixel centres' rays (|x / z| <= 3.5 / 16) meet it only beyond W = 13.7.
+    RasterStats beside;
+    CHECK(drawn(wall(3.0f, 1), beside) == 0);
+    CHECK(beside.triangles_clipped == 1);
+    CHECK(beside.triangles_empty == 1);
+    CHECK(beside.triangles_setup == 0);
+    // Without far_cull the same wall is drawn where those rays meet it.
+    face.far_cull = std::numeric_limits<float>::infinity();
+    RasterStats unbounded;
+    CHECK(drawn(wall(3.0f, 1), unbounded) > 0);
+    // x = 1 meets the pyramid from W = 4.6 on: drawn, far_cull or not.
+    face.far_cull = 10.0f;
+    RasterStats crossing;
+    CHECK(drawn(wall(1.0f, 2), crossing) > 0);
+    CHECK(crossing.triangles_setup >= 1);
 }
