@@ -328,8 +328,8 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // outline, and whether they are hidden does not matter).
     const int width = w.x1 - w.x0, height = w.y1 - w.y0;
     const size_t cells = static_cast<size_t>(width) * height;
-    state.occluded.assign(cells, 0);
-    state.inside.assign(cells, 0);
+    state.occluded.assign(cells + 8, 0);
+    state.inside.assign(cells + 8, 0);
     state.band_lo.assign(height, width);
     state.band_hi.assign(height, -1);
     {
@@ -401,7 +401,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // reload every vector's data pointer.)
     const uint8_t* const occluded = state.occluded.data();
     const uint8_t* const inside = state.inside.data();
-    state.hidden.assign(cells, 0);
+    state.hidden.assign(cells + 8, 0);
     uint8_t* const hidden_flags = state.hidden.data();
     const int* const band_lo = state.band_lo.data();
     const int* const band_hi = state.band_hi.data();
@@ -436,32 +436,35 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         }
         return static_cast<uint8_t>(voters == 0 || votes > 0);
     };
-    for (int y = 0; y < height; ++y) {
-        const size_t row = static_cast<size_t>(y) * width;
-        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
-        // Inside pixels (the most) in one pass the compiler vectorizes; then the few that
-        // straddle the outline.
-        for (int x = x_begin; x < x_end; ++x)
-            hidden_flags[row + x] = occluded[row + x] & inside[row + x];
-        for (int x = x_begin; x < x_end; ++x) {
-            if (occluded[row + x] > inside[row + x]) [[unlikely]]
-                hidden_flags[row + x] = vote(x, y);
+    // Inside pixels (the most) in one pass over the whole window, which the compiler
+    // vectorizes (rows are short); then the few that straddle the outline within a row's
+    // band, found eight at a time (the flags are padded to whole words).
+    for (size_t i = 0; i < cells; ++i)
+        hidden_flags[i] = occluded[i] & inside[i];
+    for (size_t i = 0; i < cells; i += 8) {
+        uint64_t o, in;
+        std::memcpy(&o, occluded + i, 8);
+        std::memcpy(&in, inside + i, 8);
+        for (uint64_t m = o & ~in; m != 0; m &= m - 1) [[unlikely]] {
+            const size_t cell = i + static_cast<size_t>(std::countr_zero(m) / 8);
+            const int y = static_cast<int>(cell / width), x = static_cast<int>(cell % width);
+            if (cell < cells && x >= band_lo[y] && x < band_hi[y]) hidden_flags[cell] = vote(x, y);
         }
     }
     // The pixels of the band partition the outline (those beyond it hold none of it), so the
     // emitter's visible form factor is its exact one less that of its part under the hidden
     // pixels, or the sum of that of its part under the others: whichever takes fewer runs.
-    // Both are exact up to rounding, and in umbra the second is exactly zero.
-    size_t hidden_runs = 0, visible_runs = 0;
-    for (int y = 0; y < height; ++y) {
-        const uint8_t* row = hidden_flags + static_cast<size_t>(y) * width;
-        unsigned starts_hidden = row[0], starts_visible = row[0] ^ 1u;
-        for (int x = 1; x < width; ++x) {
-            starts_hidden += row[x] & (row[x - 1] ^ 1u);
-            starts_visible += row[x - 1] & (row[x] ^ 1u);
-        }
-        hidden_runs += starts_hidden;
-        visible_runs += starts_visible;
+    // Both are exact up to rounding, and in umbra the second is exactly zero. Runs start where
+    // a flag differs from the one before it, or at a row's first pixel.
+    size_t hidden_runs = hidden_flags[0], visible_runs = hidden_flags[0] ^ 1u;
+    for (size_t i = 1; i < cells; ++i) {
+        hidden_runs += hidden_flags[i] & (hidden_flags[i - 1] ^ 1u);
+        visible_runs += hidden_flags[i - 1] & (hidden_flags[i] ^ 1u);
+    }
+    for (int y = 1; y < height; ++y) {
+        const size_t first = static_cast<size_t>(y) * width;
+        hidden_runs += hidden_flags[first] & hidden_flags[first - 1];
+        visible_runs += (hidden_flags[first] | hidden_flags[first - 1]) ^ 1u;
     }
     if (hidden_runs == 0) return w.form_factor * emitters.intensity[w.stored];
     const uint8_t counted = hidden_runs <= visible_runs ? 1 : 0;
