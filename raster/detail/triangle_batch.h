@@ -335,10 +335,22 @@ inline void flush_queue(TriangleQueue& q, const FaceState& fs, RasterTarget& tar
     q.count = 0;
 }
 
-// Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, whose boxes
-// all hold some pixel centre (a degenerate one among them covers none: see cull_batch()).
-inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTarget& target,
-                         RasterStats& stats) {
+// A vector of queued triangles set up: their candidate pixels' box [i0, i1] x [j0, j1] (within
+// the scissor), the tile-aligned reference pixel (ri, rj), edge functions at its centre and
+// their steps per pixel (vertices in counter-clockwise order), the depth plane through the
+// snapped vertices (zr at the reference, zx, zy per pixel, clamped below at zmin), and the
+// stored IDs.
+struct QueuedSetup {
+    vi i0, i1, j0, j1, ri, rj;
+    vi e[3], sx[3], sy[3];
+    vf zr, zx, zy, zmin;
+    vu stored_ids;
+};
+
+// Edge and depth setup for the first n (<= kLanes) triangles of the queue, in all lanes (lanes
+// past n get a harmless triangle).
+[[gnu::always_inline]] inline QueuedSetup set_up_queued(const TriangleQueue& q, int n,
+                                                        const FaceState& fs) {
     vi x[3], y[3];
     vf z[3];
     for (int k = 0; k < 3; ++k) {
@@ -351,7 +363,6 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
         }
         std::memcpy(&z[k], q.z[k], sizeof z[k]);
     }
-    const uint32_t lanes = n >= kLanes ? (1u << kLanes) - 1 : (1u << n) - 1;
     // Lanes past n hold stale values: give them a harmless triangle.
     if (n < kLanes) {
         const vi dead = simd::lane_index() >= n;
@@ -362,23 +373,23 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
         }
         x[1] = dead ? simd::splat(kSubpixel) : x[1];
     }
+    QueuedSetup t;
     const vi xmin = min3(x[0], x[1], x[2]), xmax = max3(x[0], x[1], x[2]);
     const vi ymin = min3(y[0], y[1], y[2]), ymax = max3(y[0], y[1], y[2]);
-    vi i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-    vi i1 = (xmax - kHalfPixel) >> kSubpixelBits;
-    vi j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-    vi j1 = (ymax - kHalfPixel) >> kSubpixelBits;
-    i0 = i0 < fs.sx0 ? simd::splat(fs.sx0) : i0;
-    j0 = j0 < fs.sy0 ? simd::splat(fs.sy0) : j0;
-    i1 = i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : i1;
-    j1 = j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : j1;
+    t.i0 = (xmin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    t.i1 = (xmax - kHalfPixel) >> kSubpixelBits;
+    t.j0 = (ymin + (kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    t.j1 = (ymax - kHalfPixel) >> kSubpixelBits;
+    t.i0 = t.i0 < fs.sx0 ? simd::splat(fs.sx0) : t.i0;
+    t.j0 = t.j0 < fs.sy0 ? simd::splat(fs.sy0) : t.j0;
+    t.i1 = t.i1 > fs.sx1 - 1 ? simd::splat(fs.sx1 - 1) : t.i1;
+    t.j1 = t.j1 > fs.sy1 - 1 ? simd::splat(fs.sy1 - 1) : t.j1;
     const vi area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
     const vi back = area2 > 0;
-    uint32_t bits = lanes;
     vi queued_ids;
     std::memcpy(&queued_ids, q.id, sizeof queued_ids);
     // encode_id() in all lanes.
-    const vu stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
+    t.stored_ids = (simd::bits_as<vu>(queued_ids) << 1) | (simd::bits_as<vu>(back) & 1u);
 
     // Counter-clockwise order (positive area): swap vertices 1 and 2 where needed.
     const vi swap = area2 < 0;
@@ -386,18 +397,18 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
     const vi y1 = swap ? y[2] : y[1], y2 = swap ? y[1] : y[2];
     const vf z1 = swap ? z[2] : z[1], z2 = swap ? z[1] : z[2];
     const vi xs[3] = {x[0], x1, x2}, ys[3] = {y[0], y1, y2};
-    const vi ri = i0 & ~kTileMask, rj = j0 & ~kTileMask;
-    vi e[3], sx[3], sy[3];
+    t.ri = t.i0 & ~kTileMask;
+    t.rj = t.j0 & ~kTileMask;
     for (int k = 0; k < 3; ++k) {
         const int k1 = (k + 1) % 3;
         const vi dx = xs[k1] - xs[k], dy = ys[k1] - ys[k];
         // Edge ownership as in edge_function(): dy > 0, or dy == 0 and dx < 0.
         const vi owns = (dy > 0) | ((dy == 0) & (dx < 0));
-        const vi cx = (ri << kSubpixelBits) + kHalfPixel - xs[k];
-        const vi cy = (rj << kSubpixelBits) + kHalfPixel - ys[k];
-        e[k] = dx * cy - dy * cx + (owns ? simd::splat(0) : simd::splat(-1));
-        sx[k] = -dy * kSubpixel;
-        sy[k] = dx * kSubpixel;
+        const vi cx = (t.ri << kSubpixelBits) + kHalfPixel - xs[k];
+        const vi cy = (t.rj << kSubpixelBits) + kHalfPixel - ys[k];
+        t.e[k] = dx * cy - dy * cx + (owns ? simd::splat(0) : simd::splat(-1));
+        t.sx[k] = -dy * kSubpixel;
+        t.sy[k] = dx * kSubpixel;
     }
     // Depth plane through the snapped vertices, in pixel units.
     const vf inv = simd::splat(1.0f / kSubpixel);
@@ -408,123 +419,117 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
     const vf area = __builtin_convertvector(swap ? -area2 : area2, vf) * (inv * inv);
     const vf dz1 = z1 - z[0], dz2 = z2 - z[0];
     const vf safe_area = area != 0.0f ? area : simd::splat(1.0f);
-    const vf zx = (dz1 * by - dz2 * ay) / safe_area;
-    const vf zy = (dz2 * ax - dz1 * bx) / safe_area;
-    const vf rx = __builtin_convertvector(ri, vf) + 0.5f - __builtin_convertvector(x[0], vf) * inv;
-    const vf ry = __builtin_convertvector(rj, vf) + 0.5f - __builtin_convertvector(y[0], vf) * inv;
-    const vf zr = z[0] + zx * rx + zy * ry;
+    t.zx = (dz1 * by - dz2 * ay) / safe_area;
+    t.zy = (dz2 * ax - dz1 * bx) / safe_area;
+    const vf rx =
+        __builtin_convertvector(t.ri, vf) + 0.5f - __builtin_convertvector(x[0], vf) * inv;
+    const vf ry =
+        __builtin_convertvector(t.rj, vf) + 0.5f - __builtin_convertvector(y[0], vf) * inv;
+    t.zr = z[0] + t.zx * rx + t.zy * ry;
     const vf zmin01 = z[0] < z1 ? z[0] : z1;
-    const vf zmin = zmin01 < z2 ? zmin01 : z2;
+    t.zmin = zmin01 < z2 ? zmin01 : z2;
+    return t;
+}
 
-    // Triangles with at most kFew x kFew candidate pixels (most of them about a pixel in
-    // size): the candidates are tested in all lanes at once, as raster_small() would test
-    // them alone, and only covered pixels are visited. Depth updates commute (the nearest wins,
-    // ties go to the smaller ID), so their order does not matter.
-    DrawCounts counts;
-    const vi few = (i1 - i0 <= kFew - 1) & (j1 - j0 <= kFew - 1);
-    const uint32_t few_bits = bits & simd::bitmask(few);
-    if (few_bits != 0) {
-        // Each candidate is tested in all lanes at once, and the covered ones (pixel index,
-        // depth, stored ID) are listed and then written in one loop. Triangles with at most
-        // 2 x 2 candidates (most) take a pass of 4 candidates, the others one of kFew x kFew.
-        // Edge values at the first candidate; the others step from it (exact integers).
-        vi e0[3];
-        for (int k = 0; k < 3; ++k)
-            e0[k] = e[k] + sx[k] * (i0 - ri) + sy[k] * (j0 - rj);
-        auto candidates = [&]<int K>(uint32_t which) {
-            // The covered candidates' pixel indices, depths and stored IDs, listed.
-            constexpr int kMax = K * K * kLanes + kLanes;
-            alignas(64) int32_t pixel[kMax];
-            alignas(64) float depth[kMax];
-            alignas(64) int32_t ids[kMax];
-            int n = 0;
-            uint32_t lanes_hit = 0;  // for the tiles counter (see raster/stats.h)
-            // Per column and per row: whether the candidate is in the box, its part of the
-            // pixel index (RasterTarget::index() in all lanes) and of the depth, whose
-            // arithmetic is (zr + zx di) + zy dj in every candidate.
-            uint32_t col_ok[K], row_ok[K];
-            vi col_index[K], row_index[K];
-            const int32_t origin = static_cast<int32_t>(target.tile_origin << kTilePixelsShift);
-            vf col_z[K], row_z[K];
-            for (int d = 0; d < K; ++d) {
-                const vi pi = i0 + d, pj = j0 + d;
-                col_ok[d] = simd::bitmask(pi <= i1);
-                row_ok[d] = which & simd::bitmask(pj <= j1);
-                col_index[d] = ((pi >> kTileShift) << kTilePixelsShift) + (pi & kTileMask);
-                row_index[d] = (((pj >> kTileShift) * target.tiles_x) << kTilePixelsShift) +
-                               ((pj & kTileMask) << kTileShift) - origin;
-                col_z[d] = zr + zx * __builtin_convertvector(pi - ri, vf);
-                row_z[d] = zy * __builtin_convertvector(pj - rj, vf);
-            }
-            vi row_e[3] = {e0[0], e0[1], e0[2]};
-#pragma GCC unroll 25  // (kFew x kFew, whole)
-            for (int c = 0; c < K * K; ++c) {
-                const int ci = c % K, cj = c / K;
-                const vi e_c[3] = {row_e[0] + sx[0] * ci, row_e[1] + sx[1] * ci,
-                                   row_e[2] + sx[2] * ci};
-                const uint32_t inside = row_ok[cj] & col_ok[ci] & simd::ge_zero_bits(e_c[0]) &
-                                        simd::ge_zero_bits(e_c[1]) & simd::ge_zero_bits(e_c[2]);
-                vf zp = col_z[ci] + row_z[cj];
-                zp = zp < zmin ? zmin : zp;
-                const vi index = row_index[cj] + col_index[ci];
-                simd::compress_store_whole(pixel + n, inside, index);
-                simd::compress_store_whole(depth + n, inside, zp);
-                simd::compress_store_whole(ids + n, inside, simd::bits_as<vi>(stored_ids));
-                n += std::popcount(inside);
-                lanes_hit |= inside;
-                if (ci == K - 1)
-                    for (int k = 0; k < 3; ++k)
-                        row_e[k] += sy[k];
-            }
-            float* const target_depth = target.depth.data();
-            uint32_t* const target_id = target.id.data();
-            for (int h = 0; h < n; ++h) {
-                const size_t i = static_cast<uint32_t>(pixel[h]);
-                const float z = depth[h];
-                const uint32_t id = static_cast<uint32_t>(ids[h]);
-                float& zb = target_depth[i];
-                uint32_t& ib = target_id[i];
-                if (z > zb || (z == zb && id < ib)) {
-                    zb = z;
-                    ib = id;
-                    ++counts.pixels;
-                }
-            }
-            counts.tiles += static_cast<uint32_t>(std::popcount(lanes_hit));
-        };
-        const uint32_t tiny = few_bits & simd::bitmask((i1 - i0 <= 1) & (j1 - j0 <= 1));
-        // One pass, not two, where the batch needs the larger one anyway: it tests a tiny
-        // triangle's 4 candidates with the same arithmetic (the others lie outside its box).
-        if (few_bits & ~tiny)
-            candidates.template operator()<kFew>(few_bits);
-        else if (tiny != 0)
-            candidates.template operator()<2>(tiny);
-        bits &= ~few_bits;
+// Lanes `which` of at most K x K candidate pixels (most of them about a pixel in size), across
+// lanes: each candidate is tested in all lanes at once, as raster_small() would test it alone,
+// and the covered ones (pixel index, depth, stored ID) are listed and then written in one
+// loop. Depth updates commute (the nearest wins, ties go to the smaller ID), so their order
+// does not matter. Edge values at the first candidate; the others step from it (exact
+// integers).
+template <int K>
+[[gnu::always_inline]] inline void raster_across_lanes(const QueuedSetup& t, uint32_t which,
+                                                       RasterTarget& target, DrawCounts& counts) {
+    vi e0[3];
+    for (int k = 0; k < 3; ++k)
+        e0[k] = t.e[k] + t.sx[k] * (t.i0 - t.ri) + t.sy[k] * (t.j0 - t.rj);
+    constexpr int kMax = K * K * kLanes + kLanes;
+    alignas(64) int32_t pixel[kMax];
+    alignas(64) float depth[kMax];
+    alignas(64) int32_t ids[kMax];
+    int n = 0;
+    uint32_t lanes_hit = 0;  // for the tiles counter (see raster/stats.h)
+    // Per column and per row: whether the candidate is in the box, its part of the pixel
+    // index (RasterTarget::index() in all lanes) and of the depth, whose arithmetic is
+    // (zr + zx di) + zy dj in every candidate.
+    uint32_t col_ok[K], row_ok[K];
+    vi col_index[K], row_index[K];
+    const int32_t origin = static_cast<int32_t>(target.tile_origin << kTilePixelsShift);
+    vf col_z[K], row_z[K];
+    for (int d = 0; d < K; ++d) {
+        const vi pi = t.i0 + d, pj = t.j0 + d;
+        col_ok[d] = simd::bitmask(pi <= t.i1);
+        row_ok[d] = which & simd::bitmask(pj <= t.j1);
+        col_index[d] = ((pi >> kTileShift) << kTilePixelsShift) + (pi & kTileMask);
+        row_index[d] = (((pj >> kTileShift) * target.tiles_x) << kTilePixelsShift) +
+                       ((pj & kTileMask) << kTileShift) - origin;
+        col_z[d] = t.zr + t.zx * __builtin_convertvector(pi - t.ri, vf);
+        row_z[d] = t.zy * __builtin_convertvector(pj - t.rj, vf);
     }
+    vi row_e[3] = {e0[0], e0[1], e0[2]};
+#pragma GCC unroll 25  // (kFew x kFew, whole)
+    for (int c = 0; c < K * K; ++c) {
+        const int ci = c % K, cj = c / K;
+        const vi e_c[3] = {row_e[0] + t.sx[0] * ci, row_e[1] + t.sx[1] * ci,
+                           row_e[2] + t.sx[2] * ci};
+        const uint32_t inside = row_ok[cj] & col_ok[ci] & simd::ge_zero_bits(e_c[0]) &
+                                simd::ge_zero_bits(e_c[1]) & simd::ge_zero_bits(e_c[2]);
+        vf zp = col_z[ci] + row_z[cj];
+        zp = zp < t.zmin ? t.zmin : zp;
+        const vi index = row_index[cj] + col_index[ci];
+        simd::compress_store_whole(pixel + n, inside, index);
+        simd::compress_store_whole(depth + n, inside, zp);
+        simd::compress_store_whole(ids + n, inside, simd::bits_as<vi>(t.stored_ids));
+        n += std::popcount(inside);
+        lanes_hit |= inside;
+        if (ci == K - 1)
+            for (int k = 0; k < 3; ++k)
+                row_e[k] += t.sy[k];
+    }
+    float* const target_depth = target.depth.data();
+    uint32_t* const target_id = target.id.data();
+    for (int h = 0; h < n; ++h) {
+        const size_t i = static_cast<uint32_t>(pixel[h]);
+        const float z = depth[h];
+        const uint32_t id = static_cast<uint32_t>(ids[h]);
+        float& zb = target_depth[i];
+        uint32_t& ib = target_id[i];
+        if (z > zb || (z == zb && id < ib)) {
+            zb = z;
+            ib = id;
+            ++counts.pixels;
+        }
+    }
+    counts.tiles += static_cast<uint32_t>(std::popcount(lanes_hit));
+}
+
+// Lanes `bits` one triangle at a time: runs of triangles in one tile (neighbours in a mesh)
+// keep that tile in registers; the others are rasterized by raster_small(). Returns how many.
+[[gnu::always_inline]] inline int raster_per_triangle(const QueuedSetup& s, uint32_t bits,
+                                                      const FaceState& fs, RasterTarget& target,
+                                                      DrawCounts& counts) {
     SmallTriangle tri[kLanes];
     int count = 0;
     for (uint32_t m = bits; m != 0; m &= m - 1) {
         const int l = std::countr_zero(m);
         SmallTriangle& t = tri[count++];
         for (int k = 0; k < 3; ++k) {
-            t.e[k] = e[k][l];
-            t.sx[k] = sx[k][l];
-            t.sy[k] = sy[k][l];
+            t.e[k] = s.e[k][l];
+            t.sx[k] = s.sx[k][l];
+            t.sy[k] = s.sy[k][l];
         }
-        t.z = zr[l];
-        t.zx = zx[l];
-        t.zy = zy[l];
-        t.z_min = zmin[l];
-        t.i0 = i0[l];
-        t.i1 = i1[l];
-        t.j0 = j0[l];
-        t.j1 = j1[l];
-        t.ri = ri[l];
-        t.rj = rj[l];
-        t.stored_id = stored_ids[l];
+        t.z = s.zr[l];
+        t.zx = s.zx[l];
+        t.zy = s.zy[l];
+        t.z_min = s.zmin[l];
+        t.i0 = s.i0[l];
+        t.i1 = s.i1[l];
+        t.j0 = s.j0[l];
+        t.j1 = s.j1[l];
+        t.ri = s.ri[l];
+        t.rj = s.rj[l];
+        t.stored_id = s.stored_ids[l];
     }
-    stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(few_bits));
-    // Runs of triangles in one tile (neighbours in a mesh) keep that tile in registers.
     TileCache cache;
     for (int k = 0; k < count; ++k) {
         const SmallTriangle& t = tri[k];
@@ -539,6 +544,31 @@ inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTar
         }
     }
     flush_tile(cache, target);
+    return count;
+}
+
+// Stage 2: sets up and rasterizes the first n (<= kLanes) triangles of the queue, whose boxes
+// all hold some pixel centre (a degenerate one among them covers none: see cull_batch()).
+// Triangles with at most kFew x kFew candidate pixels are rasterized across lanes: those with
+// at most 2 x 2 (most) in a pass of 4 candidates, unless the batch needs the larger pass
+// anyway, which tests a tiny triangle's 4 candidates with the same arithmetic (the others lie
+// outside its box). The rest one at a time.
+inline void setup_queued(TriangleQueue& q, int n, const FaceState& fs, RasterTarget& target,
+                         RasterStats& stats) {
+    const QueuedSetup t = set_up_queued(q, n, fs);
+    const uint32_t lanes = n >= kLanes ? (1u << kLanes) - 1 : (1u << n) - 1;
+    DrawCounts counts;
+    const uint32_t few_bits =
+        lanes & simd::bitmask((t.i1 - t.i0 <= kFew - 1) & (t.j1 - t.j0 <= kFew - 1));
+    if (few_bits != 0) {
+        const uint32_t tiny = few_bits & simd::bitmask((t.i1 - t.i0 <= 1) & (t.j1 - t.j0 <= 1));
+        if (few_bits & ~tiny)
+            raster_across_lanes<kFew>(t, few_bits, target, counts);
+        else
+            raster_across_lanes<2>(t, tiny, target, counts);
+    }
+    const int count = raster_per_triangle(t, lanes & ~few_bits, fs, target, counts);
+    stats.triangles_setup += static_cast<uint64_t>(count + std::popcount(few_bits));
     stats.tiles_touched += counts.tiles;
     stats.pixels_written += counts.pixels;
 }
