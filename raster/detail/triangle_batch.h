@@ -193,6 +193,39 @@ struct BatchCounts {
     uint64_t empty = 0, facing_culled = 0;
 };
 
+// Looks up a packed batch's vertices into xy and z (every lane batchable and small) and
+// returns the lanes whose boxes hold a pixel centre, tested in both halves at once: the first
+// candidate (xmin + 127) >> 8 and one past the last, (xmax + 128) >> 8
+// (= ((xmax - 128) >> 8) + 1), both offset by the guard band and (kClamp) clamped to the
+// scissor; some centre lies in the box where both halves of past - first are at least 1 (a
+// difference below 1 wraps to the sign bit of its half).
+template <bool kClamp>
+[[gnu::always_inline]] inline uint32_t look_up_packed(const Batch& batch, const PackedTables& pv,
+                                                      const FaceState& fs, vi (&xy)[3],
+                                                      vf (&z)[3]) {
+    const vi* index[3] = {&batch.a, &batch.b, &batch.c};
+#pragma GCC unroll 3
+    for (int k = 0; k < 3; ++k) {
+        xy[k] = simd::lookup64(pv.xy, *index[k]);
+        z[k] = simd::bits_as<vf>(simd::lookup64(pv.z, *index[k]));
+    }
+    using vh = simd::vh;
+    const vh a = simd::bits_as<vh>(xy[0]), b = simd::bits_as<vh>(xy[1]),
+             c = simd::bits_as<vh>(xy[2]);
+    const vh ab_lo = a < b ? a : b, ab_hi = a > b ? a : b;
+    const vh lo = ab_lo < c ? ab_lo : c, hi = ab_hi > c ? ab_hi : c;
+    vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
+    vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
+    if constexpr (kClamp) {  // (a cluster inside the face lies inside its scissor)
+        const vh first_lo = simd::bits_as<vh>(simd::splat(fs.packed_first));
+        const vh past_hi = simd::bits_as<vh>(simd::splat(fs.packed_past));
+        first = first < first_lo ? first_lo : first;
+        past = past > past_hi ? past_hi : past;
+    }
+    const vh span = (past - first) - static_cast<uint16_t>(1);
+    return simd::bitmask((simd::bits_as<vi>(span) & static_cast<int32_t>(0x80008000)) == 0);
+}
+
 // Stage 1 for a batch in one face (kPacked: of a cluster whose vertices come packed from xy,
 // within the face's guard band: every lane is batchable and small; without kClamp, of one
 // inside the face, whose boxes need no clamping to the scissor): vertices looked up, the
@@ -210,33 +243,9 @@ inline uint32_t cull_batch(const Batch& batch,
     vi xy[3];
     if constexpr (kPacked) {
         HCRT_DCHECK(q.packed);
-#pragma GCC unroll 3
-        for (int k = 0; k < 3; ++k) {
-            xy[k] = simd::lookup64(pv.xy, *index[k]);
-            z[k] = simd::bits_as<vf>(simd::lookup64(pv.z, *index[k]));
-        }
-        // In both halves at once: the first candidate (xmin + 127) >> 8 and one past the
-        // last, (xmax + 128) >> 8 (= ((xmax - 128) >> 8) + 1), both offset by the guard band
-        // and clamped to the scissor; some centre lies in the box where both halves of
-        // past - first are at least 1 (a difference below 1 wraps to the sign bit of its
-        // half).
-        using vh = simd::vh;
-        const vh a = simd::bits_as<vh>(xy[0]), b = simd::bits_as<vh>(xy[1]),
-                 c = simd::bits_as<vh>(xy[2]);
-        const vh ab_lo = a < b ? a : b, ab_hi = a > b ? a : b;
-        const vh lo = ab_lo < c ? ab_lo : c, hi = ab_hi > c ? ab_hi : c;
-        vh first = (lo + static_cast<uint16_t>(kSubpixel - 1 - kHalfPixel)) >> kSubpixelBits;
-        vh past = (hi + static_cast<uint16_t>(kHalfPixel)) >> kSubpixelBits;
-        if constexpr (kClamp) {  // (a cluster inside the face lies inside its scissor)
-            const vh first_lo = simd::bits_as<vh>(simd::splat(fs.packed_first));
-            const vh past_hi = simd::bits_as<vh>(simd::splat(fs.packed_past));
-            first = first < first_lo ? first_lo : first;
-            past = past > past_hi ? past_hi : past;
-        }
-        const vh span = (past - first) - static_cast<uint16_t>(1);
+        box_bits = look_up_packed<kClamp>(batch, pv, fs, xy, z);
         live_bits = batch.lanes;
         general = 0;
-        box_bits = simd::bitmask((simd::bits_as<vi>(span) & static_cast<int32_t>(0x80008000)) == 0);
     } else {
         for (int k = 0; k < 3; ++k) {
             if (batch.small_table) {
