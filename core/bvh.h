@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "core/check.h"
 #include "core/math.h"
 
 namespace hcrt {
@@ -38,5 +39,48 @@ struct BvhBuildParams {
 };
 
 Bvh build_bvh(std::span<const Aabb> primitive_bounds, const BvhBuildParams& params);
+
+// What a depth-first walk does after visiting a node: which of an inner node's children it
+// descends into, and which of them first (at a leaf only `stop` counts); or it stops.
+struct BvhDescend {
+    bool first = false, second = false;  // nodes[node.first], nodes[node.first + 1]
+    bool second_first = false;
+    bool stop = false;
+
+    static BvhDescend none() { return {}; }
+    static BvhDescend both(bool second_first = false) { return {true, true, second_first, false}; }
+    static BvhDescend halt() { return {false, false, false, true}; }
+};
+
+// Walks a tree laid out as build_bvh's (nodes[0] the root, an inner node's children at
+// node.first and node.first + 1; `is_leaf(node)` says which nodes are leaves) depth first:
+// visit(node) for each node reached from `root`, returning a BvhDescend. The stack needs one entry per
+// level and one more, so kMaxBvhDepth entries hold any tree build_bvh makes, or any top part
+// of one; deeper trees stop the program (HCRT_CHECK) rather than overflow it.
+template <typename Node, typename IsLeaf, typename Visit>
+void walk_bvh(std::span<const Node> nodes, IsLeaf&& is_leaf, Visit&& visit, uint32_t root = 0) {
+    if (root >= nodes.size()) return;
+    uint32_t stack[kMaxBvhDepth];
+    int top = 0;
+    stack[top++] = root;
+    while (top > 0) {
+        const Node& node = nodes[stack[--top]];
+        const BvhDescend d = visit(node);
+        if (d.stop) return;
+        if (is_leaf(node) || !(d.first || d.second)) continue;
+        HCRT_CHECK_LE(top + 2, kMaxBvhDepth);
+        const uint32_t visited_first = d.second_first ? node.first + 1 : node.first;
+        const uint32_t visited_second = d.second_first ? node.first : node.first + 1;
+        if (d.second_first ? d.first : d.second) stack[top++] = visited_second;
+        if (d.second_first ? d.second : d.first) stack[top++] = visited_first;
+    }
+}
+
+// The same over a Bvh.
+template <typename Visit>
+void walk_bvh(const Bvh& bvh, Visit&& visit) {
+    walk_bvh(std::span<const BvhNode>(bvh.nodes), [](const BvhNode& n) { return n.is_leaf(); },
+             visit);
+}
 
 }  // namespace hcrt

@@ -70,13 +70,10 @@ std::optional<RayHit> RayCaster::traverse(const Ray& ray, double tmin, double tm
     RayHit best;
     best.t = tmax;
     bool found = false;
-    uint32_t stack[kMaxBvhDepth];  // enough: see core/bvh.h
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const BvhNode& node = m_bvh.nodes[stack[--top]];
+    walk_bvh(m_bvh, [&](const BvhNode& node) {
         double t_enter;
-        if (!slab_test(node.bounds, ray.origin, inv_dir, tmin, best.t, &t_enter)) continue;
+        if (!slab_test(node.bounds, ray.origin, inv_dir, tmin, best.t, &t_enter))
+            return BvhDescend::none();
         if (node.is_leaf()) {
             for (uint32_t k = node.first; k < node.first + node.count; ++k) {
                 const TriangleData& d = m_triangles[k];
@@ -89,31 +86,21 @@ std::optional<RayHit> RayCaster::traverse(const Ray& ray, double tmin, double tm
                     best.triangle = m_triangle_index[k];
                     best.polygon = d.polygon;
                     found = true;
-                    if constexpr (kAnyHit) return best;
+                    if constexpr (kAnyHit) return BvhDescend::halt();
                 }
             }
-            continue;
+            return BvhDescend::none();
         }
-        // Visit the nearer child first.
+        // The children whose boxes the ray meets, the nearer first.
         const BvhNode& a = m_bvh.nodes[node.first];
         const BvhNode& b = m_bvh.nodes[node.first + 1];
         double ta, tb;
-        const bool hit_a = slab_test(a.bounds, ray.origin, inv_dir, tmin, best.t, &ta);
-        const bool hit_b = slab_test(b.bounds, ray.origin, inv_dir, tmin, best.t, &tb);
-        if (hit_a && hit_b) {
-            if (ta <= tb) {
-                stack[top++] = node.first + 1;
-                stack[top++] = node.first;
-            } else {
-                stack[top++] = node.first;
-                stack[top++] = node.first + 1;
-            }
-        } else if (hit_a) {
-            stack[top++] = node.first;
-        } else if (hit_b) {
-            stack[top++] = node.first + 1;
-        }
-    }
+        BvhDescend d;
+        d.first = slab_test(a.bounds, ray.origin, inv_dir, tmin, best.t, &ta);
+        d.second = slab_test(b.bounds, ray.origin, inv_dir, tmin, best.t, &tb);
+        d.second_first = d.first && d.second && ta > tb;
+        return d;
+    });
     if (!found) return std::nullopt;
     return best;
 }

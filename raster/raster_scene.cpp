@@ -74,18 +74,16 @@ Bvh cluster_hierarchy(std::span<const Vec3> positions,
         if (subtree_count[fn] <= kMaxClusterTriangles || node.is_leaf()) {
             // The subtree's triangles are contiguous in `order`: find the run.
             uint32_t lo = UINT32_MAX, hi = 0;
-            std::vector<uint32_t> walk{fn};
-            while (!walk.empty()) {
-                const BvhNode& w = fine.nodes[walk.back()];
-                walk.pop_back();
-                if (w.is_leaf()) {
-                    lo = std::min(lo, w.first);
-                    hi = std::max(hi, w.first + w.count);
-                } else {
-                    walk.push_back(w.first);
-                    walk.push_back(w.first + 1);
-                }
-            }
+            walk_bvh(
+                std::span<const BvhNode>(fine.nodes), [](const BvhNode& w) { return w.is_leaf(); },
+                [&](const BvhNode& w) {
+                    if (w.is_leaf()) {
+                        lo = std::min(lo, w.first);
+                        hi = std::max(hi, w.first + w.count);
+                    }
+                    return BvhDescend::both();
+                },
+                fn);
             // A cluster keeps its vertices in one 64-entry table (vector lookups, not
             // gathers): a subtree with more distinct positions is cut further.
             if (node.is_leaf() || distinct_positions(fine.order, lo, hi) <= kMaxClusterVertices) {

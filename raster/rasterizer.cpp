@@ -1,5 +1,6 @@
 #include "raster/rasterizer.h"
 
+#include "core/bvh.h"
 #include "core/check.h"
 #include "raster/detail/triangle_batch.h"
 
@@ -315,11 +316,8 @@ size_t cull_clusters(const RasterScene& scene, const ViewSetup& setup, RasterScr
     size_t visible_count = 0;
     const ViewPlanes& planes = setup.planes;
     const int face_count = setup.view->face_count;
-    scratch.node_stack.clear();
-    scratch.node_stack.push_back(0);
-    while (!scratch.node_stack.empty()) {
-        const RasterNode& node = scene.nodes[scratch.node_stack.back()];
-        scratch.node_stack.pop_back();
+    auto is_leaf = [](const RasterNode& node) { return node.leaf; };
+    walk_bvh(std::span<const RasterNode>(scene.nodes), is_leaf, [&](const RasterNode& node) {
         ++stats.nodes_visited;
         uint32_t touched = setup.all_faces;
         bool inside = false;
@@ -365,7 +363,7 @@ size_t cull_clusters(const RasterScene& scene, const ViewSetup& setup, RasterScr
         }
         if (touched == 0) {
             ++stats.clusters_culled;
-            continue;
+            return BvhDescend::none();
         }
         if (inside) {
             for (uint32_t c = node.clusters_begin; c < node.clusters_end; ++c)
@@ -376,10 +374,10 @@ size_t cull_clusters(const RasterScene& scene, const ViewSetup& setup, RasterScr
         } else if (node.leaf) {
             visible[visible_count++] = node.first | (touched << kClusterFacesShift);
         } else {
-            scratch.node_stack.push_back(node.first + 1);
-            scratch.node_stack.push_back(node.first);
+            return BvhDescend::both();
         }
-    }
+        return BvhDescend::none();
+    });
     return visible_count;
 }
 

@@ -48,7 +48,6 @@ struct RasterScratch {
     RasterScratch& operator=(RasterScratch&&) noexcept;
     std::vector<float> lx, ly, lz;  // local coordinates of a cluster's vertices (unbatched)
     std::vector<uint64_t> outcode;  // per vertex
-    std::vector<uint32_t> node_stack;
     std::vector<uint32_t> visible_clusters;
     std::unique_ptr<detail::ProjectedVertices[]> projected;  // per face
     std::unique_ptr<detail::TriangleQueue[]> queues;         // per face; then packed ones

@@ -162,11 +162,8 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
     // The triangles whose boxes meet the pyramid's slab, first; beyond the budget, nothing more.
     thread_local std::vector<uint32_t> candidates;
     candidates.clear();
-    uint32_t stack[kMaxBvhDepth];  // enough: see core/bvh.h
-    int top = 0;
-    if (!m_bvh.nodes.empty()) stack[top++] = 0;
-    while (top > 0) {
-        const BvhNode& node = m_bvh.nodes[stack[--top]];
+    bool over_budget = false;
+    walk_bvh(m_bvh, [&](const BvhNode& node) {
         const Aabb& b = node.bounds;
         // A box lies outside dot(m, x) >= c when its farthest corner along m does.
         auto outside = [&](const Vec3& m, double c) {
@@ -178,18 +175,16 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
                       outside(n, horizon);
         for (int k = 0; k < 4 && !culled; ++k)
             culled = outside(side_n[k], glm::dot(side_n[k], p));
-        if (culled) continue;
-        if (!node.is_leaf()) {
-            stack[top++] = node.first;
-            stack[top++] = node.first + 1;
-            continue;
-        }
+        if (culled) return BvhDescend::none();
+        if (!node.is_leaf()) return BvhDescend::both(/*second_first=*/true);
         for (uint32_t i = node.first; i < node.first + node.count; ++i) {
             if (static_cast<int>(m_scene.triangles[m_bvh.order[i]].polygon) == e.polygon) continue;
             candidates.push_back(m_bvh.order[i]);
         }
-        if (candidates.size() > budget) return -1.0;
-    }
+        over_budget = candidates.size() > budget;
+        return over_budget ? BvhDescend::halt() : BvhDescend::none();
+    });
+    if (over_budget) return -1.0;
     {
         for (const uint32_t t : candidates) {
             const Triangle& tri = m_scene.triangles[t];
