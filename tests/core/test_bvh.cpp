@@ -126,3 +126,58 @@ TEST_CASE("no BVH is deeper than kMaxBvhDepth, so traversal stacks cannot overfl
     CHECK_MESSAGE(deepest < kMaxBvhDepth, deepest);
     CHECK(std::count(seen.begin(), seen.end(), 1) == static_cast<long>(boxes.size()));
 }
+
+TEST_CASE("walk_bvh visits every leaf once, in the order asked, and stops when told") {
+    Rng rng(11);
+    std::vector<Aabb> boxes(500);
+    for (auto& b : boxes) {
+        const Vec3 c(rng.uniform(), rng.uniform(), rng.uniform());
+        b.extend(c);
+        b.extend(c + Vec3(0.02));
+    }
+    const Bvh bvh = build_bvh(boxes, BvhBuildParams{.max_leaf_size = 4});
+    // Every node once, each leaf's primitives once.
+    std::vector<int> node_visits(bvh.nodes.size(), 0), seen(boxes.size(), 0);
+    walk_bvh(bvh, [&](const BvhNode& node) {
+        ++node_visits[&node - bvh.nodes.data()];
+        if (node.is_leaf()) {
+            for (uint32_t i = node.first; i < node.first + node.count; ++i)
+                ++seen[bvh.order[i]];
+        }
+        return BvhDescend::both();
+    });
+    CHECK(std::count(node_visits.begin(), node_visits.end(), 1) ==
+          static_cast<long>(bvh.nodes.size()));
+    CHECK(std::count(seen.begin(), seen.end(), 1) == static_cast<long>(boxes.size()));
+    // The leaves' order: first child first gives `order` front to back (the builder lays
+    // leaves out depth first, first child first); second child first gives it back to front.
+    for (const bool second_first : {false, true}) {
+        std::vector<uint32_t> starts;
+        walk_bvh(bvh, [&](const BvhNode& node) {
+            if (node.is_leaf()) starts.push_back(node.first);
+            return BvhDescend::both(second_first);
+        });
+        CHECK(std::is_sorted(starts.begin(), starts.end()) == !second_first);
+        CHECK(std::is_sorted(starts.rbegin(), starts.rend()) == second_first);
+    }
+    // Only the first child of the root: exactly its subtree's primitives.
+    std::vector<int> first_half(boxes.size(), 0);
+    walk_bvh(bvh, [&](const BvhNode& node) {
+        if (node.is_leaf()) {
+            for (uint32_t i = node.first; i < node.first + node.count; ++i)
+                ++first_half[bvh.order[i]];
+        }
+        if (&node == bvh.nodes.data()) return BvhDescend{.first = true};
+        return BvhDescend::both();
+    });
+    const long in_first = std::count(first_half.begin(), first_half.end(), 1);
+    CHECK(in_first > 0);
+    CHECK(in_first < static_cast<long>(boxes.size()));
+    // Stop after the third leaf.
+    int leaves = 0;
+    walk_bvh(bvh, [&](const BvhNode& node) {
+        if (!node.is_leaf()) return BvhDescend::both();
+        return ++leaves == 3 ? BvhDescend::halt() : BvhDescend::none();
+    });
+    CHECK(leaves == 3);
+}
