@@ -68,6 +68,15 @@ constexpr double kPlaneMargin = 1e-5;
 // How far a pixel that straddles an emitter's outline looks for pixels inside it.
 constexpr int kVoteRadius = 4;
 
+// Whether emitter e gets a window at `eye`: the caller has not summed it itself, and the eye
+// sees its emitting side (see emitter_side_seen()).
+bool wants_window(const Scene& scene, const EmitterTable& emitters,
+                  const LightDirectedState& state, uint32_t e, const Vec3& eye, uint32_t& stored,
+                  double& distance) {
+    return (state.skip.empty() || !state.skip[e]) &&
+           emitter_side_seen(scene, emitters, e, eye, stored, distance);
+}
+
 int round_up_even(double x) {
     const double c = std::ceil(0.5 * std::min(x, 1e9));
     return 2 * static_cast<int>(std::max(c, 1.0));
@@ -84,10 +93,7 @@ void find_face_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
-        if ((!state.skip.empty() && state.skip[e]) ||
-            !emitter_side_seen(scene, emitters, e, eye, stored, distance)) {
-            continue;
-        }
+        if (!wants_window(scene, emitters, state, e, eye, stored, distance)) continue;
         state.polygon.clear();
         for (int i = 0; i < pg.vertex_count; ++i)
             state.polygon.push_back(frame.to_local(scene.polygon_vertex(poly, i) - eye));
@@ -191,10 +197,7 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         const Polygon& pg = scene.polygons[poly];
         uint32_t stored;
         double distance;
-        if ((!state.skip.empty() && state.skip[e]) ||
-            !emitter_side_seen(scene, emitters, e, eye, stored, distance)) {
-            continue;
-        }
+        if (!wants_window(scene, emitters, state, e, eye, stored, distance)) continue;
         // The plane's normal towards the eye, and the grid's axes along the longest edge.
         const Vec3 towards = frame.to_local(distance > 0.0 ? pg.normal : -pg.normal);
         const double d = std::abs(distance);
