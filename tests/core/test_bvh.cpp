@@ -31,16 +31,22 @@ Scene random_triangle_soup(int count, uint64_t seed) {
     return scene;
 }
 
-}  // namespace
-
-TEST_CASE("BVH leaves hold every primitive once and respect the leaf size") {
-    Rng rng(3);
-    std::vector<Aabb> boxes(1000);
+// `count` cubes of side `side` at random places in the unit cube.
+std::vector<Aabb> random_boxes(int count, double side, uint64_t seed) {
+    Rng rng(seed);
+    std::vector<Aabb> boxes(static_cast<size_t>(count));
     for (auto& b : boxes) {
         const Vec3 c(rng.uniform(), rng.uniform(), rng.uniform());
         b.extend(c);
-        b.extend(c + Vec3(0.01));
+        b.extend(c + Vec3(side));
     }
+    return boxes;
+}
+
+}  // namespace
+
+TEST_CASE("BVH leaves hold every primitive once and respect the leaf size") {
+    const std::vector<Aabb> boxes = random_boxes(1000, 0.01, 3);
     const Bvh bvh = build_bvh(boxes, BvhBuildParams{.max_leaf_size = 8});
     std::multiset<uint32_t> seen;
     for (const BvhNode& n : bvh.nodes) {
@@ -128,13 +134,7 @@ TEST_CASE("no BVH is deeper than kMaxBvhDepth, so traversal stacks cannot overfl
 }
 
 TEST_CASE("walk_bvh visits every leaf once, in the order asked, and stops when told") {
-    Rng rng(11);
-    std::vector<Aabb> boxes(500);
-    for (auto& b : boxes) {
-        const Vec3 c(rng.uniform(), rng.uniform(), rng.uniform());
-        b.extend(c);
-        b.extend(c + Vec3(0.02));
-    }
+    const std::vector<Aabb> boxes = random_boxes(500, 0.02, 11);
     const Bvh bvh = build_bvh(boxes, BvhBuildParams{.max_leaf_size = 4});
     // Every node once, each leaf's primitives once.
     std::vector<int> node_visits(bvh.nodes.size(), 0), seen(boxes.size(), 0);

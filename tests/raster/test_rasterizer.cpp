@@ -49,6 +49,23 @@ std::vector<int> coverage_counts(const std::vector<HomogeneousTriangle>& tris, i
     return count;
 }
 
+// A square face of `size` pixels looking along +z, 90 degrees across: pixel (size / 2) (1 + x / z,
+// 1 + y / z) sees local direction (x, y, z).
+FaceView centred_face(int size) {
+    const float c = 0.5f * static_cast<float>(size);
+    FaceView face;
+    face.mx = {c, 0, c};
+    face.my = {0, c, c};
+    face.mw = {0, 0, 1};
+    face.width = face.height = size;
+    return face;
+}
+
+// A local point in a face's homogeneous coordinates (X, Y, W).
+Vec3f to_face(const FaceView& face, Vec3f l) {
+    return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
+}
+
 // Snap to the rasterizer's 1/256 grid so the oracle sees the same triangle.
 Vec2 snap(Vec2 p) {
     return glm::round(p * 256.0) / 256.0;
@@ -242,15 +259,9 @@ TEST_CASE("near plane: a triangle through the eye plane is clipped, never wrappe
     // A floor y = -1 below an eye looking along +z (W = z): it spans from behind the eye to far
     // ahead. Only pixels below the horizon (v > centre) may be covered, and all of those are.
     const int w = 32, h = 32;
-    FaceView face;
-    face.mx = {16, 0, 16};
-    face.my = {0, 16, 16};  // v grows with y here; the floor is at y = +1 (below in pixel space)
-    face.mw = {0, 0, 1};
-    face.width = w;
-    face.height = h;
-    auto hom = [&](Vec3f l) {
-        return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
-    };
+    // (v grows with y here; the floor is at y = +1, below in pixel space.)
+    const FaceView face = centred_face(w);
+    auto hom = [&](Vec3f l) { return to_face(face, l); };
     HomogeneousTriangle a, b;
     a.v[0] = hom({-100, 1, -50});
     a.v[1] = hom({100, 1, -50});
@@ -349,14 +360,8 @@ TEST_CASE("regression: clipping to a tiny near plane wrapped an edge-on wall acr
     // A wall 1e-5 to the right of the eye, from below the eye's horizon up: seen nearly
     // edge-on it covers the whole right half of the top face. Clipping it to W >= 1e-12 in
     // float lost W to cancellation; the wall came out mirrored onto the left half.
-    FaceView face;
-    face.mx = {32, 0, 32};
-    face.my = {0, 32, 32};
-    face.mw = {0, 0, 1};
-    face.width = face.height = 64;
-    auto hom = [&](Vec3f l) {
-        return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
-    };
+    const FaceView face = centred_face(64);
+    auto hom = [&](Vec3f l) { return to_face(face, l); };
     const Vec3f a(1e-5f, 2.1f, -6.4e-6f), b(1e-5f, 2.1f, 3.0f), c(1e-5f, -1.9f, 3.0f),
         d(1e-5f, -1.9f, -6.4e-6f);
     HomogeneousTriangle t[2];
@@ -380,16 +385,10 @@ TEST_CASE("a large triangle beside a narrow view is dropped before clipping, not
     // A narrow view (scissor 8 x 8 pixels about the axis) ending at far_cull W = 10, and walls
     // x = const reaching from behind the eye to far ahead: they straddle the view's planes, so
     // the outcodes keep them, and only the wall that meets the pyramid may write pixels.
-    FaceView face;
-    face.mx = {16, 0, 16};
-    face.my = {0, 16, 16};
-    face.mw = {0, 0, 1};
-    face.width = face.height = 32;
+    FaceView face = centred_face(32);
     face.scissor = Scissor{12, 12, 20, 20};
     face.far_cull = 10.0f;
-    auto hom = [&](Vec3f l) {
-        return Vec3f(glm::dot(face.mx, l), glm::dot(face.my, l), glm::dot(face.mw, l));
-    };
+    auto hom = [&](Vec3f l) { return to_face(face, l); };
     auto wall = [&](float x, uint32_t id) {
         HomogeneousTriangle t;
         t.v[0] = hom({x, -5, -5});
