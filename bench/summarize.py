@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Markdown tables from Google Benchmark JSON (--benchmark_out), for docs/benchmarks.md.
 
-Each benchmark's best repetition counts (the shortest time), as in bench/ratio_reporter.h.
-    bench/summarize.py out/bench/raster.json [out/bench/integrator.json]
+Each benchmark's best repetition counts (the shortest time), as in bench/ratio_reporter.h;
+every ratio is of two benchmarks of the same file (one process). bench/run_all.sh writes the
+files and calls this:
+    bench/summarize.py out/bench/raster.json out/bench/integrator.json \
+        out/bench/light_directed.json out/bench/mesh_load.json
 """
 import json
 import re
@@ -95,6 +98,89 @@ def integrator_table(best):
     print(f"| speed-up 1 to 2 threads | {r1['wall_s'] / r2['wall_s']:.2f}x |")
 
 
+ACCURACY_SCENES = [
+    ("thin-light", "thin 2 x 0.1 light, square occluder"),
+    ("large-light-L-occluder", "large light, L-shaped occluder"),
+    ("tilted-occluder", "tilted occluder"),
+    ("three-occluders", "three occluders at three heights"),
+    ("L-shaped-light", "L-shaped light"),
+    ("small-high-light", "small light high above"),
+]
+
+
+def light_directed_tables(best):
+    acc = {n: b for n, b in best.items() if n.startswith("accuracy/")}
+    if acc:
+        print("| scene | full n = 32 | full n = 128 | light-directed K = 8 | K = 16 | K = 32 | "
+              "K = 16 time / full n = 32 | K = 16 pixels per point |")
+        print("|---|---|---|---|---|---|---|---|")
+        for key, label in ACCURACY_SCENES:
+            r = {n.split("/")[-1]: b for n, b in acc.items() if n.split("/")[1] == key}
+            if not all(k in r for k in ("full32", "full128", "directed8", "directed16",
+                                        "directed32")):
+                continue
+            ratio = us(r["directed16"]) / us(r["full32"])
+            print(f"| {label} | {r['full32']['rmse%']:.2f}% | {r['full128']['rmse%']:.2f}% | "
+                  f"{r['directed8']['rmse%']:.2f}% | **{r['directed16']['rmse%']:.2f}%** | "
+                  f"{r['directed32']['rmse%']:.3f}% | {ratio:.2f} | "
+                  f"{r['directed16']['px/pt']:.0f} |")
+        print()
+    cost = {n: b for n, b in best.items() if n.startswith("cost/")}
+    if not cost:
+        return
+    scenes = sorted({n.split("/")[1] for n in cost}, key=["room", "cornell-box",
+                                                           "sierpinski-room"].index)
+    print("| scene | full n = 32 | light-directed K = 4 | K = 8 | K = 16 | exact | auto |")
+    print("|---|---|---|---|---|---|---|")
+    for scene in scenes:
+        r = {n.split("/")[-1]: b for n, b in cost.items() if n.split("/")[1] == scene}
+
+        def cell(k, bold=False):
+            b = r[k]
+            text = f"{b['us/pt'] * 1e6:.1f} us"  # (the counter is in seconds)
+            if k != "exact":
+                text += f", {b['rmse%']:.2f}%"
+            return f"**{text}**" if bold else text
+        print(f"| `{scene}.json` | {cell('full32')} | {cell('directed4')} | "
+              f"{cell('directed8')} | {cell('directed', True)} | {cell('exact')} | "
+              f"{cell('auto')} |")
+    print()
+    print("| scene | pixels per point, full / light-directed | windows per point | "
+          "triangles submitted per point, full / light-directed | light-directed / full | "
+          "light-directed / exact | auto / exact |")
+    print("|---|---|---|---|---|---|---|")
+    for scene in scenes:
+        r = {n.split("/")[-1]: b for n, b in cost.items() if n.split("/")[1] == scene}
+        f, d, e, a = r["full32"], r["directed"], r["exact"], r["auto"]
+        print(f"| `{scene}.json` | {f['px/pt']:.0f} / {d['px/pt']:.0f} | {d['win/pt']:.2f} | "
+              f"{f['tris/pt']:.0f} / {d['tris/pt']:.0f} | {d['us/pt'] / f['us/pt']:.2f} | "
+              f"{d['us/pt'] / e['us/pt']:.2f} | {a['us/pt'] / e['us/pt']:.2f} |")
+    print()
+
+
+MESH_FORMATS = [("obj", "OBJ"), ("ply_ascii", "PLY, ASCII"), ("ply_binary", "PLY, binary"),
+                ("stl_binary", "STL, binary"), ("glb", "glTF, .glb")]
+
+
+def mesh_load_table(best):
+    rows = [(label, best.get(f"mesh_load/hcrt/{k}"), best.get(f"mesh_load/assimp/{k}"))
+            for k, label in MESH_FORMATS]
+    rows = [r for r in rows if r[1]]
+    if not rows:
+        return
+    print("| format | file size | hcrt | assimp | assimp / hcrt |")
+    print("|---|---|---|---|---|")
+    for label, h, a in rows:
+        ms_h = us(h) / 1e3
+        if a:
+            ms_a = us(a) / 1e3
+            print(f"| {label} | {h['MB']:.1f} MB | {ms_h:.2f} ms | {ms_a:.2f} ms | "
+                  f"{ms_a / ms_h:.2f}x |")
+        else:
+            print(f"| {label} | {h['MB']:.1f} MB | {ms_h:.2f} ms | (not built) | |")
+    print()
+
+
 for path in sys.argv[1:]:
     context, best = best_runs(path)
     reps = max(b.get("repetitions", 1) for b in best.values())
@@ -102,4 +188,6 @@ for path in sys.argv[1:]:
     raster_tables(best)
     paired_table(path)
     integrator_table(best)
+    light_directed_tables(best)
+    mesh_load_table(best)
     print()
