@@ -21,4 +21,4 @@ echo "<!-- $(git rev-parse --short HEAD), $(date -u +%Y-%m-%dT%H:%M:%SZ) -->"
 bench/summarize.py "$out/raster.json" "$out/integrator.json" "$out/light_directed.json" \
     "$out/mesh_load.json"
 python3 bench/startup.py --build "$build" --rounds 15
-python3 bench/renders.py --build "$build" --rounds 3
+python3 bench/renders.py --build "$build" --rounds 2
