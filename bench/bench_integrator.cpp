@@ -1,5 +1,7 @@
 // The integrator end to end: the Cornell box at 512 x 512, n = 32, x-y and orientation jitter,
-// adaptive supersampling to depth 2 (scenes/cornell-box.json), at 1 and 2 threads; and the
+// adaptive supersampling to depth 2 (scenes/cornell-box.json), with the paper's full hemi-cube
+// (render.light_directed = false: its rate is what the rasterizer's compares with), at 1 and 2
+// threads; and the
 // rasterizer alone on hemi-cubes placed where that render places them. Ends with the ratios
 // issue 4 asks for: the integrator's hemi-cube rate over the rasterizer's (its own overhead),
 // and the speed-up from 1 to 2 threads.
@@ -18,8 +20,11 @@ using namespace hcrt;
 namespace {
 
 const Scene& cornell() {
-    static const Scene scene =
-        load_scene(std::string(HCRT_SOURCE_DIR) + "/scenes/cornell-box.json");
+    static const Scene scene = [] {
+        Scene s = load_scene(std::string(HCRT_SOURCE_DIR) + "/scenes/cornell-box.json");
+        s.render.light_directed = false;
+        return s;
+    }();
     return scene;
 }
 
