@@ -174,7 +174,8 @@ void pad_for_batches(RasterScene& rs) {
                                       &rs.cluster_hx, &rs.cluster_hy, &rs.cluster_hz})
             a->push_back(0.0f);
     }
-    // Batched loads read 16 triangles' indices and IDs at a time: pad past the last cluster.
+    // Batched loads read a vector of triangles' indices and IDs at a time (kLanes, at most
+    // kTrianglePadding): pad past the last cluster.
     rs.triangles = rs.id.size();
     for (int k = 0; k < kTrianglePadding; ++k) {
         rs.i0.push_back(0);
