@@ -127,7 +127,8 @@ int run_render(const RenderArgs& args) {
     // bad input found meanwhile exits without waiting for it (see main). The load holds the
     // dynamic loader's lock throughout, and TBB opens a library of its own (libirml) when its
     // first parallel work starts: TBB starts first, or the render would wait for the load.
-    if (image_format_for(args.output) != ImageFormat::pfm) {
+    const bool image_library = image_format_for(args.output) != ImageFormat::pfm;
+    if (image_library) {
         tbb::parallel_for(0, 2, [](int) {});
         start_loading_image_io();
     }
@@ -137,6 +138,10 @@ int run_render(const RenderArgs& args) {
     if (!args.quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
+    // The image library's load is CPU work (the dynamic loader's relocations): a render that
+    // keeps every core busy would stretch it, and it ends only after the last pixel. One render
+    // thread sleeps until it is done instead.
+    if (image_library) options.yield_a_core = [] { wait_for_image_io_load(); };
     if (!args.crop.empty()) {
         const auto& c = args.crop;
         if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||

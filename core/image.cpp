@@ -12,6 +12,8 @@
 
 #include <dlfcn.h>
 
+#include <future>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -86,6 +88,7 @@ struct ImageIoLoad {
     const detail::ImageIoPlugin* plugin = nullptr;
     std::string error;
     std::thread background;
+    std::shared_future<void> background_done;  // valid once the background load has started
     ~ImageIoLoad() {
         if (background.joinable()) background.join();
     }
@@ -130,13 +133,21 @@ const detail::ImageIoPlugin& image_io() {
 void start_loading_image_io() {
     ImageIoLoad& load = image_io_load();
     if (load.background.joinable()) return;
-    load.background = std::thread([] {
+    auto done = std::make_shared<std::promise<void>>();
+    load.background_done = done->get_future().share();
+    load.background = std::thread([done] {
         try {
             image_io();
         } catch (const std::exception&) {
             // Reported where an image is first read or written.
         }
+        done->set_value();
     });
+}
+
+void wait_for_image_io_load() {
+    const ImageIoLoad& load = image_io_load();
+    if (load.background_done.valid()) load.background_done.wait();
 }
 
 int Image::channel_index(const std::string& name) const {

@@ -10,6 +10,7 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include "core/check.h"
 #include "core/random.h"
@@ -285,6 +286,10 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     std::mutex progress_mutex;
     tbb::task_arena arena(threads);
     arena.execute([&] {
+        // The oldest task of this thread's pool: another thread steals it first, and waits
+        // in it while the rest render (see RenderOptions::yield_a_core).
+        tbb::task_group yielding;
+        if (options.yield_a_core && threads > 1) yielding.run([&] { options.yield_a_core(); });
         tbb::parallel_for(
             tbb::blocked_range<size_t>(0, boxes.size(), 1),
             [&](const tbb::blocked_range<size_t>& r) {
@@ -319,6 +324,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
                     }
                 }
             });
+        yielding.wait();
     });
     if (cancelled) throw RenderCancelled();
     for (const ThreadState& ts : states)
