@@ -444,14 +444,23 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // band, found eight at a time (the flags are padded to whole words).
     for (size_t i = 0; i < cells; ++i)
         hidden_flags[i] = occluded[i] & inside[i];
+    state.band.assign(cells + 8, 0);
+    uint8_t* const band = state.band.data();
+    for (int y = 0; y < height; ++y) {
+        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
+        if (x_end > x_begin)
+            std::memset(band + static_cast<size_t>(y) * width + x_begin, 1,
+                        static_cast<size_t>(x_end - x_begin));
+    }
     for (size_t i = 0; i < cells; i += 8) {
-        uint64_t o, in;
+        uint64_t o, in, b;
         std::memcpy(&o, occluded + i, 8);
         std::memcpy(&in, inside + i, 8);
-        for (uint64_t m = o & ~in; m != 0; m &= m - 1) [[unlikely]] {
+        std::memcpy(&b, band + i, 8);
+        for (uint64_t m = o & ~in & b; m != 0; m &= m - 1) [[unlikely]] {
             const size_t cell = i + static_cast<size_t>(std::countr_zero(m) / 8);
             const int y = static_cast<int>(cell / width), x = static_cast<int>(cell % width);
-            if (cell < cells && x >= band_lo[y] && x < band_hi[y]) hidden_flags[cell] = vote(x, y);
+            hidden_flags[cell] = vote(x, y);
         }
     }
     // The pixels of the band partition the outline (those beyond it hold none of it), so the
