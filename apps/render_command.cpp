@@ -80,6 +80,14 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      static_cast<unsigned long long>(s.windows), double(s.windows) / s.hemicubes,
                      double(s.window_pixels) / s.hemicubes, scene.render.emitter_resolution);
     }
+    if (s.radiosity.patches > 0) {
+        std::fprintf(stderr,
+                     "  radiosity      %zu patches, %zu form factors, %d iterations (residual "
+                     "%.2g), %s; %llu gathers, n = %d\n",
+                     s.radiosity.patches, s.radiosity.form_factors, s.radiosity.iterations,
+                     s.radiosity.residual, format_duration(s.radiosity.seconds).c_str(),
+                     static_cast<unsigned long long>(s.gathers), scene.render.gather_hemicube);
+    }
     std::fprintf(stderr, "  frusta         %llu\n", static_cast<unsigned long long>(s.frusta));
     std::fprintf(stderr, "  samples        %llu (%.2f per pixel), %llu adaptive subdivisions\n",
                  static_cast<unsigned long long>(s.samples),

@@ -18,6 +18,12 @@ enum class IntegratorKind {
     automatic,  // per emitter and point, the cheaper of the two ("auto")
 };
 
+// Light that arrives after bouncing off other surfaces.
+enum class IndirectKind {
+    none,       // direct light only, as the paper (default)
+    radiosity,  // a radiosity pre-pass, gathered through a hemi-cube at each shaded point
+};
+
 // What adaptive supersampling compares between a cell's corners.
 enum class AdaptiveMeasure {
     display,  // the values a display shows: clipped to [0, 1] and sRGB-encoded (default)
@@ -41,6 +47,10 @@ struct RenderSettings {
     double clip = 0.0;         // intensity clipping: clamp each sample to this, 0 = off
     uint64_t seed = 1;
     int box = 64;          // item-buffer box size in image pixels
+    IndirectKind indirect = IndirectKind::none;
+    double patch_size = 0.0;            // radiosity patches' edge, scene units; 0: diagonal / 20
+    double radiosity_tolerance = 1e-3;  // pre-pass: stop when B changes by less (relative)
+    int gather_hemicube = 16;           // n of the final gather's hemi-cube
     double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal
 };
 

@@ -87,6 +87,20 @@ constexpr RenderKey kRenderKeyTable[] = {
     {"box",
      [](const JsonReader& v, RenderSettings& s) { s.box = static_cast<int>(v.integer(4, 1024)); }},
     {"offset", [](const JsonReader& v, RenderSettings& s) { s.offset = v.number(0.0, 1e-2); }},
+    {"indirect",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.indirect = v.choice({"none", "radiosity"}) == "radiosity" ? IndirectKind::radiosity
+                                                                     : IndirectKind::none;
+     }},
+    {"patch_size",
+     [](const JsonReader& v, RenderSettings& s) { s.patch_size = v.number(0.0, 1e30); }},
+    {"radiosity_tolerance",
+     [](const JsonReader& v, RenderSettings& s) { s.radiosity_tolerance = v.number(1e-9, 1.0); }},
+    {"gather_hemicube",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.gather_hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         if (s.gather_hemicube % 2 != 0) v.fail("the gather hemi-cube's resolution must be even");
+     }},
 };
 
 constexpr auto kRenderKeys = [] {

@@ -6,6 +6,7 @@ add_library(hcrt_render STATIC
   integrator.cpp
   item_buffer_box.cpp
   light_directed.cpp
+  radiosity.cpp
   memory_estimate.cpp
   reflection_frustum.cpp
   render_stats.cpp

@@ -330,6 +330,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     for (const ThreadState& ts : states)
         result.stats += ts.stats;
     result.stats.threads = threads;
+    if (ctx->radiosity) result.stats.radiosity = ctx->radiosity->stats();
     result.stats.wall_seconds = seconds_since(start);
     return result;
 }

@@ -13,6 +13,7 @@
 #include "raster/visible_surface_processor.h"
 #include "render/hemicube.h"
 #include "render/light_directed.h"
+#include "render/radiosity.h"
 #include "render/reflection_frustum.h"
 #include "render/render_stats.h"
 
@@ -36,6 +37,11 @@ struct RenderContext {
     LightDirectedParams light_directed;       // used when settings.light_directed
     std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
     std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
+    // Set for render.indirect = radiosity: the solution, and the final gather's hemi-cube.
+    std::unique_ptr<Radiosity> radiosity;
+    HemicubeParams gather;
+    const DeltaFormFactors* gather_dff = nullptr;
+    HemicubePoints gather_points;
 };
 
 std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp);

@@ -17,6 +17,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
     primary_candidates += o.primary_candidates;
     primary_ray_cast += o.primary_ray_cast;
     exact_evaluations += o.exact_evaluations;
+    gathers += o.gathers;
     raster += o.raster;
     return *this;
 }

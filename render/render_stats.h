@@ -3,6 +3,7 @@
 // visible-surface processor it uses (VspKind): shared by the integrator's API
 // (render/integrator.h) and its internals (render/render_context.h).
 
+#include <cstddef>
 #include <cstdint>
 
 #include "raster/stats.h"
@@ -10,6 +11,15 @@
 namespace hcrt {
 
 enum class VspKind { raster, embree };
+
+// The radiosity pre-pass (render/radiosity.h), once per render.
+struct RadiosityStats {
+    size_t patches = 0;       // each with two sides
+    size_t form_factors = 0;  // non-zero entries of F
+    int iterations = 0;
+    double residual = 0;  // the last iteration's largest change, over the largest reflected B
+    double seconds = 0;
+};
 
 struct RenderStats {
     double wall_seconds = 0;
@@ -28,6 +38,8 @@ struct RenderStats {
     uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked
     uint64_t primary_ray_cast = 0;     // jittered: needed an exact ray cast
     uint64_t exact_evaluations = 0;    // exact-integrator point evaluations
+    uint64_t gathers = 0;              // final-gather hemi-cubes of indirect light
+    RadiosityStats radiosity;          // the pre-pass (render.indirect = radiosity)
     RasterStats raster;
 
     RenderStats& operator+=(const RenderStats& o);

@@ -35,6 +35,21 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     }
     if (scene.render.integrator != IntegratorKind::hemicube)
         ctx->exact = std::make_unique<ExactDirectLight>(scene);
+    if (scene.render.indirect == IndirectKind::radiosity) {
+        RadiosityParams params;
+        params.patch_size =
+            scene.render.patch_size > 0.0 ? scene.render.patch_size : diagonal / 20.0;
+        params.tolerance = scene.render.radiosity_tolerance;
+        params.offsets = ctx->hemicube;
+        params.rule = scene.render.form_factors;
+        ctx->radiosity = std::make_unique<Radiosity>(
+            solve_radiosity(scene, *ctx->vsp, ctx->emitters, params));
+        ctx->gather = ctx->hemicube;
+        ctx->gather.n = scene.render.gather_hemicube;
+        ctx->gather_dff =
+            &shared_delta_form_factors(scene.render.gather_hemicube, scene.render.form_factors);
+        ctx->gather_points = make_hemicube_points(scene.render.gather_hemicube);
+    }
     return ctx;
 }
 
@@ -161,7 +176,15 @@ Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, cons
             ctx.settings.orientation_jitter
                 ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimOrientation)
                 : 0.0;
-        radiance += m.diffuse * gather_direct_light(ctx, ts, hit.position, n, angle);
+        Rgb arriving = gather_direct_light(ctx, ts, hit.position, n, angle);
+        if (ctx.radiosity) {
+            ++ts.stats.gathers;
+            arriving += gather_reflected_radiosity(*ctx.radiosity, *ctx.vsp, ctx.emitters,
+                                                   *ctx.gather_dff, ctx.gather_points,
+                                                   ctx.gather, hit.position, n, angle,
+                                                   ts.hemicube, ts.stats.raster);
+        }
+        radiance += m.diffuse * arriving;
     }
     const ReflectionFrustum& frustum = ctx.frusta[poly.material];
     if (frustum.k > 0 && depth < ctx.settings.reflection_depth) {

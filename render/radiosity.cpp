@@ -1,0 +1,391 @@
+#include "render/radiosity.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <unordered_map>
+
+#include "core/check.h"
+#include "raster/view.h"
+
+namespace hcrt {
+namespace {
+
+// The most patches along a triangle's edge: k x k patches a triangle.
+constexpr int kMaxSubdivision = 64;
+
+// Corners of a triangle's k x k grid: (s, t), s + t <= k, row by row in t.
+uint32_t grid_index(int k, int s, int t) {
+    return static_cast<uint32_t>(t * (k + 1) - t * (t - 1) / 2 + s);
+}
+uint32_t grid_size(int k) {
+    return static_cast<uint32_t>((k + 1) * (k + 2) / 2);
+}
+
+// Patches of a triangle's grid: row t = j holds 2 (k - j) - 1 of them, the lower ones of
+// cells (i, j) at 2 i and the upper ones at 2 i + 1.
+uint32_t patch_index(int k, int i, int j, bool upper) {
+    return static_cast<uint32_t>(j * (2 * k - j) + 2 * i + (upper ? 1 : 0));
+}
+
+// The grid corners of patch (i, j, upper), as (s, t).
+std::array<std::array<int, 2>, 3> patch_corners(int i, int j, bool upper) {
+    if (upper) return {{{i + 1, j + 1}, {i, j + 1}, {i + 1, j}}};
+    return {{{i, j}, {i + 1, j}, {i, j + 1}}};
+}
+
+struct CornerKey {
+    int polygon;
+    int64_t x, y, z;
+    bool operator==(const CornerKey& o) const {
+        return polygon == o.polygon && x == o.x && y == o.y && z == o.z;
+    }
+};
+struct CornerHash {
+    size_t operator()(const CornerKey& k) const {
+        uint64_t h = static_cast<uint64_t>(k.polygon) * 0x9E3779B97F4A7C15ull;
+        for (int64_t v : {k.x, k.y, k.z})
+            h = (h ^ static_cast<uint64_t>(v)) * 0xBF58476D1CE4E5B9ull;
+        return static_cast<size_t>(h ^ (h >> 31));
+    }
+};
+
+double max_channel(const Rgb& c) {
+    return std::max({std::abs(c.r), std::abs(c.g), std::abs(c.b)});
+}
+
+}  // namespace
+
+HemicubePoints make_hemicube_points(int n) {
+    HemicubePoints p;
+    p.n = n;
+    for (int f = 0; f < kHemicubeFaces; ++f) {
+        const int width = n, height = f == 0 ? n : n / 2;
+        RasterTarget layout;
+        resize_target(layout, width, height);
+        p.unit_point[f].assign(layout.id.size(), Vec3(0.0));
+        for (int y = 0; y < height; ++y) {
+            for (int x = 0; x < width; ++x) {
+                const Vec3 d = hemicube_pixel_direction(f, n, x, y);
+                // W is the distance along the face's axis, d's largest component.
+                const double axis = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+                p.unit_point[f][layout.index(x, y)] = d / axis;
+            }
+        }
+    }
+    return p;
+}
+
+size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
+                         std::array<double, 3>& weights) const {
+    const Polygon& pg = m_scene->polygons[polygon];
+    // The polygon's triangle that holds x (the one it lies deepest inside).
+    int best = pg.first_triangle;
+    double best_score = -kInfinity, b1 = 0.0, b2 = 0.0;
+    for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+        const Triangle& tri = m_scene->triangles[t];
+        const Vec3& v0 = m_scene->positions[tri.v[0]];
+        const Vec3 e1 = m_scene->positions[tri.v[1]] - v0, e2 = m_scene->positions[tri.v[2]] - v0;
+        const Vec3 d = x - v0;
+        const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+        const double d20 = glm::dot(d, e1), d21 = glm::dot(d, e2);
+        const double denom = d00 * d11 - d01 * d01;
+        if (!(denom > 0.0)) continue;
+        const double u = (d11 * d20 - d01 * d21) / denom, v = (d00 * d21 - d01 * d20) / denom;
+        const double score = std::min({1.0 - u - v, u, v});
+        if (score > best_score) {
+            best_score = score;
+            best = t;
+            b1 = u;
+            b2 = v;
+        }
+    }
+    b1 = std::clamp(b1, 0.0, 1.0);
+    b2 = std::clamp(b2, 0.0, 1.0 - b1);
+    const int k = m_k[best];
+    const double s = b1 * k, t = b2 * k;
+    const int i = std::clamp(static_cast<int>(std::floor(s)), 0, k - 1);
+    const int j = std::clamp(static_cast<int>(std::floor(t)), 0, k - 1 - i);
+    double fs = std::clamp(s - i, 0.0, 1.0), ft = std::clamp(t - j, 0.0, 1.0);
+    bool upper = fs + ft > 1.0;
+    if (upper && i + j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
+        const double sum = fs + ft;
+        fs /= sum;
+        ft /= sum;
+        upper = false;
+    }
+    const auto grid = patch_corners(i, j, upper);
+    for (int c = 0; c < 3; ++c)
+        corners[c] = m_grid_corner[m_first_grid[best] + grid_index(k, grid[c][0], grid[c][1])];
+    if (upper) {
+        weights = {fs + ft - 1.0, 1.0 - fs, 1.0 - ft};
+    } else {
+        weights = {1.0 - fs - ft, fs, ft};
+    }
+    return m_first_patch[best] + patch_index(k, i, j, upper);
+}
+
+Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
+    std::array<uint32_t, 3> corners;
+    std::array<double, 3> weights;
+    locate(polygon, x, corners, weights);
+    Rgb sum(0.0);
+    for (int c = 0; c < 3; ++c)
+        sum += weights[c] * m_corner_value[2 * corners[c] + side];
+    return sum;
+}
+
+double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
+    const size_t row = 2 * patch + side;
+    double sum = 0.0;
+    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e) {
+        if (std::find(patches.begin(), patches.end(), m_col[e]) != patches.end())
+            sum += m_value[e];
+    }
+    return sum;
+}
+
+Rgb Radiosity::incident(size_t patch, int side) const {
+    const size_t row = 2 * patch + side;
+    Rgb sum(0.0);
+    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e)
+        sum += double(m_value[e]) * m_b[m_col[e]];
+    return sum;
+}
+
+double Radiosity::form_factor_total(size_t patch, int side) const {
+    const size_t row = 2 * patch + side;
+    double sum = 0.0;
+    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e)
+        sum += m_value[e];
+    return sum;
+}
+
+Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp,
+                          const EmitterTable& emitters, const RadiosityParams& params) {
+    HCRT_CHECK(params.patch_size > 0.0);
+    const auto start = std::chrono::steady_clock::now();
+    Radiosity r;
+    r.m_scene = &scene;
+    const size_t triangles = scene.triangles.size();
+    r.m_k.assign(triangles, 1);
+    r.m_first_patch.assign(triangles, 0);
+    r.m_first_grid.assign(triangles, 0);
+    // Patches: k per polygon, from its longest triangle edge.
+    const double quantum = 1e-9 * std::max(scene.bounds.diagonal(), 1e-300);
+    std::unordered_map<CornerKey, uint32_t, CornerHash> welded;
+    uint32_t corner_count = 0;
+    for (int p = 0; p < static_cast<int>(scene.polygons.size()); ++p) {
+        const Polygon& pg = scene.polygons[p];
+        double longest = 0.0;
+        for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+            const Triangle& tri = scene.triangles[t];
+            for (int e = 0; e < 3; ++e) {
+                longest = std::max(longest, glm::length(scene.positions[tri.v[(e + 1) % 3]] -
+                                                        scene.positions[tri.v[e]]));
+            }
+        }
+        const int k = std::clamp(static_cast<int>(std::ceil(longest / params.patch_size)), 1,
+                                 kMaxSubdivision);
+        for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+            const Triangle& tri = scene.triangles[t];
+            const Vec3& v0 = scene.positions[tri.v[0]];
+            const Vec3 e1 = scene.positions[tri.v[1]] - v0, e2 = scene.positions[tri.v[2]] - v0;
+            auto at = [&](int s, int u) { return v0 + (double(s) / k) * e1 + (double(u) / k) * e2; };
+            r.m_k[t] = k;
+            r.m_first_patch[t] = static_cast<uint32_t>(r.m_polygon.size());
+            r.m_first_grid[t] = static_cast<uint32_t>(r.m_grid_corner.size());
+            for (int u = 0; u <= k; ++u) {
+                for (int s = 0; s + u <= k; ++s) {
+                    const Vec3 x = at(s, u);
+                    const CornerKey key{p, std::llround(x.x / quantum), std::llround(x.y / quantum),
+                                        std::llround(x.z / quantum)};
+                    auto [it, inserted] = welded.try_emplace(key, corner_count);
+                    if (inserted) ++corner_count;
+                    r.m_grid_corner.push_back(it->second);
+                }
+            }
+            HCRT_CHECK_EQ(r.m_grid_corner.size() - r.m_first_grid[t], size_t{grid_size(k)});
+            const double area = 0.5 * glm::length(glm::cross(e1, e2)) / (double(k) * k);
+            for (int j = 0; j < k; ++j) {
+                for (int i = 0; i < k - j; ++i) {
+                    for (const bool upper : {false, true}) {
+                        if (upper && i + j > k - 2) continue;
+                        HCRT_DCHECK(r.m_polygon.size() - r.m_first_patch[t] ==
+                                    size_t{patch_index(k, i, j, upper)});
+                        const auto c = patch_corners(i, j, upper);
+                        r.m_polygon.push_back(p);
+                        r.m_centre.push_back((at(c[0][0], c[0][1]) + at(c[1][0], c[1][1]) +
+                                              at(c[2][0], c[2][1])) /
+                                             3.0);
+                        r.m_area.push_back(area);
+                    }
+                }
+            }
+        }
+    }
+    const size_t patches = r.m_polygon.size();
+    const size_t sides = 2 * patches;
+    r.m_e.assign(sides, Rgb(0.0));
+    r.m_rho.assign(sides, Rgb(0.0));
+    for (size_t i = 0; i < patches; ++i) {
+        const int p = r.m_polygon[i];
+        const Rgb rho = scene.material_of(p).diffuse;
+        const uint32_t id = emitters.raster_id[p];
+        for (int side = 0; side < 2; ++side) {
+            r.m_rho[2 * i + side] = rho;
+            if (id < emitters.count()) r.m_e[2 * i + side] = emitters.intensity[2 * id + side];
+        }
+    }
+
+    // Rows of F, one hemi-cube per patch side.
+    const DeltaFormFactors& dff = shared_delta_form_factors(params.hemicube, params.rule);
+    const HemicubePoints points = make_hemicube_points(params.hemicube);
+    struct Local {
+        HemicubeState hemicube;
+        RasterStats stats;
+        std::vector<double> sum;
+        std::vector<uint32_t> touched;
+    };
+    tbb::enumerable_thread_specific<Local> locals;
+    std::vector<std::vector<std::pair<uint32_t, float>>> rows(sides);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
+        Local& local = locals.local();
+        if (local.sum.size() != sides) local.sum.assign(sides, 0.0);
+        for (size_t row = range.begin(); row != range.end(); ++row) {
+            const size_t i = row / 2;
+            const Vec3 normal = scene.polygons[r.m_polygon[i]].normal * (row % 2 ? -1.0 : 1.0);
+            const Vec3 eye = r.m_centre[i] + params.offsets.offset * normal;
+            const Frame frame = make_frame(normal);
+            const MultiView view =
+                make_hemicube_view(eye, frame, params.hemicube, params.offsets.near);
+            vsp.render(view, local.hemicube.faces, local.hemicube.scratch, local.stats);
+            local.touched.clear();
+            for (int f = 0; f < kHemicubeFaces; ++f) {
+                const RasterTarget& target = local.hemicube.faces[f];
+                for (size_t k = 0; k < target.id.size(); ++k) {
+                    const uint32_t stored = target.id[k];
+                    if (stored == kNoId) continue;
+                    const int q = emitters.polygon(stored);
+                    const Vec3 x = eye + frame.to_world(points.unit_point[f][k] /
+                                                        double(target.depth[k]));
+                    std::array<uint32_t, 3> corners;
+                    std::array<double, 3> weights;
+                    const size_t j = r.locate(q, x, corners, weights);
+                    const uint32_t col = static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
+                    if (local.sum[col] == 0.0) local.touched.push_back(col);
+                    local.sum[col] += dff.face[f][k];
+                }
+            }
+            std::sort(local.touched.begin(), local.touched.end());
+            rows[row].reserve(local.touched.size());
+            for (const uint32_t col : local.touched) {
+                rows[row].emplace_back(col, static_cast<float>(local.sum[col]));
+                local.sum[col] = 0.0;
+            }
+        }
+    });
+    r.m_row_begin.assign(sides + 1, 0);
+    for (size_t row = 0; row < sides; ++row)
+        r.m_row_begin[row + 1] = r.m_row_begin[row] + static_cast<uint32_t>(rows[row].size());
+    r.m_col.resize(r.m_row_begin[sides]);
+    r.m_value.resize(r.m_row_begin[sides]);
+    for (size_t row = 0; row < sides; ++row) {
+        for (size_t e = 0; e < rows[row].size(); ++e) {
+            r.m_col[r.m_row_begin[row] + e] = rows[row][e].first;
+            r.m_value[r.m_row_begin[row] + e] = rows[row][e].second;
+        }
+    }
+    rows = {};
+
+    // Jacobi iterations of B = E + rho (F B).
+    r.m_b = r.m_e;
+    std::vector<Rgb> next(sides);
+    std::vector<double> change(sides);
+    for (int iteration = 1; iteration <= params.max_iterations; ++iteration) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 256), [&](const auto& range) {
+            for (size_t row = range.begin(); row != range.end(); ++row) {
+                Rgb gathered(0.0);
+                for (uint32_t e = r.m_row_begin[row]; e < r.m_row_begin[row + 1]; ++e)
+                    gathered += double(r.m_value[e]) * r.m_b[r.m_col[e]];
+                next[row] = r.m_e[row] + r.m_rho[row] * gathered;
+                change[row] = max_channel(next[row] - r.m_b[row]);
+            }
+        });
+        r.m_b.swap(next);
+        // Measured against the largest reflected radiosity: emitters' own light, often far
+        // brighter, would hide an unconverged bounce.
+        double largest = 0.0, largest_change = 0.0;
+        for (size_t row = 0; row < sides; ++row) {
+            largest = std::max(largest, max_channel(r.m_b[row] - r.m_e[row]));
+            largest_change = std::max(largest_change, change[row]);
+        }
+        r.m_stats.iterations = iteration;
+        r.m_stats.residual = largest > 0.0 ? largest_change / largest : 0.0;
+        if (r.m_stats.residual <= params.tolerance) break;
+    }
+
+    // Corners: the area-weighted mean of the reflected radiosity around them.
+    std::vector<double> weight(corner_count, 0.0);
+    r.m_corner_value.assign(2 * size_t{corner_count}, Rgb(0.0));
+    for (size_t t = 0; t < triangles; ++t) {
+        const int k = r.m_k[t];
+        for (int j = 0; j < k; ++j) {
+            for (int i = 0; i < k - j; ++i) {
+                for (const bool upper : {false, true}) {
+                    if (upper && i + j > k - 2) continue;
+                    const size_t patch = r.m_first_patch[t] + patch_index(k, i, j, upper);
+                    for (const auto& [s, u] : patch_corners(i, j, upper)) {
+                        const uint32_t c = r.m_grid_corner[r.m_first_grid[t] + grid_index(k, s, u)];
+                        weight[c] += r.m_area[patch];
+                        for (int side = 0; side < 2; ++side) {
+                            r.m_corner_value[2 * c + side] +=
+                                r.m_area[patch] *
+                                (r.m_b[2 * patch + side] - r.m_e[2 * patch + side]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for (uint32_t c = 0; c < corner_count; ++c) {
+        if (weight[c] > 0.0) {
+            r.m_corner_value[2 * c] /= weight[c];
+            r.m_corner_value[2 * c + 1] /= weight[c];
+        }
+    }
+    r.m_stats.patches = patches;
+    r.m_stats.form_factors = r.m_col.size();
+    r.m_stats.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+}
+
+Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
+                               const EmitterTable& emitters, const DeltaFormFactors& dff,
+                               const HemicubePoints& points, const HemicubeParams& params,
+                               const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
+                               RasterStats& stats) {
+    const Frame frame = rotate_about_normal(make_frame(n), angle);
+    const Vec3 eye = p + params.offset * n;
+    const MultiView view = make_hemicube_view(eye, frame, params.n, params.near);
+    vsp.render(view, state.faces, state.scratch, stats);
+    Rgb sum(0.0);
+    for (int f = 0; f < kHemicubeFaces; ++f) {
+        const RasterTarget& target = state.faces[f];
+        for (size_t k = 0; k < target.id.size(); ++k) {
+            const uint32_t stored = target.id[k];
+            if (stored == kNoId) continue;
+            const Vec3 x =
+                eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
+            sum += dff.face[f][k] *
+                   radiosity.reflected(emitters.polygon(stored), seen_from_back(stored) ? 1 : 0, x);
+        }
+    }
+    return sum;
+}
+
+}  // namespace hcrt

@@ -1,0 +1,119 @@
+#pragma once
+// Interreflection by radiosity (Cohen & Greenberg 1985), gathered through the same hemi-cubes
+// as direct light (docs/rendering.md, "Interreflection").
+//
+// Pre-pass. Every scene triangle is cut into k x k congruent patches (k the same for all the
+// triangles of a polygon, so that patch corners on shared edges coincide), each with two
+// sides: side 0 faces the polygon's normal, side 1 away. At each patch side's centre a full
+// hemi-cube is rasterized; each pixel's delta form factor (exact) goes to the patch its depth
+// puts the seen point in, which gives the row F_i of the form-factor matrix. Jacobi iterations
+// of B = E + rho (F B) run until no patch side's radiosity changes by more than `tolerance`
+// times the largest reflected radiosity (B - E). Rows are independent, and each row's sum runs in a fixed order,
+// so the solution is the same at any thread count.
+//
+// Interpolation. Each patch corner takes the area-weighted mean of the reflected radiosity
+// (B - E) of the patch sides around it on its polygon; a point's value is the barycentric mix
+// of its patch's three corners, so the radiosity is continuous across patches, not flat.
+//
+// Final gather (see render/shading.cpp): at a shaded point a full hemi-cube of
+// render.gather_hemicube sums, over its pixels, the delta form factor times the reflected
+// radiosity of the seen point. Emitted light is left to direct light, so nothing counts twice.
+
+#include <array>
+#include <functional>
+#include <vector>
+
+#include "core/scene.h"
+#include "raster/visible_surface_processor.h"
+#include "render/delta_form_factors.h"
+#include "render/emitters.h"
+#include "render/hemicube.h"
+#include "render/render_stats.h"
+
+namespace hcrt {
+
+struct RadiosityParams {
+    double patch_size = 1.0;  // a patch's edges are at most about this long (scene units)
+    int hemicube = 32;        // n of the patches' hemi-cubes
+    double tolerance = 1e-3;  // of the largest reflected radiosity, per iteration
+    int max_iterations = 10000;
+    HemicubeParams offsets;  // the offset and near distance (absolute); n is `hemicube`
+    FormFactorRule rule = FormFactorRule::exact;
+};
+
+// Each hemi-cube pixel's seen point, per unit of its depth's reciprocal: the local point is
+// unit_point[f][k] / depth, in the faces' tile-major order (as the targets and the delta
+// form factors).
+struct HemicubePoints {
+    int n = 0;
+    std::array<std::vector<Vec3>, kHemicubeFaces> unit_point;
+};
+HemicubePoints make_hemicube_points(int n);
+
+class Radiosity {
+  public:
+    // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
+    Rgb reflected(int polygon, int side, const Vec3& x) const;
+
+    // The patch of polygon `polygon` that holds x, a point on it.
+    size_t patch_at(int polygon, const Vec3& x) const {
+        std::array<uint32_t, 3> corners;
+        std::array<double, 3> weights;
+        return locate(polygon, x, corners, weights);
+    }
+    // Per patch side (2 patch + side): emission, reflectance and the solved radiosity.
+    size_t patch_count() const { return m_polygon.size(); }
+    int patch_polygon(size_t patch) const { return m_polygon[patch]; }
+    Vec3 patch_centre(size_t patch) const { return m_centre[patch]; }
+    double patch_area(size_t patch) const { return m_area[patch]; }
+    Rgb radiosity(size_t patch, int side) const { return m_b[2 * patch + side]; }
+    Rgb emission(size_t patch, int side) const { return m_e[2 * patch + side]; }
+    Rgb reflectance(size_t patch, int side) const { return m_rho[2 * patch + side]; }
+    // The light arriving, H = (F B) of the row: B = E + rho H.
+    Rgb incident(size_t patch, int side) const;
+    // The sum of row F_i over the patch sides of `patches` (each as 2 patch + side).
+    double form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const;
+    // The sum of the whole row F_i: the share of the hemisphere that sees a patch.
+    double form_factor_total(size_t patch, int side) const;
+    const RadiosityStats& stats() const { return m_stats; }
+
+  private:
+    friend Radiosity solve_radiosity(const Scene&, const VisibleSurfaceProcessor&,
+                                     const EmitterTable&, const RadiosityParams&);
+    // The patch at x on polygon `polygon`, and x's barycentric weights at its three corners
+    // (indices into m_corner_value's corners).
+    size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
+                  std::array<double, 3>& weights) const;
+
+    const Scene* m_scene = nullptr;
+    // Per scene triangle: its subdivision, first patch and first grid corner.
+    std::vector<int> m_k;
+    std::vector<uint32_t> m_first_patch, m_first_grid;
+    std::vector<uint32_t> m_grid_corner;  // triangle grid corner -> welded corner
+    // Per patch.
+    std::vector<int> m_polygon;
+    std::vector<Vec3> m_centre;
+    std::vector<double> m_area;
+    // Per patch side.
+    std::vector<Rgb> m_e, m_rho, m_b;
+    std::vector<uint32_t> m_row_begin;  // rows of F, CSR
+    std::vector<uint32_t> m_col;
+    std::vector<float> m_value;
+    // Per welded corner and side: the interpolated reflected radiosity.
+    std::vector<Rgb> m_corner_value;
+    RadiosityStats m_stats;
+};
+
+Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp,
+                          const EmitterTable& emitters, const RadiosityParams& params);
+
+// The final gather at p (normal n, the hemi-cube turned by `angle`): the sum over a full
+// hemi-cube's pixels of dF times the reflected radiosity of the point each sees (eq. 4 for
+// indirect light, without rho_d).
+Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
+                               const EmitterTable& emitters, const DeltaFormFactors& dff,
+                               const HemicubePoints& points, const HemicubeParams& params,
+                               const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
+                               RasterStats& stats);
+
+}  // namespace hcrt

@@ -1,0 +1,164 @@
+// Interreflection: the radiosity pre-pass and the final gather (render/radiosity.h), against
+// closed forms: a furnace, two parallel squares, and the same image at any thread count.
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "render/integrator.h"
+#include "render/radiosity.h"
+#include "render_test_util.h"
+
+using namespace hcrt;
+using namespace hcrt::test;
+
+namespace {
+
+// A closed box whose every wall emits E (both sides) and reflects rho.
+std::string furnace_json(double e, double rho, const std::string& render) {
+    char materials[256];
+    std::snprintf(materials, sizeof materials,
+                  R"({"wall": {"diffuse": [%.17g, %.17g, %.17g], "emission": [%.17g, %.17g, %.17g], "two_sided": true}})",
+                  rho, rho, rho, e, e, e);
+    return std::string(R"({"camera": {"eye": [0.2, 0.5, -0.3], "look_at": [0, 0.4, 0.6], "fov": 60, "resolution": [12, 9]},
+      "render": )") +
+           render + R"(, "materials": )" + materials +
+           R"(, "objects": [{"type": "box", "material": "wall", "min": [-1, 0, -1], "max": [1, 1.5, 1]}]})";
+}
+
+// Form factor from a point at distance 1 below the corner of an a x b rectangle parallel to
+// its plane (Howell, catalogue B-3).
+double corner_form_factor(double a, double b) {
+    const double sa = std::sqrt(1 + a * a), sb = std::sqrt(1 + b * b);
+    return (a / sa * std::atan(b / sa) + b / sb * std::atan(a / sb)) / (2 * kPi);
+}
+
+// Between two directly opposed parallel x by y rectangles at distance 1 (Howell, C-11).
+double parallel_form_factor(double x, double y) {
+    const double x1 = 1 + x * x, y1 = 1 + y * y;
+    return 2 / (kPi * x * y) *
+           (0.5 * std::log(x1 * y1 / (x1 + y1 - 1)) + x * std::sqrt(y1) * std::atan(x / std::sqrt(y1)) +
+            y * std::sqrt(x1) * std::atan(y / std::sqrt(x1)) - x * std::atan(x) - y * std::atan(y));
+}
+
+}  // namespace
+
+TEST_CASE("furnace: every patch of a closed emitting box has B = E / (1 - rho)") {
+    const double e = 0.8, rho = 0.6;
+    const Scene scene = scene_from_json(furnace_json(
+        e, rho, R"({"indirect": "radiosity", "patch_size": 0.5, "radiosity_tolerance": 1e-6})"));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    REQUIRE(ctx->radiosity);
+    const Radiosity& r = *ctx->radiosity;
+    CHECK(r.patch_count() > 100);
+    for (size_t i = 0; i < r.patch_count(); ++i) {
+        // The box's faces point out: the back side is the inside, the front sees nothing.
+        CHECK(r.radiosity(i, 1).g == doctest::Approx(e / (1 - rho)).epsilon(1e-4));
+        CHECK(r.radiosity(i, 0).g == doctest::Approx(e).epsilon(1e-9));
+        CHECK(r.form_factor_total(i, 1) == doctest::Approx(1.0).epsilon(1e-5));
+    }
+    // The final gather: every pixel sees E + rho (direct E + reflected E rho / (1 - rho)).
+    RenderOptions options;
+    const Image image = render_image(scene, options).image;
+    for (size_t p = 0; p < size_t(image.width) * image.height; ++p)
+        CHECK(image.at(int(p % image.width), int(p / image.width))[1] ==
+              doctest::Approx(e / (1 - rho)).epsilon(1e-3));
+    CHECK(r.stats().iterations > 5);
+    CHECK(r.stats().residual <= 1e-6);
+}
+
+TEST_CASE("two parallel squares: the pre-pass's form factors against the closed forms") {
+    // Unit squares at distance 1, facing each other; nothing else.
+    const std::string objects =
+        polygon_json("grey", {{0, 0, 0}, {0, 0, 1}, {1, 0, 1}, {1, 0, 0}}) + "," +
+        polygon_json("grey", {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}});
+    const Scene scene =
+        scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.1})"));
+    REQUIRE(scene.polygons[0].normal.y > 0.5);  // the lower square faces up, the upper down
+    REQUIRE(scene.polygons[1].normal.y < -0.5);
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const Radiosity& r = *ctx->radiosity;
+    std::vector<uint32_t> upper;  // the upper square's sides that face down (its front)
+    double area = 0.0, weighted = 0.0;
+    for (size_t i = 0; i < r.patch_count(); ++i)
+        if (r.patch_polygon(i) == 1) upper.push_back(static_cast<uint32_t>(2 * i));
+    // Each of the lower square's patches sees the upper square from within the lower one:
+    // at least what its corner sees, at most what its centre sees.
+    const double at_corner = corner_form_factor(1, 1), at_centre = 4 * corner_form_factor(0.5, 0.5);
+    for (size_t i = 0; i < r.patch_count(); ++i) {
+        if (r.patch_polygon(i) != 0) continue;
+        const double f = r.form_factor(i, 0, upper);
+        CHECK(f >= at_corner - 2e-3);
+        CHECK(f <= at_centre + 2e-3);
+        CHECK(r.form_factor_total(i, 0) == doctest::Approx(f).epsilon(1e-6));  // nothing else
+        CHECK(r.form_factor_total(i, 1) == 0.0);                               // below: nothing
+        area += r.patch_area(i);
+        weighted += r.patch_area(i) * f;
+    }
+    CHECK(area == doctest::Approx(1.0).epsilon(1e-12));
+    // Every patch centre is found in its own patch (the lookup the hemi-cubes' pixels use).
+    for (size_t i = 0; i < r.patch_count(); ++i)
+        CHECK(r.patch_at(r.patch_polygon(i), r.patch_centre(i)) == i);
+    MESSAGE("area-to-area form factor ", weighted / area, " against ", parallel_form_factor(1, 1));
+    // Summed over the square: the area-to-area form factor, 0.19982.
+    CHECK(parallel_form_factor(1, 1) == doctest::Approx(0.19982).epsilon(1e-4));
+    CHECK(weighted / area == doctest::Approx(parallel_form_factor(1, 1)).epsilon(5e-3));
+}
+
+TEST_CASE("indirect light: the same image at 1, 2 and 3 threads, and light where direct has none") {
+    // A lamp over a floor, with a wall beside; a ceiling that only indirect light reaches.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        polygon_json("grey", {{-2, 2, -2}, {2, 2, -2}, {2, 2, 2}, {-2, 2, 2}}) + "," +
+        polygon_json("lamp", {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    Scene scene = scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    scene.camera.eye = Vec3(0, 1.5, -1.9);
+    scene.camera.look_at = Vec3(0, 2, 0);
+    RenderOptions options;
+    options.threads = 1;
+    const RenderResult one = render_image(scene, options);
+    options.threads = 2;
+    const RenderResult two = render_image(scene, options);
+    options.threads = 3;
+    const RenderResult three = render_image(scene, options);
+    CHECK(one.image.pixels == two.image.pixels);
+    CHECK(one.image.pixels == three.image.pixels);
+    CHECK(one.stats.gathers > 0);
+    CHECK(one.stats.radiosity.patches > 0);
+    // The lamp emits downwards only: the ceiling is lit only by the floor.
+    scene.render.indirect = IndirectKind::none;
+    const Image direct = render_image(scene, options).image;
+    double with = 0.0, without = 0.0;
+    for (size_t i = 0; i < direct.pixels.size(); ++i) {
+        with += one.image.pixels[i];
+        without += direct.pixels[i];
+    }
+    CHECK(without == 0.0);
+    CHECK(with > 0.0);
+}
+
+TEST_CASE("energy: light emitted is light absorbed plus light that leaves the open scene") {
+    // A lamp between a floor and a tilted board, open to the sky on every side.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        polygon_json("grey", {{-1, 2, -1}, {1, 2.5, -1}, {1, 2.5, 1}, {-1, 2, 1}}) + "," +
+        polygon_json("lamp2", {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    const Scene scene = scene_from_json(
+        scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.25, "radiosity_tolerance": 1e-7})"));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const Radiosity& r = *ctx->radiosity;
+    double emitted = 0.0, absorbed = 0.0, escaped = 0.0;
+    for (size_t i = 0; i < r.patch_count(); ++i) {
+        for (int side = 0; side < 2; ++side) {
+            const double a = r.patch_area(i);
+            emitted += a * r.emission(i, side).b;
+            absorbed += a * (1.0 - r.reflectance(i, side).b) * r.incident(i, side).b;
+            escaped += a * r.radiosity(i, side).b * (1.0 - r.form_factor_total(i, side));
+        }
+    }
+    MESSAGE("emitted ", emitted, ", absorbed ", absorbed, ", escaped ", escaped);
+    CHECK(emitted > 0.0);
+    CHECK(absorbed > 0.05 * emitted);
+    // The hemi-cubes' form factors are reciprocal only up to their resolution.
+    CHECK(absorbed + escaped == doctest::Approx(emitted).epsilon(1e-2));
+}
