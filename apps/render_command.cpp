@@ -193,12 +193,17 @@ int run_render(const RenderArgs& args) {
                          "row " + std::to_string(scanline->row) + " is outside the image (height " +
                              std::to_string(scene.camera.height) + ")");
     }
+    Progress prepass("radiosity pre-pass of " + args.scene, args.quiet);
     Progress progress("rendering " + args.scene, args.quiet);
     RenderResult result;
     {
         // Signals stop the render within a pixel; outside this block they end hcrt at once.
         const PollInterrupts polling;
         options.cancel = &interrupt_flag();
+        options.prepass_progress = [&](double fraction) {
+            prepass.update(fraction);
+            if (fraction >= 1.0) prepass.finish();
+        };
         options.progress = [&](double fraction) {
             progress.update(fraction);
             return true;
@@ -210,6 +215,7 @@ int run_render(const RenderArgs& args) {
             cancelled = true;
         }
         if (cancelled || interrupt_flag().load()) {
+            prepass.finish();
             progress.finish();
             std::fprintf(stderr, "hcrt: interrupted; no image written\n");
             // At once, not waiting for an image library load that may still run.

@@ -54,9 +54,9 @@ struct BvhDescend {
 
 // Walks a tree laid out as build_bvh's (nodes[0] the root, an inner node's children at
 // node.first and node.first + 1; `is_leaf(node)` says which nodes are leaves) depth first:
-// visit(node) for each node reached from `root`, returning a BvhDescend. The stack needs one entry per
-// level and one more, so kMaxBvhDepth entries hold any tree build_bvh makes, or any top part
-// of one; deeper trees stop the program (HCRT_CHECK) rather than overflow it.
+// visit(node) for each node reached from `root`, returning a BvhDescend. The stack needs one entry
+// per level and one more, so kMaxBvhDepth entries hold any tree build_bvh makes, or any top part of
+// one; deeper trees stop the program (HCRT_CHECK) rather than overflow it.
 template <typename Node, typename IsLeaf, typename Visit>
 void walk_bvh(std::span<const Node> nodes, IsLeaf&& is_leaf, Visit&& visit, uint32_t root = 0) {
     if (root >= nodes.size()) return;
@@ -79,8 +79,8 @@ void walk_bvh(std::span<const Node> nodes, IsLeaf&& is_leaf, Visit&& visit, uint
 // The same over a Bvh.
 template <typename Visit>
 void walk_bvh(const Bvh& bvh, Visit&& visit) {
-    walk_bvh(std::span<const BvhNode>(bvh.nodes), [](const BvhNode& n) { return n.is_leaf(); },
-             visit);
+    walk_bvh(
+        std::span<const BvhNode>(bvh.nodes), [](const BvhNode& n) { return n.is_leaf(); }, visit);
 }
 
 }  // namespace hcrt

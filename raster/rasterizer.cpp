@@ -266,10 +266,10 @@ void test_clusters(const RasterScene& scene, const ViewSetup& setup, uint32_t be
         vi negative = simd::splat(0), positive = simd::splat(0);
         for (int i = 0; i < plane_count; ++i) {
             const vf dc = (setup.plane_x[i] * cx + setup.plane_y[i] * cy) + setup.plane_z[i] * cz;
-            const vf r = ((setup.plane_ax[i] * hx + setup.plane_ay[i] * hy) +
-                          setup.plane_az[i] * hz) *
-                             1.0001f +
-                         1e-30f;
+            const vf r =
+                ((setup.plane_ax[i] * hx + setup.plane_ay[i] * hy) + setup.plane_az[i] * hz) *
+                    1.0001f +
+                1e-30f;
             negative |= (dc + r < 0.0f) & (1 << i);
             positive |= (dc - r > 0.0f) & (1 << i);
         }
@@ -482,10 +482,9 @@ uint32_t draw_cluster_packed(const RasterScene& scene, const ViewSetup& setup,
 // a time, rejected where their three codes share a bit, culled and queued by cull_batch(),
 // and those it hands back drawn the general way.
 void draw_cluster_unpacked(const RasterScene& scene, const ViewSetup& setup,
-                           const RasterCluster& cl, uint32_t cluster_faces,
-                           uint32_t unpacked_faces, bool cluster_inside,
-                           std::span<RasterTarget> targets, RasterScratch& scratch,
-                           RasterStats& stats, DrawTotals& totals) {
+                           const RasterCluster& cl, uint32_t cluster_faces, uint32_t unpacked_faces,
+                           bool cluster_inside, std::span<RasterTarget> targets,
+                           RasterScratch& scratch, RasterStats& stats, DrawTotals& totals) {
     const MultiView& view = *setup.view;
     const uint32_t nv = (cl.vertex_count + 15) & ~15u;
     const float* px = scene.vx.data() + cl.first_vertex;
@@ -497,8 +496,8 @@ void draw_cluster_unpacked(const RasterScene& scene, const ViewSetup& setup,
             project_vertices<true>(px, py, pz, nv, setup.rows[f], setup.eye, setup.eye_lo,
                                    setup.faces[f], view.near, scratch.projected[f]);
         } else {
-            project_vertices(px, py, pz, nv, setup.rows[f], setup.eye, setup.eye_lo,
-                             setup.faces[f], view.near, scratch.projected[f]);
+            project_vertices(px, py, pz, nv, setup.rows[f], setup.eye, setup.eye_lo, setup.faces[f],
+                             view.near, scratch.projected[f]);
         }
         stats.vertices_projected += cl.vertex_count;
     }

@@ -249,7 +249,8 @@ std::vector<std::string> image_channels(bool aovs) {
 
 RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     const Clock::time_point start = Clock::now();
-    const std::unique_ptr<RenderContext> ctx = make_render_context(scene, options.vsp);
+    const std::unique_ptr<RenderContext> ctx = make_render_context(
+        scene, options.vsp, PrepassHooks{options.prepass_progress, options.cancel});
     const int width = scene.camera.width, height = scene.camera.height;
     PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});
     crop.x0 = std::clamp(crop.x0, 0, width);

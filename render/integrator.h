@@ -25,6 +25,7 @@
 
 #include "core/image.h"
 #include "core/scene.h"
+#include "render/cancelled.h"
 #include "render/render_stats.h"
 
 namespace hcrt {
@@ -49,16 +50,14 @@ struct RenderOptions {
     // it returns: hcrt's render waits there for the image library's background load, which
     // would otherwise share its core with the render and finish late. It must not throw.
     std::function<void()> yield_a_core;
+    // Called with the fraction of the radiosity pre-pass done (render.indirect = radiosity),
+    // from one thread at a time, before the render's own progress starts.
+    std::function<void(double)> prepass_progress;
 };
 
 struct RenderResult {
     Image image;
     RenderStats stats;
-};
-
-class RenderCancelled : public std::runtime_error {
-  public:
-    RenderCancelled() : std::runtime_error("the render was cancelled") {}
 };
 
 RenderResult render_image(const Scene& scene, const RenderOptions& options);

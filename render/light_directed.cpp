@@ -70,9 +70,8 @@ constexpr int kVoteRadius = 4;
 
 // Whether emitter e gets a window at `eye`: the caller has not summed it itself, and the eye
 // sees its emitting side (see emitter_side_seen()).
-bool wants_window(const Scene& scene, const EmitterTable& emitters,
-                  const LightDirectedState& state, uint32_t e, const Vec3& eye, uint32_t& stored,
-                  double& distance) {
+bool wants_window(const Scene& scene, const EmitterTable& emitters, const LightDirectedState& state,
+                  uint32_t e, const Vec3& eye, uint32_t& stored, double& distance) {
     return (state.skip.empty() || !state.skip[e]) &&
            emitter_side_seen(scene, emitters, e, eye, stored, distance);
 }
@@ -457,11 +456,12 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         std::memcpy(&o, occluded + i, 8);
         std::memcpy(&in, inside + i, 8);
         std::memcpy(&b, band + i, 8);
-        for (uint64_t m = o & ~in & b; m != 0; m &= m - 1) [[unlikely]] {
-            const size_t cell = i + static_cast<size_t>(std::countr_zero(m) / 8);
-            const int y = static_cast<int>(cell / width), x = static_cast<int>(cell % width);
-            hidden_flags[cell] = vote(x, y);
-        }
+        for (uint64_t m = o & ~in & b; m != 0; m &= m - 1)
+            [[unlikely]] {
+                const size_t cell = i + static_cast<size_t>(std::countr_zero(m) / 8);
+                const int y = static_cast<int>(cell / width), x = static_cast<int>(cell % width);
+                hidden_flags[cell] = vote(x, y);
+            }
     }
     // The pixels of the band partition the outline (those beyond it hold none of it), so the
     // emitter's visible form factor is its exact one less that of its part under the hidden

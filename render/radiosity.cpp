@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <unordered_map>
 
 #include "core/check.h"
 #include "raster/view.h"
+#include "render/cancelled.h"
 
 namespace hcrt {
 namespace {
@@ -142,8 +144,7 @@ double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t
     const size_t row = 2 * patch + side;
     double sum = 0.0;
     for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e) {
-        if (std::find(patches.begin(), patches.end(), m_col[e]) != patches.end())
-            sum += m_value[e];
+        if (std::find(patches.begin(), patches.end(), m_col[e]) != patches.end()) sum += m_value[e];
     }
     return sum;
 }
@@ -194,7 +195,9 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             const Triangle& tri = scene.triangles[t];
             const Vec3& v0 = scene.positions[tri.v[0]];
             const Vec3 e1 = scene.positions[tri.v[1]] - v0, e2 = scene.positions[tri.v[2]] - v0;
-            auto at = [&](int s, int u) { return v0 + (double(s) / k) * e1 + (double(u) / k) * e2; };
+            auto at = [&](int s, int u) {
+                return v0 + (double(s) / k) * e1 + (double(u) / k) * e2;
+            };
             r.m_k[t] = k;
             r.m_first_patch[t] = static_cast<uint32_t>(r.m_polygon.size());
             r.m_first_grid[t] = static_cast<uint32_t>(r.m_grid_corner.size());
@@ -218,9 +221,9 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                                     size_t{patch_index(k, i, j, upper)});
                         const auto c = patch_corners(i, j, upper);
                         r.m_polygon.push_back(p);
-                        r.m_centre.push_back((at(c[0][0], c[0][1]) + at(c[1][0], c[1][1]) +
-                                              at(c[2][0], c[2][1])) /
-                                             3.0);
+                        r.m_centre.push_back(
+                            (at(c[0][0], c[0][1]) + at(c[1][0], c[1][1]) + at(c[2][0], c[2][1])) /
+                            3.0);
                         r.m_area.push_back(area);
                     }
                 }
@@ -252,7 +255,16 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     };
     tbb::enumerable_thread_specific<Local> locals;
     std::vector<std::vector<std::pair<uint32_t, float>>> rows(sides);
+    // Progress: the rows are most of the work; the iterations follow.
+    std::mutex progress_mutex;
+    std::atomic<size_t> rows_done{0};
+    std::atomic<bool> cancelled{false};
+    auto stopped = [&] {
+        if (params.cancel && params.cancel->load(std::memory_order_relaxed)) cancelled = true;
+        return cancelled.load(std::memory_order_relaxed);
+    };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
+        if (stopped()) return;
         Local& local = locals.local();
         if (local.sum.size() != sides) local.sum.assign(sides, 0.0);
         for (size_t row = range.begin(); row != range.end(); ++row) {
@@ -270,12 +282,13 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                     const uint32_t stored = target.id[k];
                     if (stored == kNoId) continue;
                     const int q = emitters.polygon(stored);
-                    const Vec3 x = eye + frame.to_world(points.unit_point[f][k] /
-                                                        double(target.depth[k]));
+                    const Vec3 x =
+                        eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
                     std::array<uint32_t, 3> corners;
                     std::array<double, 3> weights;
                     const size_t j = r.locate(q, x, corners, weights);
-                    const uint32_t col = static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
+                    const uint32_t col =
+                        static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
                     if (local.sum[col] == 0.0) local.touched.push_back(col);
                     local.sum[col] += dff.face[f][k];
                 }
@@ -287,7 +300,13 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                 local.sum[col] = 0.0;
             }
         }
+        const size_t done = rows_done.fetch_add(range.size()) + range.size();
+        if (params.progress) {
+            std::lock_guard<std::mutex> lock(progress_mutex);
+            params.progress(0.9 * double(done) / double(sides));
+        }
     });
+    if (stopped()) throw RenderCancelled();
     r.m_row_begin.assign(sides + 1, 0);
     for (size_t row = 0; row < sides; ++row)
         r.m_row_begin[row + 1] = r.m_row_begin[row] + static_cast<uint32_t>(rows[row].size());
@@ -326,7 +345,14 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         r.m_stats.iterations = iteration;
         r.m_stats.residual = largest > 0.0 ? largest_change / largest : 0.0;
         if (r.m_stats.residual <= params.tolerance) break;
+        if (stopped()) throw RenderCancelled();
+        // (The residual falls about geometrically: report its progress towards the tolerance.)
+        if (params.progress && r.m_stats.residual > 0.0) {
+            const double to_go = std::log(r.m_stats.residual / params.tolerance);
+            params.progress(0.9 + 0.1 * std::clamp(1.0 - to_go / 10.0, 0.0, 0.99));
+        }
     }
+    if (params.progress) params.progress(1.0);
 
     // Corners: the area-weighted mean of the reflected radiosity around them.
     std::vector<double> weight(corner_count, 0.0);
@@ -379,8 +405,7 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
         for (size_t k = 0; k < target.id.size(); ++k) {
             const uint32_t stored = target.id[k];
             if (stored == kNoId) continue;
-            const Vec3 x =
-                eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
+            const Vec3 x = eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
             sum += dff.face[f][k] *
                    radiosity.reflected(emitters.polygon(stored), seen_from_back(stored) ? 1 : 0, x);
         }

@@ -8,8 +8,8 @@
 // hemi-cube is rasterized; each pixel's delta form factor (exact) goes to the patch its depth
 // puts the seen point in, which gives the row F_i of the form-factor matrix. Jacobi iterations
 // of B = E + rho (F B) run until no patch side's radiosity changes by more than `tolerance`
-// times the largest reflected radiosity (B - E). Rows are independent, and each row's sum runs in a fixed order,
-// so the solution is the same at any thread count.
+// times the largest reflected radiosity (B - E). Rows are independent, and each row's sum runs
+// in a fixed order, so the solution is the same at any thread count.
 //
 // Interpolation. Each patch corner takes the area-weighted mean of the reflected radiosity
 // (B - E) of the patch sides around it on its polygon; a point's value is the barycentric mix
@@ -20,6 +20,7 @@
 // radiosity of the seen point. Emitted light is left to direct light, so nothing counts twice.
 
 #include <array>
+#include <atomic>
 #include <functional>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct RadiosityParams {
     int max_iterations = 10000;
     HemicubeParams offsets;  // the offset and near distance (absolute); n is `hemicube`
     FormFactorRule rule = FormFactorRule::exact;
+    // Called with the fraction done, from one thread at a time; may be empty.
+    std::function<void(double)> progress;
+    // Once it is true the pre-pass stops and solve_radiosity throws RenderCancelled.
+    const std::atomic<bool>* cancel = nullptr;
 };
 
 // Each hemi-cube pixel's seen point, per unit of its depth's reciprocal: the local point is

@@ -5,6 +5,8 @@
 // lattice and its counters).
 
 #include <array>
+#include <atomic>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -44,7 +46,14 @@ struct RenderContext {
     HemicubePoints gather_points;
 };
 
-std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp);
+// The pre-pass's progress callback and cancel flag (see RenderOptions); both may be empty.
+struct PrepassHooks {
+    std::function<void(double)> progress;
+    const std::atomic<bool>* cancel = nullptr;
+};
+
+std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp,
+                                                   const PrepassHooks& hooks = {});
 
 struct ThreadState {
     HemicubeState hemicube;

@@ -8,7 +8,8 @@ namespace hcrt {
 RenderContext::RenderContext(const Scene& s) : scene(s), caster(s) {}
 RenderContext::~RenderContext() = default;
 
-std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp) {
+std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp,
+                                                   const PrepassHooks& hooks) {
     auto ctx = std::make_unique<RenderContext>(scene);
     ctx->settings = scene.render;
     ctx->camera = make_camera_frame(scene.camera);
@@ -42,8 +43,10 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         params.tolerance = scene.render.radiosity_tolerance;
         params.offsets = ctx->hemicube;
         params.rule = scene.render.form_factors;
-        ctx->radiosity = std::make_unique<Radiosity>(
-            solve_radiosity(scene, *ctx->vsp, ctx->emitters, params));
+        params.progress = hooks.progress;
+        params.cancel = hooks.cancel;
+        ctx->radiosity =
+            std::make_unique<Radiosity>(solve_radiosity(scene, *ctx->vsp, ctx->emitters, params));
         ctx->gather = ctx->hemicube;
         ctx->gather.n = scene.render.gather_hemicube;
         ctx->gather_dff =
@@ -179,10 +182,9 @@ Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, cons
         Rgb arriving = gather_direct_light(ctx, ts, hit.position, n, angle);
         if (ctx.radiosity) {
             ++ts.stats.gathers;
-            arriving += gather_reflected_radiosity(*ctx.radiosity, *ctx.vsp, ctx.emitters,
-                                                   *ctx.gather_dff, ctx.gather_points,
-                                                   ctx.gather, hit.position, n, angle,
-                                                   ts.hemicube, ts.stats.raster);
+            arriving += gather_reflected_radiosity(
+                *ctx.radiosity, *ctx.vsp, ctx.emitters, *ctx.gather_dff, ctx.gather_points,
+                ctx.gather, hit.position, n, angle, ts.hemicube, ts.stats.raster);
         }
         radiance += m.diffuse * arriving;
     }

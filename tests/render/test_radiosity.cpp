@@ -3,6 +3,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "render/integrator.h"
@@ -17,10 +19,12 @@ namespace {
 // A closed box whose every wall emits E (both sides) and reflects rho.
 std::string furnace_json(double e, double rho, const std::string& render) {
     char materials[256];
-    std::snprintf(materials, sizeof materials,
-                  R"({"wall": {"diffuse": [%.17g, %.17g, %.17g], "emission": [%.17g, %.17g, %.17g], "two_sided": true}})",
-                  rho, rho, rho, e, e, e);
-    return std::string(R"({"camera": {"eye": [0.2, 0.5, -0.3], "look_at": [0, 0.4, 0.6], "fov": 60, "resolution": [12, 9]},
+    std::snprintf(
+        materials, sizeof materials,
+        R"({"wall": {"diffuse": [%.17g, %.17g, %.17g], "emission": [%.17g, %.17g, %.17g], "two_sided": true}})",
+        rho, rho, rho, e, e, e);
+    return std::string(
+               R"({"camera": {"eye": [0.2, 0.5, -0.3], "look_at": [0, 0.4, 0.6], "fov": 60, "resolution": [12, 9]},
       "render": )") +
            render + R"(, "materials": )" + materials +
            R"(, "objects": [{"type": "box", "material": "wall", "min": [-1, 0, -1], "max": [1, 1.5, 1]}]})";
@@ -37,7 +41,8 @@ double corner_form_factor(double a, double b) {
 double parallel_form_factor(double x, double y) {
     const double x1 = 1 + x * x, y1 = 1 + y * y;
     return 2 / (kPi * x * y) *
-           (0.5 * std::log(x1 * y1 / (x1 + y1 - 1)) + x * std::sqrt(y1) * std::atan(x / std::sqrt(y1)) +
+           (0.5 * std::log(x1 * y1 / (x1 + y1 - 1)) +
+            x * std::sqrt(y1) * std::atan(x / std::sqrt(y1)) +
             y * std::sqrt(x1) * std::atan(y / std::sqrt(x1)) - x * std::atan(x) - y * std::atan(y));
 }
 
@@ -69,9 +74,9 @@ TEST_CASE("furnace: every patch of a closed emitting box has B = E / (1 - rho)")
 
 TEST_CASE("two parallel squares: the pre-pass's form factors against the closed forms") {
     // Unit squares at distance 1, facing each other; nothing else.
-    const std::string objects =
-        polygon_json("grey", {{0, 0, 0}, {0, 0, 1}, {1, 0, 1}, {1, 0, 0}}) + "," +
-        polygon_json("grey", {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}});
+    const std::string objects = polygon_json("grey", {{0, 0, 0}, {0, 0, 1}, {1, 0, 1}, {1, 0, 0}}) +
+                                "," +
+                                polygon_json("grey", {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}});
     const Scene scene =
         scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.1})"));
     REQUIRE(scene.polygons[0].normal.y > 0.5);  // the lower square faces up, the upper down
@@ -110,8 +115,10 @@ TEST_CASE("indirect light: the same image at 1, 2 and 3 threads, and light where
     const std::string objects =
         polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
         polygon_json("grey", {{-2, 2, -2}, {2, 2, -2}, {2, 2, 2}, {-2, 2, 2}}) + "," +
-        polygon_json("lamp", {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
-    Scene scene = scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+        polygon_json("lamp",
+                     {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    Scene scene =
+        scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.5})"));
     scene.camera.eye = Vec3(0, 1.5, -1.9);
     scene.camera.look_at = Vec3(0, 2, 0);
     RenderOptions options;
@@ -142,9 +149,10 @@ TEST_CASE("energy: light emitted is light absorbed plus light that leaves the op
     const std::string objects =
         polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
         polygon_json("grey", {{-1, 2, -1}, {1, 2.5, -1}, {1, 2.5, 1}, {-1, 2, 1}}) + "," +
-        polygon_json("lamp2", {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
-    const Scene scene = scene_from_json(
-        scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.25, "radiosity_tolerance": 1e-7})"));
+        polygon_json("lamp2",
+                     {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    const Scene scene = scene_from_json(scene_json(
+        objects, R"({"indirect": "radiosity", "patch_size": 0.25, "radiosity_tolerance": 1e-7})"));
     const auto ctx = make_render_context(scene, VspKind::raster);
     const Radiosity& r = *ctx->radiosity;
     double emitted = 0.0, absorbed = 0.0, escaped = 0.0;
@@ -161,4 +169,22 @@ TEST_CASE("energy: light emitted is light absorbed plus light that leaves the op
     CHECK(absorbed > 0.05 * emitted);
     // The hemi-cubes' form factors are reciprocal only up to their resolution.
     CHECK(absorbed + escaped == doctest::Approx(emitted).epsilon(1e-2));
+}
+
+TEST_CASE("the pre-pass reports its progress, and a cancel flag stops it") {
+    const Scene scene =
+        scene_from_json(furnace_json(0.8, 0.6, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    RenderOptions options;
+    std::vector<double> fractions;
+    options.prepass_progress = [&](double f) { fractions.push_back(f); };
+    render_image(scene, options);
+    REQUIRE(!fractions.empty());
+    CHECK(std::is_sorted(fractions.begin(), fractions.end()));
+    CHECK(fractions.front() > 0.0);
+    CHECK(fractions.back() == 1.0);
+    std::atomic<bool> cancel{true};
+    options.cancel = &cancel;
+    fractions.clear();
+    CHECK_THROWS_AS(render_image(scene, options), RenderCancelled);
+    CHECK((fractions.empty() || fractions.back() < 1.0));
 }
