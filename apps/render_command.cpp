@@ -17,6 +17,7 @@
 #include "raster/simd.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
+#include "render/radiosity.h"
 
 namespace hcrt::app {
 namespace {
@@ -192,6 +193,19 @@ int run_render(const RenderArgs& args) {
         throw InputError("", "--scanline",
                          "row " + std::to_string(scanline->row) + " is outside the image (height " +
                              std::to_string(scene.camera.height) + ")");
+    }
+    if (scene.render.indirect == IndirectKind::radiosity) {
+        const size_t patches = radiosity_patch_count(scene, radiosity_patch_size(scene));
+        const double bytes = radiosity_bytes_bound(patches, RadiosityParams{}.hemicube);
+        if (bytes > kMaxRadiosityBytes) {
+            char text[320];
+            std::snprintf(text, sizeof text,
+                          "radiosity over %zu patches (at least one a triangle) could need up "
+                          "to %.1f GB for its form factors, more than %.0f GB: raise "
+                          "render.patch_size, or render this scene without it",
+                          patches, bytes / 1e9, kMaxRadiosityBytes / 1e9);
+            throw InputError(args.scene, "render.indirect", text);
+        }
     }
     Progress prepass("radiosity pre-pass of " + args.scene, args.quiet);
     Progress progress("rendering " + args.scene, args.quiet);

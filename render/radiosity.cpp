@@ -55,11 +55,47 @@ struct CornerHash {
     }
 };
 
+// k for polygon p: its longest triangle edge over the patch size, rounded up.
+int polygon_subdivision(const Scene& scene, int p, double patch_size) {
+    const Polygon& pg = scene.polygons[p];
+    double longest = 0.0;
+    for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+        const Triangle& tri = scene.triangles[t];
+        for (int e = 0; e < 3; ++e) {
+            longest = std::max(longest, glm::length(scene.positions[tri.v[(e + 1) % 3]] -
+                                                    scene.positions[tri.v[e]]));
+        }
+    }
+    const double k = std::ceil(longest / patch_size);
+    return std::clamp(static_cast<int>(std::min(k, double(kMaxSubdivision))), 1, kMaxSubdivision);
+}
+
 double max_channel(const Rgb& c) {
     return std::max({std::abs(c.r), std::abs(c.g), std::abs(c.b)});
 }
 
 }  // namespace
+
+double radiosity_patch_size(const Scene& scene) {
+    return scene.render.patch_size > 0.0 ? scene.render.patch_size
+                                         : std::max(scene.bounds.diagonal(), 1e-300) / 20.0;
+}
+
+size_t radiosity_patch_count(const Scene& scene, double patch_size) {
+    size_t patches = 0;
+    for (int p = 0; p < static_cast<int>(scene.polygons.size()); ++p) {
+        const size_t k = static_cast<size_t>(polygon_subdivision(scene, p, patch_size));
+        patches += k * k * static_cast<size_t>(scene.polygons[p].triangle_count);
+    }
+    return patches;
+}
+
+double radiosity_bytes_bound(size_t patches, int hemicube) {
+    const double sides = 2.0 * double(patches);
+    const double pixels = 3.0 * double(hemicube) * hemicube;
+    // An entry is a column and a value (8 bytes), held twice while the rows are gathered.
+    return sides * std::min(pixels, sides) * 16.0;
+}
 
 HemicubePoints make_hemicube_points(int n) {
     HemicubePoints p;
@@ -181,16 +217,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     uint32_t corner_count = 0;
     for (int p = 0; p < static_cast<int>(scene.polygons.size()); ++p) {
         const Polygon& pg = scene.polygons[p];
-        double longest = 0.0;
-        for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
-            const Triangle& tri = scene.triangles[t];
-            for (int e = 0; e < 3; ++e) {
-                longest = std::max(longest, glm::length(scene.positions[tri.v[(e + 1) % 3]] -
-                                                        scene.positions[tri.v[e]]));
-            }
-        }
-        const int k = std::clamp(static_cast<int>(std::ceil(longest / params.patch_size)), 1,
-                                 kMaxSubdivision);
+        const int k = polygon_subdivision(scene, p, params.patch_size);
         for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
             const Triangle& tri = scene.triangles[t];
             const Vec3& v0 = scene.positions[tri.v[0]];

@@ -112,6 +112,15 @@ class Radiosity {
 Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp,
                           const EmitterTable& emitters, const RadiosityParams& params);
 
+// The patch edge a scene's settings ask for (render.patch_size, or a twentieth of its
+// diagonal), the patches solve_radiosity() makes of it, and a bound on the bytes its
+// form-factor rows take while they are built: every patch side's hemi-cube pixels seeing
+// distinct patch sides. Renders whose bound passes kMaxRadiosityBytes are refused.
+double radiosity_patch_size(const Scene& scene);
+size_t radiosity_patch_count(const Scene& scene, double patch_size);
+double radiosity_bytes_bound(size_t patches, int hemicube);
+inline constexpr double kMaxRadiosityBytes = 4.0 * (1ull << 30);
+
 // The final gather at p (normal n, the hemi-cube turned by `angle`): the sum over a full
 // hemi-cube's pixels of dF times the reflected radiosity of the point each sees (eq. 4 for
 // indirect light, without rho_d).

@@ -38,8 +38,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         ctx->exact = std::make_unique<ExactDirectLight>(scene);
     if (scene.render.indirect == IndirectKind::radiosity) {
         RadiosityParams params;
-        params.patch_size =
-            scene.render.patch_size > 0.0 ? scene.render.patch_size : diagonal / 20.0;
+        params.patch_size = radiosity_patch_size(scene);
         params.tolerance = scene.render.radiosity_tolerance;
         params.offsets = ctx->hemicube;
         params.rule = scene.render.form_factors;

@@ -371,6 +371,9 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
                                 "\"objects\": [{\"type\": \"mesh\", \"file\": \"missing.obj\", "
                                 "\"material\": \"white\"},"));
     write("up.json", good_with("\"fov\": 45", "\"fov\": 45, \"up\": [0, -0.5, 4]"));
+    write("ball.json", good_with("\"objects\": [",
+                                 "\"objects\": [{\"type\": \"sphere\", \"material\": \"white\", "
+                                 "\"center\": [0, 1, 0], \"radius\": 0.5, \"tessellation\": 16},"));
     write("mesh_zero.json", good_with("\"objects\": [",
                                       "\"objects\": [{\"type\": \"mesh\", \"file\": "
                                       "\"zero.obj\", \"material\": \"white\"},"));
@@ -462,6 +465,10 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"render good.json -o a.png --frobnicate", "frobnicate"},
         {"render good.json -o a.png --integrator fast",
          "--integrator: fast not in {hemicube,exact,auto}"},
+        {"render ball.json -o a.png --set render.indirect=radiosity --set render.patch_size=1e-9",
+         "ball.json: render.indirect: radiosity over"},
+        {"render good.json -o a.png --set render.indirect=bounce",
+         "--set render.indirect=bounce: 'bounce' is not one of 'none', 'radiosity'"},
         {"render good.json", "--output is required"},
         {"", "A subcommand is required"},
         {"compare a.exr good.json", "a.exr: the image does not exist"},
