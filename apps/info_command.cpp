@@ -40,8 +40,10 @@ int run_info(const InfoArgs& args) {
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
         "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image with AOVs "
-        "%.0f, %.1f per thread\n",
+        "%.0f, %.1f per thread",
         m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib);
+    if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
+    std::printf("\n");
     return 0;
 }
 

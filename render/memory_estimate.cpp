@@ -1,6 +1,7 @@
 #include "render/memory_estimate.h"
 
 #include "render/integrator.h"
+#include "render/radiosity.h"
 
 namespace hcrt {
 
@@ -21,7 +22,12 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, doubl
     const int box = item_buffer_box_size(r);
     const double lattice = double(box * per_pixel + 1) * (box * per_pixel + 1);
     m.per_thread = lattice * (8 + 25) + 3.0 * r.hemicube * r.hemicube * 8;
-    m.total = m.scene + m.render + m.image + threads * m.per_thread;
+    if (r.indirect == IndirectKind::radiosity) {
+        m.radiosity = radiosity_bytes_estimate(
+            radiosity_patch_count(scene, radiosity_patch_size(scene)), RadiosityParams{}.hemicube);
+        m.per_thread += 3.0 * r.gather_hemicube * r.gather_hemicube * 8;
+    }
+    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity;
     return m;
 }
 

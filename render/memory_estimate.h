@@ -21,6 +21,7 @@ struct MemoryEstimate {
     double render = 0;      // what the render builds from it
     double image = 0;       // the output image, with AOVs if asked, and its file conversion
     double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
+    double radiosity = 0;   // render.indirect = radiosity: the form factors, at their peak
     double total = 0;       // all of it, for `threads` threads
 };
 

@@ -97,6 +97,13 @@ double radiosity_bytes_bound(size_t patches, int hemicube) {
     return sides * std::min(pixels, sides) * 16.0;
 }
 
+double radiosity_bytes_estimate(size_t patches, int hemicube) {
+    const double sides = 2.0 * double(patches);
+    const double pixels = 3.0 * double(hemicube) * hemicube;
+    // (A row sees one side of each patch it sees: at most half the sides.)
+    return sides * std::min(0.2 * pixels, 0.5 * sides) * 16.0 + double(patches) * 200.0;
+}
+
 HemicubePoints make_hemicube_points(int n) {
     HemicubePoints p;
     p.n = n;

@@ -119,6 +119,9 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
 double radiosity_patch_size(const Scene& scene);
 size_t radiosity_patch_count(const Scene& scene, double patch_size);
 double radiosity_bytes_bound(size_t patches, int hemicube);
+// The same, expected: a row holds about 0.2 of its hemi-cube's pixels as distinct patch sides
+// (measured at n = 32: 562 in the room, 531 in the Cornell box), and at most half the sides.
+double radiosity_bytes_estimate(size_t patches, int hemicube);
 inline constexpr double kMaxRadiosityBytes = 4.0 * (1ull << 30);
 
 // The final gather at p (normal n, the hemi-cube turned by `angle`): the sum over a full

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "render/integrator.h"
+#include "render/memory_estimate.h"
 #include "render/radiosity.h"
 #include "render_test_util.h"
 
@@ -187,4 +188,21 @@ TEST_CASE("the pre-pass reports its progress, and a cancel flag stops it") {
     fractions.clear();
     CHECK_THROWS_AS(render_image(scene, options), RenderCancelled);
     CHECK((fractions.empty() || fractions.back() < 1.0));
+}
+
+TEST_CASE("the memory estimate counts the form factors, near what the solution holds") {
+    const Scene scene =
+        scene_from_json(furnace_json(0.8, 0.6, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    const MemoryEstimate with = estimate_memory(scene, false, 1);
+    Scene direct = scene;
+    direct.render.indirect = IndirectKind::none;
+    const MemoryEstimate without = estimate_memory(direct, false, 1);
+    CHECK(without.radiosity == 0.0);
+    CHECK(with.total > without.total);
+    // What the solution's rows hold (8 bytes an entry, twice while they are gathered).
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const double held = 16.0 * double(ctx->radiosity->stats().form_factors);
+    CHECK(with.radiosity > 0.5 * held);
+    CHECK(with.radiosity < 3.0 * held);
+    CHECK(radiosity_bytes_bound(ctx->radiosity->patch_count(), 32) >= held);
 }
