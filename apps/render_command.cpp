@@ -162,6 +162,19 @@ int run_render(const RenderArgs& args) {
         }
         options.crop = PixelRect{c[0], c[1], c[2], c[3]};
     }
+    if (scene.render.indirect == IndirectKind::radiosity) {
+        const size_t patches = radiosity_patch_count(scene, radiosity_patch_size(scene));
+        const double bytes = radiosity_bytes_bound(patches, RadiosityParams{}.hemicube);
+        if (bytes > kMaxRadiosityBytes) {
+            char text[320];
+            std::snprintf(text, sizeof text,
+                          "radiosity over %zu patches (at least one a triangle) could need up "
+                          "to %.1f GB for its form factors, more than %.0f GB: raise "
+                          "render.patch_size, or render this scene without it",
+                          patches, bytes / 1e9, kMaxRadiosityBytes / 1e9);
+            throw InputError(args.scene, "render.indirect", text);
+        }
+    }
     // A huge scene is said before any long work, and one that cannot fit is refused.
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
     const double pixels = options.crop ? double(options.crop->x1 - options.crop->x0) *
@@ -193,19 +206,6 @@ int run_render(const RenderArgs& args) {
         throw InputError("", "--scanline",
                          "row " + std::to_string(scanline->row) + " is outside the image (height " +
                              std::to_string(scene.camera.height) + ")");
-    }
-    if (scene.render.indirect == IndirectKind::radiosity) {
-        const size_t patches = radiosity_patch_count(scene, radiosity_patch_size(scene));
-        const double bytes = radiosity_bytes_bound(patches, RadiosityParams{}.hemicube);
-        if (bytes > kMaxRadiosityBytes) {
-            char text[320];
-            std::snprintf(text, sizeof text,
-                          "radiosity over %zu patches (at least one a triangle) could need up "
-                          "to %.1f GB for its form factors, more than %.0f GB: raise "
-                          "render.patch_size, or render this scene without it",
-                          patches, bytes / 1e9, kMaxRadiosityBytes / 1e9);
-            throw InputError(args.scene, "render.indirect", text);
-        }
     }
     Progress prepass("radiosity pre-pass of " + args.scene, args.quiet);
     Progress progress("rendering " + args.scene, args.quiet);
