@@ -68,7 +68,7 @@ TEST_CASE("furnace: every patch of a closed emitting box has B = E / (1 - rho)")
     const Image image = render_image(scene, options).image;
     for (size_t p = 0; p < size_t(image.width) * image.height; ++p)
         CHECK(image.at(int(p % image.width), int(p / image.width))[1] ==
-              doctest::Approx(e / (1 - rho)).epsilon(1e-3));
+              doctest::Approx(e / (1 - rho)).epsilon(1e-5));
     CHECK(r.stats().iterations > 5);
     CHECK(r.stats().residual <= 1e-6);
 }
