@@ -93,15 +93,15 @@ size_t radiosity_patch_count(const Scene& scene, double patch_size) {
 double radiosity_bytes_bound(size_t patches, int hemicube) {
     const double sides = 2.0 * double(patches);
     const double pixels = 3.0 * double(hemicube) * hemicube;
-    // An entry is a column and a value (8 bytes), held twice while the rows are gathered.
-    return sides * std::min(pixels, sides) * 16.0;
+    // An entry is a column and a value (8 bytes); a row's array costs about 32 more.
+    return sides * (std::min(pixels, sides) * 8.0 + 32.0);
 }
 
 double radiosity_bytes_estimate(size_t patches, int hemicube) {
     const double sides = 2.0 * double(patches);
     const double pixels = 3.0 * double(hemicube) * hemicube;
     // (A row sees one side of each patch it sees: at most half the sides.)
-    return sides * std::min(0.2 * pixels, 0.5 * sides) * 16.0 + double(patches) * 200.0;
+    return sides * (std::min(0.2 * pixels, 0.5 * sides) * 8.0 + 32.0) + double(patches) * 200.0;
 }
 
 HemicubePoints make_hemicube_points(int n) {
@@ -186,8 +186,8 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
     const size_t row = 2 * patch + side;
     double sum = 0.0;
-    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e) {
-        if (std::find(patches.begin(), patches.end(), m_col[e]) != patches.end()) sum += m_value[e];
+    for (const Entry& e : m_rows[row]) {
+        if (std::find(patches.begin(), patches.end(), e.col) != patches.end()) sum += e.value;
     }
     return sum;
 }
@@ -195,16 +195,16 @@ double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t
 Rgb Radiosity::incident(size_t patch, int side) const {
     const size_t row = 2 * patch + side;
     Rgb sum(0.0);
-    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e)
-        sum += double(m_value[e]) * m_b[m_col[e]];
+    for (const Entry& e : m_rows[row])
+        sum += double(e.value) * m_b[e.col];
     return sum;
 }
 
 double Radiosity::form_factor_total(size_t patch, int side) const {
     const size_t row = 2 * patch + side;
     double sum = 0.0;
-    for (uint32_t e = m_row_begin[row]; e < m_row_begin[row + 1]; ++e)
-        sum += m_value[e];
+    for (const Entry& e : m_rows[row])
+        sum += e.value;
     return sum;
 }
 
@@ -288,7 +288,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         std::vector<uint32_t> touched;
     };
     tbb::enumerable_thread_specific<Local> locals;
-    std::vector<std::vector<std::pair<uint32_t, float>>> rows(sides);
+    std::vector<std::vector<Radiosity::Entry>> rows(sides);
     // Progress: the rows are most of the work; the iterations follow.
     std::mutex progress_mutex;
     std::atomic<size_t> rows_done{0};
@@ -330,7 +330,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             std::sort(local.touched.begin(), local.touched.end());
             rows[row].reserve(local.touched.size());
             for (const uint32_t col : local.touched) {
-                rows[row].emplace_back(col, static_cast<float>(local.sum[col]));
+                rows[row].push_back({col, static_cast<float>(local.sum[col])});
                 local.sum[col] = 0.0;
             }
         }
@@ -341,18 +341,10 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         }
     });
     if (stopped()) throw RenderCancelled();
-    r.m_row_begin.assign(sides + 1, 0);
-    for (size_t row = 0; row < sides; ++row)
-        r.m_row_begin[row + 1] = r.m_row_begin[row] + static_cast<uint32_t>(rows[row].size());
-    r.m_col.resize(r.m_row_begin[sides]);
-    r.m_value.resize(r.m_row_begin[sides]);
-    for (size_t row = 0; row < sides; ++row) {
-        for (size_t e = 0; e < rows[row].size(); ++e) {
-            r.m_col[r.m_row_begin[row] + e] = rows[row][e].first;
-            r.m_value[r.m_row_begin[row] + e] = rows[row][e].second;
-        }
-    }
-    rows = {};
+    r.m_rows = std::move(rows);
+    size_t entries = 0;
+    for (const auto& row : r.m_rows)
+        entries += row.size();
 
     // Jacobi iterations of B = E + rho (F B).
     r.m_b = r.m_e;
@@ -362,8 +354,8 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 256), [&](const auto& range) {
             for (size_t row = range.begin(); row != range.end(); ++row) {
                 Rgb gathered(0.0);
-                for (uint32_t e = r.m_row_begin[row]; e < r.m_row_begin[row + 1]; ++e)
-                    gathered += double(r.m_value[e]) * r.m_b[r.m_col[e]];
+                for (const Radiosity::Entry& e : r.m_rows[row])
+                    gathered += double(e.value) * r.m_b[e.col];
                 next[row] = r.m_e[row] + r.m_rho[row] * gathered;
                 change[row] = max_channel(next[row] - r.m_b[row]);
             }
@@ -418,7 +410,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         }
     }
     r.m_stats.patches = patches;
-    r.m_stats.form_factors = r.m_col.size();
+    r.m_stats.form_factors = entries;
     r.m_stats.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;

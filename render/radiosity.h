@@ -101,9 +101,13 @@ class Radiosity {
     std::vector<double> m_area;
     // Per patch side.
     std::vector<Rgb> m_e, m_rho, m_b;
-    std::vector<uint32_t> m_row_begin;  // rows of F, CSR
-    std::vector<uint32_t> m_col;
-    std::vector<float> m_value;
+    // Rows of F as (column, form factor), each its own exact-size array: built in parallel
+    // and used as they are, so that they are never held twice.
+    struct Entry {
+        uint32_t col;
+        float value;
+    };
+    std::vector<std::vector<Entry>> m_rows;
     // Per welded corner and side: the interpolated reflected radiosity.
     std::vector<Rgb> m_corner_value;
     RadiosityStats m_stats;

@@ -199,9 +199,9 @@ TEST_CASE("the memory estimate counts the form factors, near what the solution h
     const MemoryEstimate without = estimate_memory(direct, false, 1);
     CHECK(without.radiosity == 0.0);
     CHECK(with.total > without.total);
-    // What the solution's rows hold (8 bytes an entry, twice while they are gathered).
+    // What the solution's rows hold (8 bytes an entry).
     const auto ctx = make_render_context(scene, VspKind::raster);
-    const double held = 16.0 * double(ctx->radiosity->stats().form_factors);
+    const double held = 8.0 * double(ctx->radiosity->stats().form_factors);
     CHECK(with.radiosity > 0.5 * held);
     CHECK(with.radiosity < 3.0 * held);
     CHECK(radiosity_bytes_bound(ctx->radiosity->patch_count(), 32) >= held);
