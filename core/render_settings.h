@@ -46,12 +46,12 @@ struct RenderSettings {
     int reflection_depth = 2;  // reflection frusta nested at most this deep
     double clip = 0.0;         // intensity clipping: clamp each sample to this, 0 = off
     uint64_t seed = 1;
-    int box = 64;          // item-buffer box size in image pixels
+    int box = 64;  // item-buffer box size in image pixels
     IndirectKind indirect = IndirectKind::none;
     double patch_size = 0.0;            // radiosity patches' edge, scene units; 0: diagonal / 20
     double radiosity_tolerance = 1e-3;  // pre-pass: stop when B changes by less (relative)
     int gather_hemicube = 16;           // n of the final gather's hemi-cube
-    double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal
+    double offset = 1e-6;               // hemi-cube offset along the normal, x scene diagonal
 };
 
 }  // namespace hcrt
