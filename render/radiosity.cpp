@@ -292,11 +292,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     // Progress: the rows are most of the work; the iterations follow.
     std::mutex progress_mutex;
     std::atomic<size_t> rows_done{0};
-    std::atomic<bool> cancelled{false};
-    auto stopped = [&] {
-        if (params.cancel && params.cancel->load(std::memory_order_relaxed)) cancelled = true;
-        return cancelled.load(std::memory_order_relaxed);
-    };
+    auto stopped = [&] { return params.cancel && params.cancel->load(std::memory_order_relaxed); };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
         if (stopped()) return;
         Local& local = locals.local();
