@@ -232,6 +232,13 @@ class PlyReader {
         // a count the rest of the file cannot hold is caught before anything is allocated.
         const uint64_t left = m_bytes.size() - m_pos;
         for (const Element& e : m_elements) {
+            // (An element of no properties holds nothing: a count of them would be read as
+            // that many empty entries, for nothing.)
+            if (e.properties.empty() && e.count > 0) {
+                fail("line " + std::to_string(e.header_line),
+                     "the element '" + e.name + "' has " + std::to_string(e.count) +
+                         " entries but no properties");
+            }
             uint64_t least = 0;
             for (const Property& p : e.properties)
                 least += m_encoding == Encoding::ascii

@@ -235,6 +235,12 @@ TEST_CASE("meshes: bad values are one message with the file and line") {
          "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
          "end_header\n",
          "count.ply: line 3: the element 'vertex' claims 4000000000 entries"},
+        // Found by fuzz_ply: an element of no properties and a huge count read nothing for
+        // ever.
+        {"empty_element.ply",
+         "ply\nformat ascii 1.0\nelement fact 67777777777777\nend_header\n",
+         "empty_element.ply: line 3: the element 'fact' has 67777777777777 entries but no "
+         "properties"},
         {"nan.stl",
          "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 inf 0\n"
          "vertex 0 1 0\nendloop\nendfacet\nendsolid\n",
