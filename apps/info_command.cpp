@@ -33,14 +33,14 @@ int run_info(const InfoArgs& args) {
                 r.grid, r.adaptive_depth, r.xy_jitter ? "on" : "off",
                 r.orientation_jitter ? "on" : "off");
 
-    // Memory: the scene, what a render builds from it, the image with AOVs, and per thread an
-    // item-buffer box, its sample lattice and a hemi-cube.
+    // Memory: the scene, what a render builds from it, the bands of the image with AOVs that a
+    // render holds, and per thread an item-buffer box, its sample lattice and a hemi-cube.
     const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     const MemoryEstimate m = estimate_memory(scene, true, threads);
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
-        "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image with AOVs "
-        "%.0f, %.1f per thread",
+        "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image bands with "
+        "AOVs %.0f, %.1f per thread",
         m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
     std::printf("\n");

@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -177,10 +178,7 @@ int run_render(const RenderArgs& args) {
     }
     // A huge scene is said before any long work, and one that cannot fit is refused.
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-    const double pixels = options.crop ? double(options.crop->x1 - options.crop->x0) *
-                                             (options.crop->y1 - options.crop->y0)
-                                       : double(scene.camera.width) * scene.camera.height;
-    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, pixels);
+    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, options.crop);
     const double physical = physical_memory_bytes();
     if (physical > 0 && memory.total > physical) {
         throw InputError(args.scene, "",
@@ -209,6 +207,39 @@ int run_render(const RenderArgs& args) {
     }
     Progress prepass("radiosity pre-pass of " + args.scene, args.quiet);
     Progress progress("rendering " + args.scene, args.quiet);
+
+    // The image goes to its file as it is rendered, tile by tile or band by band; the file
+    // is opened when the first part is done, by when the image library has loaded.
+    const PixelRect kept =
+        options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
+    Image layout;
+    layout.width = kept.x1 - kept.x0;
+    layout.height = kept.y1 - kept.y0;
+    layout.x = kept.x0;
+    layout.y = kept.y0;
+    layout.full_width = scene.camera.width;
+    layout.full_height = scene.camera.height;
+    layout.channels = image_channels(args.aovs);
+    const int box = item_buffer_box_size(scene.render);
+    const bool tiled = tiled_for(image_format_for(args.output), layout, box);
+    std::optional<ImageFileStream> file;
+    Image row;  // --scanline's row, gathered from the parts that hold it
+    if (scanline) {
+        row = make_image(layout.width, 1, layout.channels);
+        row.x = layout.x;
+        row.y = scanline->row;
+    }
+    options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
+    options.stream.write = [&](const Image& part) {
+        if (!file) file.emplace(args.output, layout, tiled ? box : 0);
+        file->write(part);
+        if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
+            for (int x = 0; x < part.width; ++x) {
+                std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
+                            row.at(part.x - row.x + x, 0));
+            }
+        }
+    };
     RenderResult result;
     {
         // Signals stop the render within a pixel; outside this block they end hcrt at once.
@@ -231,6 +262,7 @@ int run_render(const RenderArgs& args) {
         if (cancelled || interrupt_flag().load()) {
             prepass.finish();
             progress.finish();
+            file.reset();  // removes the partial file
             std::fprintf(stderr, "hcrt: interrupted; no image written\n");
             // At once, not waiting for an image library load that may still run.
             std::fflush(stderr);
@@ -238,8 +270,9 @@ int run_render(const RenderArgs& args) {
         }
     }
     progress.finish();
-    write_image(args.output, result.image);
-    if (scanline) write_scanline(*scanline, result.image, args.scene);
+    if (!file) file.emplace(args.output, layout, tiled ? box : 0);  // an empty crop
+    file->finish();
+    if (scanline) write_scanline(*scanline, row, args.scene);
     if (!args.quiet) print_stats(result.stats, scene, args.output);
     return 0;
 }

@@ -15,7 +15,9 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <utility>
 
 #include "core/check.h"
 #include "core/error.h"
@@ -32,26 +34,6 @@ void move_into_place(const std::filesystem::path& tmp, const std::filesystem::pa
         std::filesystem::remove(tmp, ec);
         throw std::runtime_error("cannot move the finished image into place at " + path.string());
     }
-}
-
-// Portable float map, colour: OpenImageIO 2.4 reads it but writes 8-bit P6 under that name.
-// Rows run bottom to top; a negative scale means little-endian floats.
-void write_pfm(const std::filesystem::path& tmp, const std::filesystem::path& path, int width,
-               int height, const std::vector<float>& rgb) {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw std::runtime_error("cannot write " + path.string());
-    bool ok = std::fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
-    for (int y = height - 1; ok && y >= 0; --y) {
-        const size_t row = static_cast<size_t>(width) * 3;
-        ok = std::fwrite(rgb.data() + static_cast<size_t>(y) * row, sizeof(float), row, f) == row;
-    }
-    ok = (std::fclose(f) == 0) && ok;
-    if (!ok) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot write " + path.string());
-    }
-    move_into_place(tmp, path);
 }
 
 // OpenImageIO's messages may run over several lines: one line, for a one-line error.
@@ -184,29 +166,142 @@ void check_output_path(const std::filesystem::path& path) {
     check_output_file(path, "output image");
 }
 
-void write_image(const std::filesystem::path& path, const Image& image) {
-    const ImageFormat format = image_format_for(path);
-    HCRT_CHECK_GE(image.channel_count(), 3);
-    // Temporary name in the same folder, same extension so OpenImageIO picks the format.
-    const std::filesystem::path tmp = temporary_output_path(path);
-    const WritingOutput writing(tmp);
-    if (format == ImageFormat::pfm) {
-        const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
-        std::vector<float> rgb(pixel_count * 3);
-        for (size_t i = 0; i < pixel_count; ++i) {
-            for (int c = 0; c < 3; ++c)
-                rgb[i * 3 + c] = image.pixels[i * image.channels.size() + c];
+namespace {
+
+// Portable float map, colour: OpenImageIO 2.4 reads it but writes 8-bit P6 under that name.
+// Rows run bottom to top, so each band goes to its place in a file of the full size; a
+// negative scale means little-endian floats.
+class PfmStream {
+  public:
+    PfmStream(const std::filesystem::path& tmp, const Image& layout)
+        : m_width(layout.width), m_height(layout.height), m_origin_y(layout.y) {
+        m_file = std::fopen(tmp.c_str(), "wb");
+        if (!m_file) return;
+        const int n = std::fprintf(m_file, "PF\n%d %d\n-1.0\n", m_width, m_height);
+        m_ok = n > 0;
+        m_header = n > 0 ? n : 0;
+    }
+    ~PfmStream() {
+        if (m_file) std::fclose(m_file);
+    }
+    bool opened() const { return m_file != nullptr; }
+    bool write(const Image& band) {
+        const size_t row = static_cast<size_t>(m_width) * 3;
+        std::vector<float> rgb(row);
+        const size_t nch = band.channels.size();
+        for (int y = 0; m_ok && y < band.height; ++y) {
+            const float* in = band.at(0, y);
+            for (int x = 0; x < m_width; ++x) {
+                for (int c = 0; c < 3; ++c)
+                    rgb[x * 3 + c] = in[x * nch + c];
+            }
+            const long file_row = m_height - 1 - (band.y - m_origin_y + y);
+            m_ok = std::fseek(m_file, long(m_header) + file_row * long(row * sizeof(float)),
+                              SEEK_SET) == 0 &&
+                   std::fwrite(rgb.data(), sizeof(float), row, m_file) == row;
         }
-        write_pfm(tmp, path, image.width, image.height, rgb);
+        return m_ok;
+    }
+    bool close() {
+        const bool ok = std::fclose(m_file) == 0 && m_ok;
+        m_file = nullptr;
+        return ok;
+    }
+
+  private:
+    std::FILE* m_file = nullptr;
+    int m_width, m_height, m_origin_y;
+    int m_header = 0;
+    bool m_ok = false;
+};
+
+}  // namespace
+
+struct ImageFileStream::State {
+    std::filesystem::path path, tmp;
+    std::optional<WritingOutput> writing;
+    std::optional<PfmStream> pfm;
+    void* oiio = nullptr;
+    bool finished = false;
+
+    [[noreturn]] void fail(const std::string& why) {
+        abandon();
+        throw std::runtime_error("cannot write " + path.string() + (why.empty() ? "" : ": ") +
+                                 one_line(why));
+    }
+    void abandon() {
+        if (oiio) {
+            std::string ignored;
+            image_io().close(oiio, false, ignored);
+            oiio = nullptr;
+        }
+        pfm.reset();
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        writing.reset();
+    }
+};
+
+ImageFileStream::ImageFileStream(const std::filesystem::path& path, const Image& layout, int tile)
+    : m_state(std::make_unique<State>()) {
+    const ImageFormat format = image_format_for(path);
+    HCRT_CHECK_GE(layout.channel_count(), 3);
+    State& s = *m_state;
+    s.path = path;
+    // Temporary name in the same folder, same extension so OpenImageIO picks the format.
+    s.tmp = temporary_output_path(path);
+    s.writing.emplace(s.tmp);
+    if (format == ImageFormat::pfm) {
+        s.pfm.emplace(s.tmp, layout);
+        if (!s.pfm->opened()) s.fail("");
         return;
     }
     std::string error;
-    if (!image_io().write(tmp.string(), image, format, error)) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot write " + path.string() + ": " + one_line(error));
+    s.oiio = image_io().open(s.tmp.string(), layout, format, tile, error);
+    if (!s.oiio) s.fail(error);
+}
+
+ImageFileStream::~ImageFileStream() {
+    if (m_state && !m_state->finished) m_state->abandon();
+}
+
+void ImageFileStream::write(const Image& part) {
+    State& s = *m_state;
+    if (s.pfm) {
+        if (!s.pfm->write(part)) s.fail("");
+        return;
     }
-    move_into_place(tmp, path);
+    std::string error;
+    if (!image_io().write_part(s.oiio, part, error)) s.fail(error);
+}
+
+void ImageFileStream::finish() {
+    State& s = *m_state;
+    bool ok;
+    std::string error;
+    if (s.pfm) {
+        ok = s.pfm->close();
+    } else {
+        void* oiio = std::exchange(s.oiio, nullptr);
+        ok = image_io().close(oiio, true, error);
+    }
+    if (!ok) s.fail(error);
+    move_into_place(s.tmp, s.path);
+    s.finished = true;
+    s.writing.reset();
+}
+
+bool tiled_for(ImageFormat format, const Image& layout, int box) {
+    // TIFF tiles are multiples of 16 pixels on a side.
+    if (format == ImageFormat::tif && box % 16 != 0) return false;
+    if (format != ImageFormat::exr && format != ImageFormat::tif) return false;
+    return layout.x % box == 0 && layout.y % box == 0;
+}
+
+void write_image(const std::filesystem::path& path, const Image& image) {
+    ImageFileStream stream(path, image, 0);
+    stream.write(image);
+    stream.finish();
 }
 
 // Portable float maps, written by hand for the same reason they are written by hand: a

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,33 @@ void check_output_path(const std::filesystem::path& path);
 // place in the frame in EXR (data window inside the display window); other formats hold the
 // crop's pixels alone.
 void write_image(const std::filesystem::path& path, const Image& image);
+
+// An image file written part by part while a render finishes them, so that the render never
+// holds the whole image: tiles in order (tiled_for()) or bands of whole rows from the top.
+// The file is written under a temporary name and renamed into place by finish(); destroyed
+// before that, it leaves nothing.
+class ImageFileStream {
+  public:
+    // `layout`: the image's size, place in the frame and channels (its pixels unused), as
+    // write_image takes them. `tile`: the tile size, or 0 for bands.
+    ImageFileStream(const std::filesystem::path& path, const Image& layout, int tile);
+    ~ImageFileStream();
+    ImageFileStream(const ImageFileStream&) = delete;
+    ImageFileStream& operator=(const ImageFileStream&) = delete;
+
+    // Writes the next tile or band, placed in the frame by part.x and part.y.
+    void write(const Image& part);
+    // Closes the file and moves it into place; throws std::runtime_error when that fails.
+    void finish();
+
+  private:
+    struct State;
+    std::unique_ptr<State> m_state;
+};
+
+// Whether a streamed image of this format and layout is written as `box` x `box` tiles
+// (EXR and TIFF, where the image starts on the box grid) rather than as bands.
+bool tiled_for(ImageFormat format, const Image& layout, int box);
 
 // Reads every channel as float; throws InputError when the file is missing, not a regular file,
 // or unreadable.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 #include <OpenImageIO/fmath.h>
 #include <OpenImageIO/imageio.h>
@@ -52,103 +53,177 @@ class QuietStderr {
     int m_saved = -1;
 };
 
-bool write_with_oiio(const std::string& path, const Image& image, ImageFormat format,
-                     std::string& error) {
-    const QuietStderr quiet;
-    const size_t pixel_count = static_cast<size_t>(image.width) * image.height;
-    OIIO::ImageSpec spec;
-    std::vector<float> float_data;
-    std::vector<float> native;
-    std::vector<unsigned char> byte_data;
-    std::vector<uint16_t> short_data;
-    const void* data = nullptr;
-    OIIO::TypeDesc data_type = OIIO::TypeDesc::FLOAT;
+// An image file being written, part by part.
+struct OutputStream {
+    std::unique_ptr<OIIO::ImageOutput> out;
+    ImageFormat format;
+    bool tiled = false;
+    bool ids = false;                // EXR with uint32 ID channels
+    int origin_x = 0, origin_y = 0;  // where the image's first pixel lies in the frame
+};
 
+// The file's spec for an image laid out as `layout` (its pixels unused).
+OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile, bool& ids) {
+    OIIO::ImageSpec spec;
+    ids = false;
     if (format == ImageFormat::exr) {
-        spec = OIIO::ImageSpec(image.width, image.height, image.channel_count(),
+        spec = OIIO::ImageSpec(layout.width, layout.height, layout.channel_count(),
                                OIIO::TypeDesc::FLOAT);
-        spec.channelnames = image.channels;
-        bool any_id = false;
-        for (const auto& c : image.channels)
-            any_id |= is_id_channel(c);
-        if (any_id) {
+        spec.channelnames = layout.channels;
+        for (const auto& c : layout.channels)
+            ids |= is_id_channel(c);
+        if (ids) {
             // Integer IDs are written exactly, as uint32 channels: the buffer is handed over in
             // the file's own per-channel formats (OpenImageIO would normalize float to uint).
             spec.channelformats.clear();
-            for (const auto& c : image.channels) {
+            for (const auto& c : layout.channels) {
                 spec.channelformats.push_back(is_id_channel(c) ? OIIO::TypeDesc::UINT
                                                                : OIIO::TypeDesc::FLOAT);
             }
-            native.resize(image.pixels.size());
-            for (size_t i = 0; i < image.pixels.size(); ++i) {
-                const std::string& name = image.channels[i % image.channels.size()];
-                if (is_id_channel(name)) {
-                    const uint32_t id = static_cast<uint32_t>(image.pixels[i]);
-                    std::memcpy(&native[i], &id, 4);
-                } else {
-                    native[i] = image.pixels[i];
-                }
-            }
-            data = native.data();
-            data_type = OIIO::TypeDesc::UNKNOWN;
         }
-        for (int c = 0; c < image.channel_count(); ++c) {
-            if (image.channels[c] == "A") spec.alpha_channel = c;
-            if (image.channels[c] == "Z") spec.z_channel = c;
+        for (int c = 0; c < layout.channel_count(); ++c) {
+            if (layout.channels[c] == "A") spec.alpha_channel = c;
+            if (layout.channels[c] == "Z") spec.z_channel = c;
         }
         spec.attribute("compression", "zip");
         // A crop is its data window inside the whole frame, the display window.
-        spec.x = image.x;
-        spec.y = image.y;
+        spec.x = layout.x;
+        spec.y = layout.y;
         spec.full_x = 0;
         spec.full_y = 0;
-        spec.full_width = image.full_width > 0 ? image.full_width : image.x + image.width;
-        spec.full_height = image.full_height > 0 ? image.full_height : image.y + image.height;
-        if (!any_id) data = image.pixels.data();
+        spec.full_width = layout.full_width > 0 ? layout.full_width : layout.x + layout.width;
+        spec.full_height = layout.full_height > 0 ? layout.full_height : layout.y + layout.height;
     } else {
-        spec = OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-        float_data.resize(pixel_count * 3);
-        for (size_t i = 0; i < pixel_count; ++i) {
-            for (int c = 0; c < 3; ++c)
-                float_data[i * 3 + c] = image.pixels[i * image.channels.size() + c];
-        }
-        data = float_data.data();
-        if (format == ImageFormat::png || format == ImageFormat::jpg) {
-            spec.set_format(OIIO::TypeDesc::UINT8);
-            byte_data.resize(float_data.size());
-            for (size_t i = 0; i < float_data.size(); ++i) {
-                byte_data[i] =
-                    static_cast<unsigned char>(std::lround(255.0f * srgb_encode(float_data[i])));
-            }
-            data = byte_data.data();
-            data_type = OIIO::TypeDesc::UINT8;
-            if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
-        } else if (format == ImageFormat::tif) {
-            spec.set_format(OIIO::TypeDesc::UINT16);
-            short_data.resize(float_data.size());
-            for (size_t i = 0; i < float_data.size(); ++i) {
-                short_data[i] =
-                    static_cast<uint16_t>(std::lround(65535.0f * srgb_encode(float_data[i])));
-            }
-            data = short_data.data();
-            data_type = OIIO::TypeDesc::UINT16;
-        }
+        spec = OIIO::ImageSpec(layout.width, layout.height, 3,
+                               format == ImageFormat::png || format == ImageFormat::jpg
+                                   ? OIIO::TypeDesc::UINT8
+                               : format == ImageFormat::tif ? OIIO::TypeDesc::UINT16
+                                                            : OIIO::TypeDesc::FLOAT);
+        // A part's rows are written at their place in the crop, which starts at row 0 here.
+        if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
         if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
+    }
+    if (tile > 0) {
+        spec.tile_width = tile;
+        spec.tile_height = tile;
     }
     spec.attribute("Software", "hcrt");
     // Same scene and seed, same bytes: OpenImageIO would stamp EXR and TIFF files with the
     // time of writing.
     spec.attribute("DateTime", "");
+    return spec;
+}
 
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) {
+void* open_with_oiio(const std::string& path, const Image& layout, ImageFormat format, int tile,
+                     std::string& error) {
+    const QuietStderr quiet;
+    auto stream = std::make_unique<OutputStream>();
+    stream->format = format;
+    stream->origin_x = layout.x;
+    stream->origin_y = layout.y;
+    stream->out = OIIO::ImageOutput::create(path);
+    if (!stream->out) {
         error = OIIO::geterror();
-        return false;
+        return nullptr;
     }
-    bool ok = out->open(path, spec);
-    if (ok) ok = out->write_image(data_type, data);
-    if (ok) ok = out->close();
-    if (!ok) error = out->geterror();
+    stream->tiled = tile > 0;
+    const OIIO::ImageSpec spec = spec_for(layout, format, stream->tiled ? tile : 0, stream->ids);
+    if (!stream->out->open(path, spec)) {
+        error = stream->out->geterror();
+        return nullptr;
+    }
+    return stream.release();
+}
+
+// Writes `part` (a tile, or a band of whole rows) where it lies in the image.
+bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
+    const QuietStderr quiet;
+    auto* stream = static_cast<OutputStream*>(handle);
+    const OIIO::ImageSpec& spec = stream->out->spec();
+    const size_t count = static_cast<size_t>(part.width) * part.height;
+    const size_t nch = part.channels.size();
+    std::vector<float> native;
+    std::vector<unsigned char> bytes;
+    std::vector<uint16_t> shorts;
+    std::vector<float> rgb;
+    const void* data = part.pixels.data();
+    OIIO::TypeDesc type = OIIO::TypeDesc::FLOAT;
+    if (stream->format == ImageFormat::exr) {
+        if (stream->ids) {
+            native.resize(part.pixels.size());
+            for (size_t i = 0; i < part.pixels.size(); ++i) {
+                if (is_id_channel(part.channels[i % nch])) {
+                    const uint32_t id = static_cast<uint32_t>(part.pixels[i]);
+                    std::memcpy(&native[i], &id, 4);
+                } else {
+                    native[i] = part.pixels[i];
+                }
+            }
+            data = native.data();
+            type = OIIO::TypeDesc::UNKNOWN;
+        }
+    } else if (stream->format == ImageFormat::png || stream->format == ImageFormat::jpg) {
+        bytes.resize(count * 3);
+        for (size_t i = 0; i < count; ++i) {
+            for (int c = 0; c < 3; ++c) {
+                bytes[i * 3 + c] = static_cast<unsigned char>(
+                    std::lround(255.0f * srgb_encode(part.pixels[i * nch + c])));
+            }
+        }
+        data = bytes.data();
+        type = OIIO::TypeDesc::UINT8;
+    } else if (stream->format == ImageFormat::tif) {
+        shorts.resize(count * 3);
+        for (size_t i = 0; i < count; ++i) {
+            for (int c = 0; c < 3; ++c) {
+                shorts[i * 3 + c] = static_cast<uint16_t>(
+                    std::lround(65535.0f * srgb_encode(part.pixels[i * nch + c])));
+            }
+        }
+        data = shorts.data();
+        type = OIIO::TypeDesc::UINT16;
+    } else if (nch != 3) {
+        rgb.resize(count * 3);
+        for (size_t i = 0; i < count; ++i) {
+            for (int c = 0; c < 3; ++c)
+                rgb[i * 3 + c] = part.pixels[i * nch + c];
+        }
+        data = rgb.data();
+    }
+    // Parts are placed in the frame; the file's pixel (0, 0) is the image's first pixel, at
+    // spec.x, spec.y (the crop's corner in EXR, 0 elsewhere).
+    const int x = part.x - stream->origin_x + spec.x, y = part.y - stream->origin_y + spec.y;
+    bool ok;
+    if (stream->tiled && stream->format == ImageFormat::tif) {
+        // A whole tile, zero past the image's edge: OpenImageIO would pad an edge tile with
+        // whatever its buffer held, and TIFF stores the padding. (TIFF here is RGB of one
+        // format, the case write_tile takes.)
+        const size_t pixel_bytes = type.size() * spec.nchannels;
+        const size_t row_bytes = static_cast<size_t>(part.width) * pixel_bytes;
+        std::vector<unsigned char> tile(
+            static_cast<size_t>(spec.tile_width) * spec.tile_height * pixel_bytes, 0);
+        for (int r = 0; r < part.height; ++r) {
+            std::memcpy(tile.data() + static_cast<size_t>(r) * spec.tile_width * pixel_bytes,
+                        static_cast<const unsigned char*>(data) + r * row_bytes, row_bytes);
+        }
+        ok = stream->out->write_tile(x, y, 0, type, tile.data());
+    } else if (stream->tiled) {
+        // EXR keeps edge tiles to the image's edge: the part as it is.
+        ok = stream->out->write_tiles(x, x + part.width, y, y + part.height, 0, 1, type, data);
+    } else {
+        ok = stream->out->write_scanlines(y, y + part.height, 0, type, data);
+    }
+    if (!ok) error = stream->out->geterror();
+    return ok;
+}
+
+// Closes the file and frees the stream; after an error, frees it only.
+bool close_with_oiio(void* handle, bool keep, std::string& error) {
+    const QuietStderr quiet;
+    std::unique_ptr<OutputStream> stream(static_cast<OutputStream*>(handle));
+    if (!keep) return true;
+    const bool ok = stream->out->close();
+    if (!ok) error = stream->out->geterror();
     return ok;
 }
 
@@ -206,8 +281,8 @@ bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
     return ok;
 }
 
-const detail::ImageIoPlugin kPlugin{detail::kImageIoPluginVersion, &write_with_oiio,
-                                    &read_with_oiio};
+const detail::ImageIoPlugin kPlugin{detail::kImageIoPluginVersion, &open_with_oiio,
+                                    &write_part_with_oiio, &close_with_oiio, &read_with_oiio};
 
 }  // namespace
 }  // namespace hcrt

@@ -17,14 +17,20 @@
 
 namespace hcrt::detail {
 
-inline constexpr int kImageIoPluginVersion = 1;
+inline constexpr int kImageIoPluginVersion = 2;
 
 struct ImageIoPlugin {
     int version = kImageIoPluginVersion;
-    // Writes `image` to `path` in `format` (not PFM, which core writes itself). Display
-    // formats receive RGB already encoded; see write_image. Returns false and sets `error`.
-    bool (*write)(const std::string& path, const Image& image, ImageFormat format,
+    // Opens `path` for an image of `layout`'s size, place and channels (its pixels unused) in
+    // `format` (not PFM, which core writes itself), tiled with `tile` x `tile` tiles where
+    // tile > 0 and the format has tiles. Returns the stream, or null and sets `error`.
+    void* (*open)(const std::string& path, const Image& layout, ImageFormat format, int tile,
                   std::string& error) = nullptr;
+    // Writes a part of the image placed in the frame by its x and y: a tile, in order, for a
+    // tiled stream; else the next band of whole rows. Display formats are encoded here.
+    bool (*write_part)(void* stream, const Image& part, std::string& error) = nullptr;
+    // Closes the file (`keep`) or abandons it, and frees the stream.
+    bool (*close)(void* stream, bool keep, std::string& error) = nullptr;
     // Reads every channel as float (uint32 ID channels converted exactly). Returns false and
     // sets `error`.
     bool (*read)(const std::string& path, Image& image, std::string& error) = nullptr;

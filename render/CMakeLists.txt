@@ -1,4 +1,5 @@
 add_library(hcrt_render STATIC
+  box_queue.cpp
   delta_form_factors.cpp
   emitters.cpp
   exact_direct_light.cpp

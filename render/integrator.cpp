@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <thread>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -14,6 +15,7 @@
 
 #include "core/check.h"
 #include "core/random.h"
+#include "render/box_queue.h"
 #include "render/item_buffer_box.h"
 
 namespace hcrt {
@@ -241,6 +243,13 @@ int item_buffer_box_size(const RenderSettings& s) {
     return std::clamp(1024 / per_pixel, 1, s.box);
 }
 
+int bands_held(const PixelRect& crop, int box_size, int threads) {
+    // Each thread holds at most one box, so this many bands keep every thread busy while the
+    // first band waits for its last box.
+    const int columns = (crop.x1 - 1) / box_size - crop.x0 / box_size + 1;
+    return 2 + (std::max(threads, 1) + columns - 1) / std::max(columns, 1);
+}
+
 std::vector<std::string> image_channels(bool aovs) {
     std::vector<std::string> c = {"R", "G", "B"};
     if (aovs) c.insert(c.end(), std::begin(kAovNames), std::end(kAovNames));
@@ -257,77 +266,90 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     crop.x1 = std::clamp(crop.x1, crop.x0, width);
     crop.y0 = std::clamp(crop.y0, 0, height);
     crop.y1 = std::clamp(crop.y1, crop.y0, height);
+    const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
 
     // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
     const int b = item_buffer_box_size(scene.render);
-    std::vector<PixelRect> boxes;
-    for (int by = crop.y0 / b; by * b < crop.y1; ++by) {
-        for (int bx = crop.x0 / b; bx * b < crop.x1; ++bx) {
-            boxes.push_back(PixelRect{bx * b, by * b, std::min(width, bx * b + b),
-                                      std::min(height, by * b + b)});
-        }
+    const ImageDelivery delivery =
+        options.exchange ? ImageDelivery::tiles : options.stream.delivery;
+    std::atomic<bool> cancelled{false};
+    BoxQueue queue(crop, width, height, b, image_channels(options.aovs), delivery,
+                   bands_held(crop, b, threads + options.stream.threads_elsewhere),
+                   options.stream.write);
+    if (options.progress) {
+        queue.on_done([&](size_t done, size_t total) {
+            if (!options.progress(double(done) / double(total))) cancelled = true;
+            return !cancelled;
+        });
     }
 
-    RenderResult result;
-    // Only the crop's pixels are held, placed in the frame.
-    result.image = make_image(crop.x1 - crop.x0, crop.y1 - crop.y0, image_channels(options.aovs));
-    result.image.x = crop.x0;
-    result.image.y = crop.y0;
-    result.image.full_width = width;
-    result.image.full_height = height;
-    const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
     // More threads than cores is honoured (TBB otherwise caps its workers at the core count).
     std::optional<tbb::global_control> allow;
     if (threads > tbb::info::default_concurrency()) {
         allow.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads));
     }
+    // A server handing boxes to other processes runs beside the render's threads.
+    std::thread server;
+    std::string server_error;
+    if (options.serve) server = std::thread([&] { server_error = options.serve(queue); });
+    const auto stop = [&] {
+        cancelled = true;
+        queue.stop();
+    };
+    const auto next_box = [&]() -> long {
+        if (cancelled.load(std::memory_order_relaxed)) return -1;
+        if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+            stop();
+            return -1;
+        }
+        return options.exchange ? options.exchange->next() : queue.take();
+    };
     tbb::enumerable_thread_specific<ThreadState> states;
-    std::atomic<size_t> done{0};
-    std::atomic<bool> cancelled{false};
-    std::mutex progress_mutex;
+    tbb::enumerable_thread_specific<Image> scratch;
     tbb::task_arena arena(threads);
-    arena.execute([&] {
-        // The oldest task of this thread's pool: another thread steals it first, and waits
-        // in it while the rest render (see RenderOptions::yield_a_core).
-        tbb::task_group yielding;
-        if (options.yield_a_core && threads > 1) yielding.run([&] { options.yield_a_core(); });
-        tbb::parallel_for(
-            tbb::blocked_range<size_t>(0, boxes.size(), 1),
-            [&](const tbb::blocked_range<size_t>& r) {
+    try {
+        arena.execute([&] {
+            // The oldest task of this thread's pool: another thread steals it first, and waits
+            // in it while the rest render (see RenderOptions::yield_a_core).
+            tbb::task_group yielding;
+            if (options.yield_a_core && threads > 1) yielding.run([&] { options.yield_a_core(); });
+            // One task per thread, each taking boxes in order until none is left.
+            tbb::parallel_for(0, threads, [&](int) {
                 ThreadState& ts = states.local();
-                for (size_t i = r.begin(); i != r.end(); ++i) {
-                    if (cancelled.load(std::memory_order_relaxed)) return;
+                for (long i = next_box(); i >= 0; i = next_box()) {
+                    Image& target = queue.target(static_cast<size_t>(i), scratch.local());
+                    const PixelRect box = queue.box(i), kept = queue.kept(i);
+                    BoxRenderer(*ctx, ts, box, crop, target, options.cancel).render();
                     if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
-                        cancelled = true;
-                        return;
-                    }
-                    BoxRenderer(*ctx, ts, boxes[i], crop, result.image, options.cancel).render();
-                    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
-                        cancelled = true;
-                        return;
+                        stop();
+                        break;
                     }
                     if (options.aovs) {
-                        const PixelRect& box = boxes[i];
-                        for (int y = std::max(box.y0, crop.y0); y < std::min(box.y1, crop.y1);
-                             ++y) {
-                            for (int x = std::max(box.x0, crop.x0); x < std::min(box.x1, crop.x1);
-                                 ++x) {
-                                write_aovs(*ctx, x, y,
-                                           result.image.at(x - crop.x0, y - crop.y0) + 3);
-                            }
+                        for (int y = kept.y0; y < kept.y1; ++y) {
+                            for (int x = kept.x0; x < kept.x1; ++x)
+                                write_aovs(*ctx, x, y, target.at(x - target.x, y - target.y) + 3);
                         }
                     }
-                    const size_t finished = done.fetch_add(1) + 1;
-                    if (options.progress) {
-                        std::lock_guard<std::mutex> lock(progress_mutex);
-                        if (!options.progress(double(finished) / double(boxes.size())))
-                            cancelled = true;
-                    }
+                    if (options.exchange)
+                        options.exchange->done(static_cast<size_t>(i), target);
+                    else
+                        queue.done(static_cast<size_t>(i), target);
                 }
             });
-        yielding.wait();
-    });
-    if (cancelled) throw RenderCancelled();
+            yielding.wait();
+        });
+    } catch (...) {
+        queue.stop();
+        if (server.joinable()) server.join();
+        throw;
+    }
+    if (cancelled) queue.stop();
+    if (server.joinable()) server.join();
+    if (!server_error.empty()) throw std::runtime_error(server_error);
+    if (cancelled || (options.cancel && options.cancel->load())) throw RenderCancelled();
+
+    RenderResult result;
+    if (delivery == ImageDelivery::whole) result.image = std::move(queue.whole());
     for (const ThreadState& ts : states)
         result.stats += ts.stats;
     result.stats.threads = threads;

@@ -22,16 +22,38 @@
 #include <functional>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "core/image.h"
 #include "core/scene.h"
+#include "render/box_queue.h"
 #include "render/cancelled.h"
+#include "render/pixel_rect.h"
 #include "render/render_stats.h"
 
 namespace hcrt {
 
-struct PixelRect {
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) x [y0, y1)
+// How the image leaves the render (render/box_queue.h).
+struct ImageStream {
+    // whole: RenderResult::image holds the image. bands or tiles: `write` receives them as they
+    // are finished (from the render's threads, never two at once) and RenderResult::image is
+    // empty, so a render holds a few bands or boxes of pixels, never the whole image.
+    ImageDelivery delivery = ImageDelivery::whole;
+    std::function<void(const Image&)> write;
+    // Render threads in other processes that take boxes from this one (bands_held()).
+    int threads_elsewhere = 0;
+};
+
+// A render that is one process of several (render/distributed.h) takes its boxes from, and
+// hands their pixels to, the process that holds the queue.
+class BoxExchange {
+  public:
+    virtual ~BoxExchange() = default;
+    // The next box to render (an index into BoxQueue's boxes), or -1 when none is left.
+    // Called from the render's threads.
+    virtual long next() = 0;
+    // Box i is finished: `pixels` holds its part inside the crop.
+    virtual void done(size_t i, const Image& pixels) = 0;
 };
 
 struct RenderOptions {
@@ -53,6 +75,13 @@ struct RenderOptions {
     // Called with the fraction of the radiosity pre-pass done (render.indirect = radiosity),
     // from one thread at a time, before the render's own progress starts.
     std::function<void(double)> prepass_progress;
+    ImageStream stream;
+    // When given, boxes come from and go to another process instead of this render's queue.
+    BoxExchange* exchange = nullptr;
+    // When given, run on a thread of its own beside the render's threads: it hands boxes of
+    // the queue to other processes and returns when the queue is done or stopped, with ""
+    // or an error, which render_image then throws as std::runtime_error.
+    std::function<std::string(BoxQueue&)> serve;
 };
 
 struct RenderResult {
@@ -65,6 +94,10 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options);
 // The item-buffer box size a render uses: render.box, made smaller where the sampling is so
 // fine that a box's lattice would pass 1025 x 1025 points.
 int item_buffer_box_size(const RenderSettings& settings);
+
+// The most bands (rows of boxes) a streamed render holds at once: enough that `threads` render
+// threads never wait for the first band to be finished.
+int bands_held(const PixelRect& crop, int box_size, int threads);
 
 // The channel names of a rendered image: R, G, B, then the AOVs if asked for.
 // The AOV channels after R, G, B, in order (docs/outputs.md): their names and offsets in one

@@ -1,11 +1,14 @@
 #include "render/memory_estimate.h"
 
+#include <algorithm>
+
 #include "render/integrator.h"
 #include "render/radiosity.h"
 
 namespace hcrt {
 
-MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, double pixels) {
+MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
+                               const std::optional<PixelRect>& crop) {
     MemoryEstimate m;
     m.scene = double(scene.positions.capacity()) * sizeof(Vec3) +
               double(scene.polygon_vertices.capacity()) * sizeof(uint32_t) +
@@ -15,11 +18,15 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, doubl
               double(scene.materials.capacity()) * sizeof(Material);
     m.render = double(scene.triangles.size()) * kRenderBytesPerTriangle;
     const RenderSettings& r = scene.render;
-    if (pixels < 0) pixels = double(scene.camera.width) * scene.camera.height;
+    const PixelRect c = crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
     const int channels = aovs ? int(image_channels(true).size()) : 3;
-    m.image = pixels * channels * 4 + pixels * 12;  // the image, and RGB for its file
-    const int per_pixel = r.adaptive_depth > 0 ? (r.grid << r.adaptive_depth) : r.grid;
     const int box = item_buffer_box_size(r);
+    // A streamed render holds a few bands of boxes (or as many tiles), each once as rendered
+    // and once converted for its file.
+    const double held_rows = std::min<double>(c.y1 - c.y0, bands_held(c, box, threads) * box);
+    const double pixels = held_rows * (c.x1 - c.x0);
+    m.image = pixels * channels * 4 * 2;
+    const int per_pixel = r.adaptive_depth > 0 ? (r.grid << r.adaptive_depth) : r.grid;
     const double lattice = double(box * per_pixel + 1) * (box * per_pixel + 1);
     m.per_thread = lattice * (8 + 25) + 3.0 * r.hemicube * r.hemicube * 8;
     if (r.indirect == IndirectKind::radiosity) {

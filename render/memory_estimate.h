@@ -9,8 +9,10 @@
 // (docs/benchmarks.md, "Memory").
 
 #include <cstdint>
+#include <optional>
 
 #include "core/scene.h"
+#include "render/pixel_rect.h"
 
 namespace hcrt {
 
@@ -19,13 +21,14 @@ inline constexpr double kRenderBytesPerTriangle = 262.0;
 struct MemoryEstimate {
     double scene = 0;       // the loaded scene model
     double render = 0;      // what the render builds from it
-    double image = 0;       // the output image, with AOVs if asked, and its file conversion
+    double image = 0;       // the pixels a streamed render holds, with AOVs if asked
     double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
     double radiosity = 0;   // render.indirect = radiosity: the form factors, at their peak
     double total = 0;       // all of it, for `threads` threads
 };
 
-// `pixels`: the pixels rendered (a crop's), or -1 for the camera's whole image.
-MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads, double pixels = -1);
+// `crop`: the pixels rendered, or none for the camera's whole image.
+MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
+                               const std::optional<PixelRect>& crop = std::nullopt);
 
 }  // namespace hcrt

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/file_read.h"
 #include "core/image.h"
 
 using namespace hcrt;
@@ -130,4 +131,107 @@ TEST_CASE("a crop keeps its place in the frame in EXR, and is the crop alone els
     CHECK(flat.pixels == crop.pixels);
     std::filesystem::remove(exr);
     std::filesystem::remove(pfm);
+}
+
+namespace {
+
+// A 21 x 10 image placed at (16, 8) of a 48 x 32 frame: every channel different per pixel.
+Image placed_image() {
+    Image img = make_image(21, 10, {"R", "G", "B", "polygonID", "Z"});
+    img.x = 16;
+    img.y = 8;
+    img.full_width = 48;
+    img.full_height = 32;
+    for (int y = 0; y < img.height; ++y) {
+        for (int x = 0; x < img.width; ++x) {
+            float* p = img.at(x, y);
+            p[0] = x / 20.0f;
+            p[1] = y / 9.0f;
+            p[2] = 0.25f + 0.01f * float(x * y);
+            p[3] = static_cast<float>(x * 1000 + y + 1);
+            p[4] = 2.0f + x;
+        }
+    }
+    return img;
+}
+
+// The part of `img` in frame rows [y0, y1) and columns [x0, x1), placed in the frame.
+Image part_of(const Image& img, int x0, int y0, int x1, int y1) {
+    Image part = make_image(x1 - x0, y1 - y0, img.channels);
+    part.x = x0;
+    part.y = y0;
+    for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+            std::copy_n(img.at(x - img.x, y - img.y), img.channel_count(), part.at(x - x0, y - y0));
+        }
+    }
+    return part;
+}
+
+void check_same_channels(const Image& back, const Image& img) {
+    REQUIRE(back.width == img.width);
+    REQUIRE(back.height == img.height);
+    CHECK(back.x == img.x);
+    CHECK(back.y == img.y);
+    for (int c = 0; c < img.channel_count(); ++c) {
+        const int b = back.channel_index(img.channels[c]);
+        REQUIRE(b >= 0);
+        for (int y = 0; y < img.height; ++y) {
+            for (int x = 0; x < img.width; ++x)
+                REQUIRE(back.at(x, y)[b] == img.at(x, y)[c]);
+        }
+    }
+}
+
+}  // namespace
+
+TEST_CASE("a streamed EXR, in tiles or in bands, holds the same pixels as one written whole") {
+    const Image img = placed_image();
+    CHECK(tiled_for(ImageFormat::exr, img, 8));
+    CHECK_FALSE(tiled_for(ImageFormat::exr, img, 12));  // x = 16 is off a 12-pixel grid
+    CHECK_FALSE(tiled_for(ImageFormat::png, img, 8));
+    CHECK_FALSE(tiled_for(ImageFormat::tif, img, 8));  // TIFF tiles are multiples of 16
+    const fs::path tiled = temp_folder() / "tiled.exr";
+    {
+        ImageFileStream stream(tiled, img, 8);
+        for (int y = 8; y < 18; y += 8) {
+            for (int x = 16; x < 37; x += 8)
+                stream.write(part_of(img, x, y, std::min(x + 8, 37), std::min(y + 8, 18)));
+        }
+        stream.finish();
+    }
+    check_same_channels(read_image(tiled), img);
+    const fs::path banded = temp_folder() / "banded.exr";
+    {
+        ImageFileStream stream(banded, img, 0);
+        stream.write(part_of(img, 16, 8, 37, 11));
+        stream.write(part_of(img, 16, 11, 37, 18));
+        stream.finish();
+    }
+    check_same_channels(read_image(banded), img);
+}
+
+TEST_CASE("a streamed PFM puts bands in their rows, bottom row first in the file") {
+    Image img = placed_image();
+    const fs::path whole = temp_folder() / "whole.pfm", banded = temp_folder() / "banded.pfm";
+    write_image(whole, img);
+    {
+        ImageFileStream stream(banded, img, 0);
+        for (int y = 8; y < 18; y += 4)
+            stream.write(part_of(img, 16, y, 37, std::min(y + 4, 18)));
+        stream.finish();
+    }
+    CHECK(read_input_file(whole, "image", 1 << 20) == read_input_file(banded, "image", 1 << 20));
+}
+
+TEST_CASE("a stream that is not finished leaves no file, not even a temporary one") {
+    const fs::path dir = temp_folder() / "abandoned";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const Image img = placed_image();
+    for (const char* name : {"a.exr", "a.png", "a.pfm", "a.tif"}) {
+        ImageFileStream stream(dir / name, img, 0);
+        stream.write(part_of(img, 16, 8, 37, 12));
+    }
+    CHECK(fs::is_empty(dir));
 }
