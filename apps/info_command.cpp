@@ -40,8 +40,9 @@ int run_info(const InfoArgs& args) {
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
         "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image bands with "
-        "AOVs %.0f, %.1f per thread",
-        m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib);
+        "AOVs %.0f, %.1f per thread, image library %.0f",
+        m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib,
+        m.image_library * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
     std::printf("\n");
     return 0;

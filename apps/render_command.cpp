@@ -178,7 +178,8 @@ int run_render(const RenderArgs& args) {
     }
     // A huge scene is said before any long work, and one that cannot fit is refused.
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, options.crop);
+    const MemoryEstimate memory =
+        estimate_memory(scene, args.aovs, threads, options.crop, image_library);
     const double physical = physical_memory_bytes();
     if (physical > 0 && memory.total > physical) {
         throw InputError(args.scene, "",

@@ -8,7 +8,7 @@
 namespace hcrt {
 
 MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
-                               const std::optional<PixelRect>& crop) {
+                               const std::optional<PixelRect>& crop, bool image_library) {
     MemoryEstimate m;
     m.scene = double(scene.positions.capacity()) * sizeof(Vec3) +
               double(scene.polygon_vertices.capacity()) * sizeof(uint32_t) +
@@ -34,7 +34,8 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
             radiosity_patch_count(scene, radiosity_patch_size(scene)), RadiosityParams{}.hemicube);
         m.per_thread += 3.0 * r.gather_hemicube * r.gather_hemicube * 8;
     }
-    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity;
+    if (image_library) m.image_library = kImageLibraryBytes;
+    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity + m.image_library;
     return m;
 }
 

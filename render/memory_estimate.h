@@ -17,18 +17,24 @@
 namespace hcrt {
 
 inline constexpr double kRenderBytesPerTriangle = 262.0;
+// The image library (OpenImageIO and the libraries it links) once loaded: the peak resident
+// size of a render to PNG less that of the same render to PFM, which loads none (132 MB
+// against 10 MB for the room at 64 x 48, docs/benchmarks.md "Memory").
+inline constexpr double kImageLibraryBytes = 128e6;
 
 struct MemoryEstimate {
-    double scene = 0;       // the loaded scene model
-    double render = 0;      // what the render builds from it
-    double image = 0;       // the pixels a streamed render holds, with AOVs if asked
-    double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
-    double radiosity = 0;   // render.indirect = radiosity: the form factors, at their peak
-    double total = 0;       // all of it, for `threads` threads
+    double scene = 0;          // the loaded scene model
+    double render = 0;         // what the render builds from it
+    double image = 0;          // the pixels a streamed render holds, with AOVs if asked
+    double per_thread = 0;     // an item-buffer box, its sample lattice and a hemi-cube
+    double radiosity = 0;      // render.indirect = radiosity: the form factors, at their peak
+    double image_library = 0;  // OpenImageIO loaded, for any output but PFM
+    double total = 0;          // all of it, for `threads` threads
 };
 
 // `crop`: the pixels rendered, or none for the camera's whole image.
 MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
-                               const std::optional<PixelRect>& crop = std::nullopt);
+                               const std::optional<PixelRect>& crop = std::nullopt,
+                               bool image_library = true);
 
 }  // namespace hcrt
