@@ -8,6 +8,10 @@
 
 namespace hcrt::app {
 
+// hcrt's exit statuses: 0 done, 1 failed (or interrupted), 2 bad input.
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitBadInput = 2;
+
 struct RenderArgs {
     std::string scene;
     std::string output;

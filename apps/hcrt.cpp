@@ -14,13 +14,6 @@
 #include "apps/interrupt.h"
 #include "core/error.h"
 
-namespace {
-
-constexpr int kExitFailure = 1;
-constexpr int kExitBadInput = 2;
-
-}  // namespace
-
 int main(int argc, char** argv) {
     using namespace hcrt::app;
     install_interrupt_handlers();

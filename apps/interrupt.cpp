@@ -11,6 +11,7 @@ namespace {
 
 std::atomic<bool> g_interrupted{false};
 std::atomic<bool> g_polling{false};
+std::atomic<bool> g_silent{false};
 
 extern "C" void on_signal(int) {
     if (g_polling.load() && !g_interrupted.exchange(true)) return;
@@ -18,7 +19,9 @@ extern "C" void on_signal(int) {
     const char* partial = output_being_written();
     if (partial[0] != '\0') ::unlink(partial);
     static const char kMessage[] = "hcrt: interrupted; no image written\n";
-    [[maybe_unused]] const ssize_t ignored = ::write(2, kMessage, sizeof kMessage - 1);
+    if (!g_silent.load()) {
+        [[maybe_unused]] const ssize_t ignored = ::write(2, kMessage, sizeof kMessage - 1);
+    }
     ::_exit(1);
 }
 
@@ -31,6 +34,15 @@ void install_interrupt_handlers() {
     action.sa_flags = SA_RESTART;
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
+}
+
+void silence_interrupts() {
+    g_silent = true;
+}
+
+void end_silently_on_signals() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
 }
 
 const std::atomic<bool>& interrupt_flag() {

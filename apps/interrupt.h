@@ -12,6 +12,12 @@
 namespace hcrt::app {
 
 void install_interrupt_handlers();
+// Signals end the process without a message from here on (still removing its output file):
+// for the ranks of an MPI job but rank 0, which says it for the job.
+void silence_interrupts();
+// Signals end the process silently from here on: for a rank of an MPI job that is ending
+// with nothing written, which mpirun may stop with SIGTERM on its way out.
+void end_silently_on_signals();
 
 // Set by the first signal while polling.
 const std::atomic<bool>& interrupt_flag();

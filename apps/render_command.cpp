@@ -1,8 +1,10 @@
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
+#include <thread>
 
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -16,6 +18,7 @@
 #include "core/image.h"
 #include "core/scene_loader.h"
 #include "raster/simd.h"
+#include "render/distributed.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
 #include "render/radiosity.h"
@@ -131,13 +134,20 @@ void print_warnings(const std::vector<std::string>& warnings) {
         std::fprintf(stderr, "hcrt: %s\n", w.c_str());
 }
 
-int run_render(const RenderArgs& args) {
-    check_output_path(args.output);
+namespace {
+
+// The render, in this process alone (job null) or as one rank of an MPI job: rank 0 writes
+// the image and prints; the other ranks render the boxes it hands them, silently.
+int render(const RenderArgs& args, Distributed* job, bool& agreed) {
+    const bool root = !job || job->root();
+    const bool quiet = args.quiet || !root;
+    if (!root) silence_interrupts();
+    if (root) check_output_path(args.output);
     // The image library loads while the scene loads and the image renders (PFM needs none);
     // bad input found meanwhile exits without waiting for it (see main). The load holds the
     // dynamic loader's lock throughout, and TBB opens a library of its own (libirml) when its
     // first parallel work starts: TBB starts first, or the render would wait for the load.
-    const bool image_library = image_format_for(args.output) != ImageFormat::pfm;
+    const bool image_library = root && image_format_for(args.output) != ImageFormat::pfm;
     if (image_library) {
         tbb::parallel_for(0, 2, [](int) {});
         start_loading_image_io();
@@ -145,7 +155,7 @@ int run_render(const RenderArgs& args) {
     std::optional<Scanline> scanline;
     if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
     const Scene scene = load_scene(args.scene, overrides_from(args));
-    if (!args.quiet) print_warnings(scene.warnings);
+    if (!quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
     // The image library's load is CPU work (the dynamic loader's relocations): a render that
@@ -187,7 +197,7 @@ int run_render(const RenderArgs& args) {
                              " of memory (" + std::to_string(scene.triangles.size()) +
                              " triangles), more than this machine's " + format_bytes(physical));
     }
-    if (!args.quiet && (scene.triangles.size() >= kManyTriangles || memory.total >= kMuchMemory)) {
+    if (!quiet && (scene.triangles.size() >= kManyTriangles || memory.total >= kMuchMemory)) {
         std::fprintf(stderr, "hcrt: %s: %zu triangles; the render will take about %s of memory\n",
                      args.scene.c_str(), scene.triangles.size(),
                      format_bytes(memory.total).c_str());
@@ -206,8 +216,25 @@ int run_render(const RenderArgs& args) {
                          "row " + std::to_string(scanline->row) + " is outside the image (height " +
                              std::to_string(scene.camera.height) + ")");
     }
-    Progress prepass("radiosity pre-pass of " + args.scene, args.quiet);
-    Progress progress("rendering " + args.scene, args.quiet);
+    if (job) {
+        // Every rank has its input checked, and the same scene, before any renders.
+        const std::string verdict = job->agree("", scene_fingerprint(scene));
+        agreed = true;
+        if (!verdict.empty()) {
+            if (verdict != "-") std::fprintf(stderr, "hcrt: %s\n", verdict.c_str());
+            end_silently_on_signals();
+            return kExitBadInput;
+        }
+        const int all_threads = job->sum_to_root(threads);
+        if (root) {
+            options.serve = job->server();
+            options.stream.threads_elsewhere = all_threads - threads;
+        } else {
+            options.exchange = &job->exchange();
+        }
+    }
+    Progress prepass("radiosity pre-pass of " + args.scene, quiet);
+    Progress progress("rendering " + args.scene, quiet);
 
     // The image goes to its file as it is rendered, tile by tile or band by band; the file
     // is opened when the first part is done, by when the image library has loaded.
@@ -231,20 +258,24 @@ int run_render(const RenderArgs& args) {
         row.y = scanline->row;
     }
     options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
-    options.stream.write = [&](const Image& part) {
-        if (!file) file.emplace(args.output, layout, tiled ? box : 0);
-        file->write(part);
-        if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
-            for (int x = 0; x < part.width; ++x) {
-                std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
-                            row.at(part.x - row.x + x, 0));
+    if (root)
+        options.stream.write = [&](const Image& part) {
+            if (!file) file.emplace(args.output, layout, tiled ? box : 0);
+            file->write(part);
+            if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
+                for (int x = 0; x < part.width; ++x) {
+                    std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
+                                row.at(part.x - row.x + x, 0));
+                }
             }
-        }
-    };
+        };
     RenderResult result;
     {
         // Signals stop the render within a pixel; outside this block they end hcrt at once.
-        const PollInterrupts polling;
+        // So they do in an MPI job throughout: a rank that has died leaves MPI calls that
+        // never return, and mpirun, which ends the job on a signal, does not wait long.
+        std::optional<PollInterrupts> polling;
+        if (!job) polling.emplace();
         options.cancel = &interrupt_flag();
         options.prepass_progress = [&](double fraction) {
             prepass.update(fraction);
@@ -259,23 +290,58 @@ int run_render(const RenderArgs& args) {
             result = render_image(scene, options);
         } catch (const RenderCancelled&) {
             cancelled = true;
+        } catch (const std::exception& e) {
+            if (!job) throw;
+            // One rank's failure ends the job: rank 0 says why and leaves no image; another
+            // rank tells rank 0, which ends it.
+            if (!root) {
+                job->failed(e.what());
+                std::this_thread::sleep_for(std::chrono::seconds(60));
+                std::_Exit(kExitFailure);
+            }
+            file.reset();
+            std::fprintf(stderr, "hcrt: error: %s; no image written\n", e.what());
+            std::fflush(stderr);
+            job->abort(kExitFailure);
         }
         if (cancelled || interrupt_flag().load()) {
             prepass.finish();
             progress.finish();
             file.reset();  // removes the partial file
-            std::fprintf(stderr, "hcrt: interrupted; no image written\n");
+            if (root) std::fprintf(stderr, "hcrt: interrupted; no image written\n");
             // At once, not waiting for an image library load that may still run.
             std::fflush(stderr);
             std::_Exit(1);
         }
     }
     progress.finish();
+    if (job) {
+        if (!root) job->finished();
+        result.stats = job->sum_to_root(result.stats);
+        if (!root) return 0;
+    }
     if (!file) file.emplace(args.output, layout, tiled ? box : 0);  // an empty crop
     file->finish();
     if (scanline) write_scanline(*scanline, row, args.scene);
-    if (!args.quiet) print_stats(result.stats, scene, args.output);
+    if (!quiet) print_stats(result.stats, scene, args.output);
     return 0;
+}
+
+}  // namespace
+
+int run_render(const RenderArgs& args) {
+    const std::unique_ptr<Distributed> job = Distributed::join_if_launched();
+    bool agreed = false;
+    try {
+        return render(args, job.get(), agreed);
+    } catch (const InputError& e) {
+        if (!job || agreed) throw;
+        // The other ranks wait in agree() for this one's verdict.
+        const std::string verdict = job->agree(e.what(), 0);
+        if (verdict != "-") std::fprintf(stderr, "hcrt: %s\n", verdict.c_str());
+        end_silently_on_signals();
+        return kExitBadInput;
+    }
 }
 
 }  // namespace hcrt::app

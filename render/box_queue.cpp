@@ -1,6 +1,7 @@
 #include "render/box_queue.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 #include "core/check.h"
@@ -72,9 +73,11 @@ bool BoxQueue::too_far_ahead() const {
 long BoxQueue::take() {
     std::unique_lock<std::mutex> lock(m_mutex);
     for (;;) {
-        if (m_stopped || m_next >= m_boxes.size()) return -1;
+        if (m_stopped || flagged() || m_next >= m_boxes.size()) return -1;
         if (!too_far_ahead()) break;
-        m_delivered.wait(lock);
+        // Woken when a band or tile is delivered, or by stop(); the flag is looked at now
+        // and then, as a signal handler cannot wake anyone.
+        m_delivered.wait_for(lock, std::chrono::milliseconds(20));
     }
     if (m_delivery == ImageDelivery::bands) open_band(band_of(m_next));
     return static_cast<long>(m_next++);
@@ -83,7 +86,7 @@ long BoxQueue::take() {
 long BoxQueue::try_take(bool& must_wait) {
     const std::lock_guard<std::mutex> lock(m_mutex);
     must_wait = false;
-    if (m_stopped || m_next >= m_boxes.size()) return -1;
+    if (m_stopped || flagged() || m_next >= m_boxes.size()) return -1;
     if (too_far_ahead()) {
         must_wait = true;
         return -1;
@@ -172,7 +175,7 @@ void BoxQueue::stop() {
 
 bool BoxQueue::stopped() const {
     const std::lock_guard<std::mutex> lock(m_mutex);
-    return m_stopped;
+    return m_stopped || flagged();
 }
 
 bool BoxQueue::all_done() const {

@@ -12,6 +12,7 @@
 // whatever the image's height. A render's threads take boxes here; so may a server that hands boxes
 // to other processes (render/distributed.h), which delivers their pixels back.
 
+#include <atomic>
 #include <condition_variable>
 #include <functional>
 #include <map>
@@ -36,6 +37,7 @@ class BoxQueue {
              std::function<void(const Image&)> deliver);
 
     size_t size() const { return m_boxes.size(); }
+    size_t channel_count() const { return m_channels.size(); }
     const PixelRect& box(size_t i) const { return m_boxes[i]; }
     // The part of box i inside the crop.
     PixelRect kept(size_t i) const;
@@ -60,6 +62,9 @@ class BoxQueue {
     // returning false stops the queue.
     void on_done(std::function<bool(size_t, size_t)> f) { m_on_done = std::move(f); }
 
+    // A flag that, once true, stops the queue as stop() does (a signal handler may set it).
+    void stop_on(const std::atomic<bool>* flag) { m_stop_flag = flag; }
+
     // Wakes every waiting take(); from now on take() returns -1.
     void stop();
     bool all_done() const;
@@ -71,6 +76,7 @@ class BoxQueue {
     size_t band_of(size_t i) const { return i / m_boxes_per_band; }
     void open_band(size_t band);  // under the lock
     bool too_far_ahead() const;   // under the lock
+    bool flagged() const { return m_stop_flag && m_stop_flag->load(std::memory_order_relaxed); }
 
     PixelRect m_crop;
     int m_width, m_height;
@@ -81,6 +87,7 @@ class BoxQueue {
     int m_max_bands;
     std::function<void(const Image&)> m_deliver;
     std::function<bool(size_t, size_t)> m_on_done;
+    const std::atomic<bool>* m_stop_flag = nullptr;
 
     mutable std::mutex m_mutex;
     std::condition_variable m_delivered;

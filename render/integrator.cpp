@@ -276,6 +276,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     BoxQueue queue(crop, width, height, b, image_channels(options.aovs), delivery,
                    bands_held(crop, b, threads + options.stream.threads_elsewhere),
                    options.stream.write);
+    queue.stop_on(options.cancel);
     if (options.progress) {
         queue.on_done([&](size_t done, size_t total) {
             if (!options.progress(double(done) / double(total))) cancelled = true;

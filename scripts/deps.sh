@@ -12,7 +12,7 @@ packages=(
   g++ cmake ninja-build pkg-config
   libglm-dev libtbb-dev libopenimageio-dev openimageio-tools doctest-dev libbenchmark-dev
   nlohmann-json3-dev libtinyobjloader-dev libtinygltf-dev libcli11-dev libembree-dev
-  libpolyclipping-dev
+  libpolyclipping-dev libopenmpi-dev openmpi-bin
 )
 
 # The fuzz targets (tests/fuzz) are built with clang's libFuzzer.

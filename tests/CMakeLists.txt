@@ -52,3 +52,16 @@ hcrt_add_test_program(test_render
 hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)
 target_compile_definitions(test_apps PRIVATE HCRT_BINARY="$<TARGET_FILE:hcrt>")
 add_dependencies(test_apps hcrt)
+
+# Renders spread over an MPI job: where libhcrt_mpi.so is built and mpirun is installed.
+find_program(HCRT_MPIRUN mpirun)
+if(TARGET hcrt_mpi AND HCRT_MPIRUN)
+  set(_mpi_test "mpi: 2 ranks give one process's bytes; bad input, a killed rank and an interrupt end cleanly")
+  add_test(NAME "${_mpi_test}"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.sh $<TARGET_FILE:hcrt>
+            ${PROJECT_SOURCE_DIR}/scenes)
+  # mpirun binds its ranks to cores: alone, so that no other test shares them. Open MPI's
+  # allocations at exit are not hcrt's leaks.
+  set_tests_properties("${_mpi_test}" PROPERTIES RUN_SERIAL TRUE
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()

@@ -1,0 +1,208 @@
+// MPI for a render spread over processes: the whole of libhcrt_mpi.so, loaded by
+// render/distributed.cpp only under mpirun (see render/mpi_plugin.h for the protocol).
+
+#include "render/mpi_plugin.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+namespace hcrt {
+namespace {
+
+using detail::MpiTag;
+
+// MPI_THREAD_SERIALIZED: one MPI call at a time in a process, from any thread.
+std::mutex g_mpi;
+
+// A rank asks for its next box as soon as it is handed one, so that the answer arrives while
+// the box renders. One request is outstanding at a time, so each kBox answers it.
+std::mutex g_request;
+bool g_asked = false;    // a request is outstanding, to be answered in g_next
+bool g_no_more = false;  // rank 0 has said that no box is left
+int64_t g_next = -1;
+MPI_Request g_reply;
+
+// Waits sleep between polls, as MPI's blocking calls would spin a core that the render's
+// threads need; rank 0's server backs off from the shortest to the longest while idle.
+constexpr auto kPoll = std::chrono::microseconds(50);
+constexpr auto kLongestPoll = std::chrono::microseconds(1000);
+
+void wait_for(MPI_Request& request) {
+    for (;;) {
+        int flag = 0;
+        {
+            const std::lock_guard<std::mutex> lock(g_mpi);
+            MPI_Test(&request, &flag, MPI_STATUS_IGNORE);
+        }
+        if (flag) return;
+        std::this_thread::sleep_for(kPoll);
+    }
+}
+
+void send_bytes(const void* data, size_t bytes, MpiTag tag) {
+    const std::lock_guard<std::mutex> lock(g_mpi);
+    MPI_Send(data, static_cast<int>(bytes), MPI_BYTE, 0, tag, MPI_COMM_WORLD);
+}
+
+bool init(int& rank, int& size, std::string& error) {
+    int provided = 0;
+    if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided) != MPI_SUCCESS) {
+        error = "MPI_Init_thread failed";
+        return false;
+    }
+    if (provided < MPI_THREAD_SERIALIZED) {
+        error = "this MPI library does not allow MPI calls from more than one thread";
+        return false;
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    return true;
+}
+
+void finalize() {
+    MPI_Finalize();
+}
+
+[[noreturn]] void abort_job(int code) {
+    MPI_Abort(MPI_COMM_WORLD, code);
+    std::_Exit(code);
+}
+
+std::string serve(const detail::ServeHooks& hooks) {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    std::deque<int> waiting;  // ranks that asked for a box, in the order they asked
+    std::vector<char> message;
+    int finished = 0;
+    auto poll = kPoll;
+    while (finished < size - 1) {
+        if (hooks.stopped()) return "";
+        bool busy = false;
+        int flag = 0;
+        MPI_Status status;
+        MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
+        if (flag) {
+            busy = true;
+            int bytes = 0;
+            MPI_Get_count(&status, MPI_BYTE, &bytes);
+            message.resize(static_cast<size_t>(bytes) + 1);
+            const int source = status.MPI_SOURCE;
+            MPI_Recv(message.data(), bytes, MPI_BYTE, source, status.MPI_TAG, MPI_COMM_WORLD,
+                     MPI_STATUS_IGNORE);
+            switch (status.MPI_TAG) {
+                case detail::kRequest:
+                    waiting.push_back(source);
+                    break;
+                case detail::kResult: {
+                    int64_t box = -1;
+                    std::memcpy(&box, message.data(), sizeof box);
+                    // Past the 8-byte index the floats are aligned as the buffer is.
+                    const auto* pixels = reinterpret_cast<const float*>(message.data() + 8);
+                    hooks.done(static_cast<long>(box), pixels,
+                               (static_cast<size_t>(bytes) - 8) / 4);
+                    break;
+                }
+                case detail::kFinished:
+                    ++finished;
+                    break;
+                case detail::kFailed:
+                    return "rank " + std::to_string(source) + ": " +
+                           std::string(message.data(), static_cast<size_t>(bytes));
+                default:
+                    return "rank " + std::to_string(source) + " sent an unknown message";
+            }
+        }
+        while (!waiting.empty()) {
+            bool must_wait = false;
+            const int64_t box = hooks.take(must_wait);
+            if (box < 0 && must_wait) break;
+            MPI_Send(&box, 1, MPI_INT64_T, waiting.front(), detail::kBox, MPI_COMM_WORLD);
+            waiting.pop_front();
+            busy = true;
+        }
+        if (busy) {
+            poll = kPoll;
+        } else {
+            std::this_thread::sleep_for(poll);
+            poll = std::min(poll * 2, kLongestPoll);
+        }
+    }
+    return "";
+}
+
+void ask() {
+    const std::lock_guard<std::mutex> lock(g_mpi);
+    MPI_Send(nullptr, 0, MPI_BYTE, 0, detail::kRequest, MPI_COMM_WORLD);
+    MPI_Irecv(&g_next, 1, MPI_INT64_T, 0, detail::kBox, MPI_COMM_WORLD, &g_reply);
+    g_asked = true;
+}
+
+long request() {
+    const std::lock_guard<std::mutex> one_at_a_time(g_request);
+    if (g_no_more) return -1;
+    if (!g_asked) ask();
+    wait_for(g_reply);
+    g_asked = false;
+    const int64_t box = g_next;
+    if (box < 0) {
+        g_no_more = true;
+        return -1;
+    }
+    ask();
+    return static_cast<long>(box);
+}
+
+void send_result(long box, const float* pixels, size_t count) {
+    std::vector<char> message(8 + count * sizeof(float));
+    const int64_t index = box;
+    std::memcpy(message.data(), &index, 8);
+    std::memcpy(message.data() + 8, pixels, count * sizeof(float));
+    send_bytes(message.data(), message.size(), detail::kResult);
+}
+
+void send_finished() {
+    send_bytes(nullptr, 0, detail::kFinished);
+}
+
+void send_failed(const std::string& why) {
+    send_bytes(why.data(), why.size(), detail::kFailed);
+}
+
+void sum_to_root(std::vector<double>& values) {
+    std::vector<double> sum(values.size());
+    MPI_Reduce(values.data(), sum.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM, 0,
+               MPI_COMM_WORLD);
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    if (rank == 0) values = sum;
+}
+
+void min_max(uint64_t value, uint64_t& lo, uint64_t& hi) {
+    MPI_Allreduce(&value, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
+    MPI_Allreduce(&value, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+}
+
+const detail::MpiPlugin kPlugin{detail::kMpiPluginVersion,
+                                &init,
+                                &finalize,
+                                &abort_job,
+                                &serve,
+                                &request,
+                                &send_result,
+                                &send_finished,
+                                &send_failed,
+                                &sum_to_root,
+                                &min_max};
+
+}  // namespace
+}  // namespace hcrt
+
+extern "C" __attribute__((visibility("default"))) const hcrt::detail::MpiPlugin* hcrt_mpi_plugin() {
+    return &hcrt::kPlugin;
+}
