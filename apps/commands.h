@@ -32,6 +32,9 @@ struct RenderArgs {
 
 struct InfoArgs {
     std::string scene;
+    std::string resolution;         // WIDTHxHEIGHT, empty: the scene's
+    std::vector<std::string> sets;  // --set KEY=VALUE overrides, as for render
+    bool aovs = false;              // the memory of a render with --aov
 };
 
 struct CompareArgs {

@@ -66,6 +66,10 @@ int main(int argc, char** argv) {
     CLI::App* info_cmd =
         app.add_subcommand("info", "Describe a scene: objects, polygons, emitters, bounds, memory");
     info_cmd->add_option("scene", info.scene, "Scene file")->required();
+    info_cmd->add_option("--resolution", info.resolution,
+                         "Image size WIDTHxHEIGHT for the memory estimate");
+    info_cmd->add_option("--set", info.sets, "Override a setting, as for render")->take_all();
+    info_cmd->add_flag("--aov", info.aovs, "Estimate the memory of a render with --aov");
 
     CompareArgs compare;
     CLI::App* compare_cmd =

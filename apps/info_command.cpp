@@ -12,7 +12,11 @@
 namespace hcrt::app {
 
 int run_info(const InfoArgs& args) {
-    const Scene scene = load_scene(args.scene);
+    std::vector<SceneOverride> overrides;
+    if (!args.resolution.empty()) overrides.push_back(resolution_override(args.resolution));
+    for (const std::string& set : args.sets)
+        overrides.push_back(parse_override(set));
+    const Scene scene = load_scene(args.scene, overrides);
     print_warnings(scene.warnings);
     const RenderSettings& r = scene.render;
     size_t curved = 0;
@@ -33,16 +37,17 @@ int run_info(const InfoArgs& args) {
                 r.grid, r.adaptive_depth, r.xy_jitter ? "on" : "off",
                 r.orientation_jitter ? "on" : "off");
 
-    // Memory: the scene, what a render builds from it, the bands of the image with AOVs that a
-    // render holds, and per thread an item-buffer box, its sample lattice and a hemi-cube.
+    // Memory: the scene, what a render builds from it, the bands of the image (with AOVs on
+    // --aov) that a render holds, and per thread an item-buffer box, its sample lattice and a
+    // hemi-cube.
     const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    const MemoryEstimate m = estimate_memory(scene, true, threads);
+    const MemoryEstimate m = estimate_memory(scene, args.aovs, threads);
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
-        "memory       about %.0f MiB on %d threads: scene %.0f, render %.0f, image bands with "
-        "AOVs %.0f, %.1f per thread, image library %.0f",
-        m.total * mib, threads, m.scene * mib, m.render * mib, m.image * mib, m.per_thread * mib,
-        m.image_library * mib);
+        "memory       at most about %.0f MiB on %d threads: scene %.0f, render %.0f, image "
+        "bands%s %.0f, %.1f per thread, image library %.0f",
+        m.total * mib, threads, m.scene * mib, m.render * mib, args.aovs ? " with AOVs" : "",
+        m.image * mib, m.per_thread * mib, m.image_library * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
     std::printf("\n");
     return 0;

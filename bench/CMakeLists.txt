@@ -31,3 +31,8 @@ add_dependencies(load_image_io hcrt_image_io)
 add_executable(bench_light_directed bench_light_directed.cpp)
 target_link_libraries(bench_light_directed PRIVATE hcrt_render benchmark::benchmark)
 target_compile_definitions(bench_light_directed PRIVATE HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# A box's render against what the writing process pays for it: the scale model's inputs.
+add_executable(bench_stream bench_stream.cpp)
+target_link_libraries(bench_stream PRIVATE hcrt_render benchmark::benchmark)
+target_compile_definitions(bench_stream PRIVATE HCRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
