@@ -55,19 +55,25 @@ def main():
         # almost no pixel is shaded.
         sky = [os.path.join(ROOT, "scenes", "plate2-large.json"), "--set",
                "camera.look_at=[0,13.4,-5.0]"]
-        print("| frame, every AOV, to EXR | wall s | peak RSS MB | whole image would be MB |")
-        print("|---|---|---|---|")
-        for n in [int(s) for s in args.sizes.split(",")]:
-            exr = os.path.join(out, "sky.exr")
-            wall, mb = timed([hcrt, "render"] + sky + ["-o", exr, "-q", "--aov",
-                                                       "--resolution", "%dx%d" % (n, n)])
-            print("| %d x %d | %.1f | %.0f | %.0f |" % (n, n, wall, mb, n * n * 15 * 4 / 1e6))
-            os.remove(exr)
-        info = subprocess.run([hcrt, "info"] + sky, capture_output=True, text=True).stdout
-        m = re.search(r"memory\s+about (\d+) MiB", info)
-        if m:
-            print("\n`hcrt info` estimates about %s MiB (%.0f MB) at any of these sizes." %
-                  (m.group(1), int(m.group(1)) * 1.048576))
+        print("| frame | wall s | peak RSS MB | hcrt info's bound MB | whole image MB |")
+        print("|---|---|---|---|---|")
+        runs = [(int(n), ".exr", True) for n in args.sizes.split(",")]
+        runs.append((runs[-1][0], ".png", False))
+        for n, ext, aov in runs:
+            res = "%dx%d" % (n, n)
+            path = os.path.join(out, "sky" + ext)
+            flags = ["--aov"] if aov else []
+            wall, mb = timed([hcrt, "render"] + sky + ["-o", path, "-q", "--resolution", res] +
+                             flags)
+            os.remove(path)
+            info = subprocess.run([hcrt, "info"] + sky + ["--resolution", res] + flags,
+                                  capture_output=True, text=True).stdout
+            bound = re.search(r"memory\s+at most about (\d+) MiB", info)
+            channels = 15 if aov else 3
+            print("| %s %s%s | %.1f | %.0f | %s | %.0f |" %
+                  (res, ext, ", every AOV" if aov else "", wall, mb,
+                   "%.0f" % (int(bound.group(1)) * 1.048576) if bound else "?",
+                   n * n * channels * 4 / 1e6))
         crop = os.path.join(out, "crop.exr")
         wall, mb = timed([hcrt, "render", os.path.join(ROOT, "scenes", "room.json"), "-o", crop,
                           "-q", "--aov", "--resolution", "16384x16384", "--crop",

@@ -14,7 +14,9 @@ Then, for R ranks of T threads (P = R*T workers) and N boxes of t thread-seconds
     efficiency(R) = (N * t / P) / time(R)
 S: the start-up (measured, plus MPI_INIT seconds for mpirun and MPI_Init); c0: rank 0's cost
 per box. Printed for R = 1, 16, 256, 4096 at T = 16, for each scene at its gallery size, at
-3840 x 2160 and at 16384 x 16384 (the same cost per box: the same view at more pixels).
+3840 x 2160 and at 16384 x 16384 (the same cost per box: the same view at more pixels), with
+what limits the efficiency at 256 ranks: too few boxes for the workers, rank 0's writing, or
+the start-up.
 
 Usage: bench/scale_model.py [--build build/release] [--bandwidth 1.25e9] [--mpi-init 1.0]
 """
@@ -57,8 +59,12 @@ def measure_scene(hcrt, scene, extra, out):
                        capture_output=True, text=True, check=True)
     whole = time.perf_counter() - t0
     render = seconds(re.search(r"wall time\s+(\S+)", r.stderr).group(1))
+    # The radiosity pre-pass runs before the first box, on every rank: start-up, not boxes.
+    prepass = re.search(r"radiosity .* (\S+); \d+ gathers", r.stderr)
+    prepass = seconds(prepass.group(1)) if prepass else 0.0
     boxes = math.ceil(w / BOX) * math.ceil(h / BOX)
-    return {"w": w, "h": h, "boxes": boxes, "t": render * 2 / boxes, "start": whole - render}
+    return {"w": w, "h": h, "boxes": boxes, "t": (render - prepass) * 2 / boxes,
+            "start": max(0.0, whole - render) + prepass}
 
 
 def rank0_costs(build):
@@ -101,7 +107,7 @@ def main():
     ranks = [1, 16, 256, 4096]
     T = args.threads
     print("| scene | frame | boxes | thread-s per box | start-up s | " +
-          " | ".join("E at %d x %d" % (r, T) for r in ranks) + " | first limit at 4096 |")
+          " | ".join("%d x %d" % (r, T) for r in ranks) + " | limit at 256 x %d |" % T)
     print("|---|---|---|---|---|" + "---|" * len(ranks) + "---|")
     for name, scene, extra in SCENES:
         m = measure_scene(hcrt, scene, extra, out)
@@ -112,17 +118,18 @@ def main():
             for r in ranks:
                 p = r * T
                 start = m["start"] + (args.mpi_init if r > 1 else 0.0)
-                waves = t * math.ceil(n / p)
-                writer = n * c
-                total = start + max(waves, writer)
-                effs.append((n * t / p) / total)
-                if r == ranks[-1]:
-                    parts = {"boxes (fewer than workers)" if n < p else "box waves": waves - n * t / p,
-                             "rank 0 writing": max(0.0, writer - n * t / p),
-                             "start-up": start}
-                    limit = max(parts, key=parts.get)
+                ideal = n * t / p
+                total = start + max(t * math.ceil(n / p), n * c)
+                effs.append(ideal / total)
+                if r == 256:
+                    # Each term's bound on the efficiency alone; the least is the limit.
+                    bounds = {"boxes": n / (p * math.ceil(n / p)),
+                              "rank 0 writing": min(1.0, t / (p * c)),
+                              "start-up": ideal / (ideal + start)}
+                    limit = min(bounds, key=bounds.get)
             print("| %s | %dx%d | %d | %.3f | %.2f | %s | %s |" %
-                  (name, fw, fh, n, t, m["start"], " | ".join("%.0f%%" % (100 * e) for e in effs),
+                  (name, fw, fh, n, t, m["start"],
+                   " | ".join("%.0f%%" % (100 * e) if e >= 0.01 else "<1%" for e in effs),
                    limit))
 
 
