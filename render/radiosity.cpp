@@ -131,15 +131,10 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
     int best = pg.first_triangle;
     double best_score = -kInfinity, b1 = 0.0, b2 = 0.0;
     for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
-        const Triangle& tri = m_scene->triangles[t];
-        const Vec3& v0 = m_scene->positions[tri.v[0]];
-        const Vec3 e1 = m_scene->positions[tri.v[1]] - v0, e2 = m_scene->positions[tri.v[2]] - v0;
-        const Vec3 d = x - v0;
-        const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
-        const double d20 = glm::dot(d, e1), d21 = glm::dot(d, e2);
-        const double denom = d00 * d11 - d01 * d01;
-        if (!(denom > 0.0)) continue;
-        const double u = (d11 * d20 - d01 * d21) / denom, v = (d00 * d21 - d01 * d20) / denom;
+        const BarycentricMap& m = m_barycentric[t];
+        if (!m.valid) continue;
+        const Vec3 d = x - m.origin;
+        const double u = glm::dot(d, m.u), v = glm::dot(d, m.v);
         const double score = std::min({1.0 - u - v, u, v});
         if (score > best_score) {
             best_score = score;
@@ -148,6 +143,12 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
             b2 = v;
         }
     }
+    return cell(best, b1, b2, corners, weights);
+}
+
+size_t Radiosity::cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
+                       std::array<double, 3>& weights) const {
+    const int best = triangle;
     b1 = std::clamp(b1, 0.0, 1.0);
     b2 = std::clamp(b2, 0.0, 1.0 - b1);
     const int k = m_k[best];
@@ -162,14 +163,16 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
         ft /= sum;
         upper = false;
     }
-    const auto grid = patch_corners(i, j, upper);
-    for (int c = 0; c < 3; ++c)
-        corners[c] = m_grid_corner[m_first_grid[best] + grid_index(k, grid[c][0], grid[c][1])];
-    if (upper) {
-        weights = {fs + ft - 1.0, 1.0 - fs, 1.0 - ft};
-    } else {
-        weights = {1.0 - fs - ft, fs, ft};
-    }
+    // The corners of patch_corners(i, j, upper), chosen without a branch: which half of its
+    // cell a hemi-cube pixel sees is a coin toss to the branch predictor.
+    const uint32_t first = m_first_grid[best];
+    const uint32_t ij = grid_index(k, i, j), ij1 = ij + static_cast<uint32_t>(k + 1 - j);
+    corners[0] = m_grid_corner[first + (upper ? ij1 + 1 : ij)];
+    corners[1] = m_grid_corner[first + (upper ? ij1 : ij + 1)];
+    corners[2] = m_grid_corner[first + (upper ? ij + 1 : ij1)];
+    weights[0] = upper ? fs + ft - 1.0 : 1.0 - fs - ft;
+    weights[1] = upper ? 1.0 - fs : fs;
+    weights[2] = upper ? 1.0 - ft : ft;
     return m_first_patch[best] + patch_index(k, i, j, upper);
 }
 
@@ -218,6 +221,24 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     r.m_k.assign(triangles, 1);
     r.m_first_patch.assign(triangles, 0);
     r.m_first_grid.assign(triangles, 0);
+    // A point's barycentric coordinates u = (d11 (d.e1) - d01 (d.e2)) / D and
+    // v = (d00 (d.e2) - d01 (d.e1)) / D (d = x - v0, D = d00 d11 - d01^2), folded into two
+    // vectors: locate() then takes two dot products per triangle it tries.
+    r.m_barycentric.resize(triangles);
+    for (size_t t = 0; t < triangles; ++t) {
+        const Triangle& tri = scene.triangles[t];
+        const Vec3& v0 = scene.positions[tri.v[0]];
+        const Vec3 e1 = scene.positions[tri.v[1]] - v0, e2 = scene.positions[tri.v[2]] - v0;
+        const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+        const double denom = d00 * d11 - d01 * d01;
+        Radiosity::BarycentricMap& m = r.m_barycentric[t];
+        m.origin = v0;
+        m.valid = denom > 0.0;
+        if (m.valid) {
+            m.u = (d11 * e1 - d01 * e2) / denom;
+            m.v = (d00 * e2 - d01 * e1) / denom;
+        }
+    }
     // Patches: k per polygon, from its longest triangle edge.
     const double quantum = 1e-9 * std::max(scene.bounds.diagonal(), 1e-300);
     std::unordered_map<CornerKey, uint32_t, CornerHash> welded;

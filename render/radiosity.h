@@ -89,12 +89,21 @@ class Radiosity {
     // (indices into m_corner_value's corners).
     size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
                   std::array<double, 3>& weights) const;
+    // The same for barycentric coordinates (b1, b2) on scene triangle `triangle`.
+    size_t cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
+                std::array<double, 3>& weights) const;
 
     const Scene* m_scene = nullptr;
     // Per scene triangle: its subdivision, first patch and first grid corner.
     std::vector<int> m_k;
     std::vector<uint32_t> m_first_patch, m_first_grid;
     std::vector<uint32_t> m_grid_corner;  // triangle grid corner -> welded corner
+    // Per scene triangle: x's barycentric coordinates are dot(x - origin, u) and (.., v).
+    struct BarycentricMap {
+        Vec3 origin{0.0}, u{0.0}, v{0.0};
+        bool valid = false;  // false for a triangle of no area
+    };
+    std::vector<BarycentricMap> m_barycentric;
     // Per patch.
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
