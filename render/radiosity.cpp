@@ -132,16 +132,16 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
     double best_score = -kInfinity, b1 = 0.0, b2 = 0.0;
     for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
         const BarycentricMap& m = m_barycentric[t];
-        if (!m.valid) continue;
         const Vec3 d = x - m.origin;
         const double u = glm::dot(d, m.u), v = glm::dot(d, m.v);
-        const double score = std::min({1.0 - u - v, u, v});
-        if (score > best_score) {
-            best_score = score;
-            best = t;
-            b1 = u;
-            b2 = v;
-        }
+        // A triangle of no area never wins. Selects, not branches: which of a quad's two
+        // triangles a pixel sees is a coin toss to the branch predictor.
+        const double score = m.valid ? std::min({1.0 - u - v, u, v}) : -kInfinity;
+        const bool better = score > best_score;
+        best_score = better ? score : best_score;
+        best = better ? t : best;
+        b1 = better ? u : b1;
+        b2 = better ? v : b2;
     }
     return cell(best, b1, b2, corners, weights);
 }
