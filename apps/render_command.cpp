@@ -236,8 +236,9 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     Progress prepass("radiosity pre-pass of " + args.scene, quiet);
     Progress progress("rendering " + args.scene, quiet);
 
-    // The image goes to its file as it is rendered, tile by tile or band by band; the file
-    // is opened when the first part is done, by when the image library has loaded.
+    // The image goes to its file as it is rendered, tile by tile or band by band. The file is
+    // opened once the image library has loaded: parts finished before that wait here, as
+    // a render thread waiting for the load would hold up every other one.
     const PixelRect kept =
         options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
     Image layout;
@@ -251,6 +252,14 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     const int box = item_buffer_box_size(scene.render);
     const bool tiled = tiled_for(image_format_for(args.output), layout, box);
     std::optional<ImageFileStream> file;
+    std::vector<Image> early;  // parts finished before the image library had loaded
+    const auto write_part = [&](const Image* part) {
+        if (!file) file.emplace(args.output, layout, tiled ? box : 0);
+        for (const Image& e : early)
+            file->write(e);
+        early.clear();
+        if (part) file->write(*part);
+    };
     Image row;  // --scanline's row, gathered from the parts that hold it
     if (scanline) {
         row = make_image(layout.width, 1, layout.channels);
@@ -260,8 +269,10 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
     if (root)
         options.stream.write = [&](const Image& part) {
-            if (!file) file.emplace(args.output, layout, tiled ? box : 0);
-            file->write(part);
+            if (!file && !image_io_ready())
+                early.push_back(part);
+            else
+                write_part(&part);
             if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
                 for (int x = 0; x < part.width; ++x) {
                     std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
@@ -320,7 +331,8 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
         result.stats = job->sum_to_root(result.stats);
         if (!root) return 0;
     }
-    if (!file) file.emplace(args.output, layout, tiled ? box : 0);  // an empty crop
+    // The render ended before the image library loaded (or made no part): write it now.
+    if (!file) write_part(nullptr);
     file->finish();
     if (scanline) write_scanline(*scanline, row, args.scene);
     if (!quiet) print_stats(result.stats, scene, args.output);

@@ -12,6 +12,7 @@
 
 #include <dlfcn.h>
 
+#include <chrono>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -125,6 +126,12 @@ void start_loading_image_io() {
         }
         done->set_value();
     });
+}
+
+bool image_io_ready() {
+    const ImageIoLoad& load = image_io_load();
+    if (!load.background_done.valid()) return true;
+    return load.background_done.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
 }
 
 void wait_for_image_io_load() {

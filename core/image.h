@@ -106,6 +106,10 @@ inline constexpr std::uintmax_t kMaxImageFileBytes = std::uintmax_t{16} << 30;
 // the load runs waits for it to finish.
 void start_loading_image_io();
 
+// Whether an image file can be opened now without waiting for that load: true once it has
+// ended, or when none was started (the first use then loads the library itself).
+bool image_io_ready();
+
 // Returns once the load start_loading_image_io() started has ended (at once if none has
 // started). It never throws: an error is reported where an image is first read or written.
 void wait_for_image_io_load();
