@@ -192,6 +192,16 @@ TEST_CASE("good input renders, describes and reports its version") {
     const Run line = hcrt("render good.json -o line.png -q --scanline 8=row.csv");
     CHECK(line.status == 0);
     CHECK(slurp(work_folder() / "row.csv").find("x,R,G,B,luminance") == 0);
+    // The row is gathered from the parts as they stream out: from bands (PNG) and from tiles
+    // (EXR, boxes of 8 pixels) it is the same row.
+    const Run banded =
+        hcrt("render good.json -o line.png -q --set render.box=8 --scanline 8=banded.csv");
+    const Run tiled =
+        hcrt("render good.json -o line.exr -q --set render.box=8 --scanline 8=tiled.csv");
+    CHECK(banded.status == 0);
+    CHECK(tiled.status == 0);
+    CHECK(slurp(work_folder() / "banded.csv").size() > 100);
+    CHECK(slurp(work_folder() / "banded.csv") == slurp(work_folder() / "tiled.csv"));
 }
 
 TEST_CASE("meshes of every format render, a degenerate face as one warning line") {
