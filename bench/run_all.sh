@@ -22,3 +22,9 @@ bench/summarize.py "$out/raster.json" "$out/integrator.json" "$out/light_directe
     "$out/mesh_load.json"
 python3 bench/startup.py --build "$build" --rounds 15
 python3 bench/renders.py --build "$build" --rounds 2
+# Scale (issue 19): memory at any resolution, crops and 2 ranks against 2 threads (needs
+# mpirun), then the model of many ranks.
+if command -v mpirun >/dev/null; then
+  python3 bench/scale.py --build "$build" --rounds 3 --resolution 2048x1536
+fi
+python3 bench/scale_model.py --build "$build"

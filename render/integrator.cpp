@@ -258,15 +258,25 @@ std::vector<std::string> image_channels(bool aovs) {
 
 RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     const Clock::time_point start = Clock::now();
-    const std::unique_ptr<RenderContext> ctx = make_render_context(
-        scene, options.vsp, PrepassHooks{options.prepass_progress, options.cancel});
+    const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+    // More threads than cores is honoured (TBB otherwise caps its workers at the core count).
+    std::optional<tbb::global_control> allow;
+    if (threads > tbb::info::default_concurrency()) {
+        allow.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads));
+    }
+    // The set-up (the radiosity pre-pass among it) runs on the render's threads too.
+    tbb::task_arena arena(threads);
+    std::unique_ptr<RenderContext> ctx;
+    arena.execute([&] {
+        ctx = make_render_context(scene, options.vsp,
+                                  PrepassHooks{options.prepass_progress, options.cancel});
+    });
     const int width = scene.camera.width, height = scene.camera.height;
     PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});
     crop.x0 = std::clamp(crop.x0, 0, width);
     crop.x1 = std::clamp(crop.x1, crop.x0, width);
     crop.y0 = std::clamp(crop.y0, 0, height);
     crop.y1 = std::clamp(crop.y1, crop.y0, height);
-    const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
 
     // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
     const int b = item_buffer_box_size(scene.render);
@@ -284,11 +294,6 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
         });
     }
 
-    // More threads than cores is honoured (TBB otherwise caps its workers at the core count).
-    std::optional<tbb::global_control> allow;
-    if (threads > tbb::info::default_concurrency()) {
-        allow.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads));
-    }
     // A server handing boxes to other processes runs beside the render's threads.
     std::thread server;
     std::string server_error;
@@ -307,7 +312,6 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     };
     tbb::enumerable_thread_specific<ThreadState> states;
     tbb::enumerable_thread_specific<Image> scratch;
-    tbb::task_arena arena(threads);
     try {
         arena.execute([&] {
             // The oldest task of this thread's pool: another thread steals it first, and waits

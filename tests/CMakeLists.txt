@@ -47,7 +47,7 @@ hcrt_add_test_program(test_render
     render/test_radiosity.cpp
     render/test_reflection_frustum.cpp
     render/test_scenes.cpp
-  LIBS hcrt_render)
+  LIBS hcrt_render TBB::tbb)
 
 hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)
 target_compile_definitions(test_apps PRIVATE HCRT_BINARY="$<TARGET_FILE:hcrt>")

@@ -3,6 +3,8 @@
 
 #include <doctest/doctest.h>
 
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -188,6 +190,22 @@ TEST_CASE("the pre-pass reports its progress, and a cancel flag stops it") {
     fractions.clear();
     CHECK_THROWS_AS(render_image(scene, options), RenderCancelled);
     CHECK((fractions.empty() || fractions.back() < 1.0));
+}
+
+TEST_CASE("the pre-pass runs on the render's threads, as many as asked") {
+    const Scene scene =
+        scene_from_json(furnace_json(0.8, 0.6, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    for (int threads : {1, 3}) {
+        CAPTURE(threads);
+        RenderOptions options;
+        options.threads = threads;
+        int most = 0;
+        options.prepass_progress = [&](double) {
+            most = std::max(most, tbb::this_task_arena::max_concurrency());
+        };
+        render_image(scene, options);
+        CHECK(most == threads);
+    }
 }
 
 TEST_CASE("the memory estimate counts the form factors, near what the solution holds") {
