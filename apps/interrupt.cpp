@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <cstring>
 
 #include "core/file_read.h"
 
@@ -12,15 +13,16 @@ namespace {
 std::atomic<bool> g_interrupted{false};
 std::atomic<bool> g_polling{false};
 std::atomic<bool> g_silent{false};
+std::atomic<const char*> g_message{"hcrt: interrupted; no image written\n"};
 
 extern "C" void on_signal(int) {
     if (g_polling.load() && !g_interrupted.exchange(true)) return;
     // Only async-signal-safe calls from here on.
     const char* partial = output_being_written();
     if (partial[0] != '\0') ::unlink(partial);
-    static const char kMessage[] = "hcrt: interrupted; no image written\n";
     if (!g_silent.load()) {
-        [[maybe_unused]] const ssize_t ignored = ::write(2, kMessage, sizeof kMessage - 1);
+        const char* message = g_message.load();
+        [[maybe_unused]] const ssize_t ignored = ::write(2, message, std::strlen(message));
     }
     ::_exit(1);
 }
@@ -38,6 +40,12 @@ void install_interrupt_handlers() {
 
 void silence_interrupts() {
     g_silent = true;
+}
+
+void interrupts_end_a_job() {
+    g_message =
+        "hcrt: the job is ending (a rank failed or was stopped, or it was interrupted); "
+        "no image written\n";
 }
 
 void end_silently_on_signals() {

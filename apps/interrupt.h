@@ -15,6 +15,9 @@ void install_interrupt_handlers();
 // Signals end the process without a message from here on (still removing its output file):
 // for the ranks of an MPI job but rank 0, which says it for the job.
 void silence_interrupts();
+// For rank 0 of an MPI job: a signal there (mpirun's SIGTERM when another rank has died, or
+// Ctrl-C) says that the job is ending, not only that it was interrupted.
+void interrupts_end_a_job();
 // Signals end the process silently from here on: for a rank of an MPI job that is ending
 // with nothing written, which mpirun may stop with SIGTERM on its way out.
 void end_silently_on_signals();

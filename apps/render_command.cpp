@@ -142,6 +142,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     const bool root = !job || job->root();
     const bool quiet = args.quiet || !root;
     if (!root) silence_interrupts();
+    if (job && root) interrupts_end_a_job();
     if (root) check_output_path(args.output);
     // The image library loads while the scene loads and the image renders (PFM needs none);
     // bad input found meanwhile exits without waiting for it (see main). The load holds the

@@ -102,10 +102,11 @@ for how in kill-rank-1 interrupt; do
   [ $rc != 0 ] || fail "$how: mpirun exited 0"
   [ -e "$work/long.exr" ] && fail "$how: an image was written"
   compgen -G "$work/.long.tmp*" >/dev/null && fail "$how: the temporary file was left: $(cat "$work/long.log")"
-  # Rank 0 says it (whether mpirun, ending too, passes it on is a race); no other rank does.
-  if [ "$(grep -c 'interrupted; no image written' "$work/long.log")" -gt 1 ]; then
-    fail "$how: more than one rank said so: $(cat "$work/long.log")"
-  fi
+  # Rank 0 says so (whether mpirun, ending too, passes it on is a race); no other rank does.
+  said=$(grep -c '^hcrt: the job is ending (a rank failed or was stopped, or it was interrupted); no image written' "$work/long.log" || true)
+  [ "$said" -le 1 ] || fail "$how: more than one rank said so: $(cat "$work/long.log")"
+  grep -q 'interrupted; no image written' "$work/long.log" &&
+    fail "$how: a rank spoke of an interrupt alone: $(cat "$work/long.log")"
 done
 
 if [ $failures != 0 ]; then
