@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -231,10 +232,12 @@ struct ImageFileStream::State {
     void* oiio = nullptr;
     bool finished = false;
 
+    std::string error;  // once writing has failed: why; every later write says it again
+
     [[noreturn]] void fail(const std::string& why) {
         abandon();
-        throw std::runtime_error("cannot write " + path.string() + (why.empty() ? "" : ": ") +
-                                 one_line(why));
+        error = "cannot write " + path.string() + (why.empty() ? "" : ": ") + one_line(why);
+        throw std::runtime_error(error);
     }
     void abandon() {
         if (oiio) {
@@ -274,8 +277,9 @@ ImageFileStream::~ImageFileStream() {
 
 void ImageFileStream::write(const Image& part) {
     State& s = *m_state;
+    if (!s.error.empty()) throw std::runtime_error(s.error);
     if (s.pfm) {
-        if (!s.pfm->write(part)) s.fail("");
+        if (!s.pfm->write(part)) s.fail(std::strerror(errno));
         return;
     }
     std::string error;
@@ -284,10 +288,12 @@ void ImageFileStream::write(const Image& part) {
 
 void ImageFileStream::finish() {
     State& s = *m_state;
+    if (!s.error.empty()) throw std::runtime_error(s.error);
     bool ok;
     std::string error;
     if (s.pfm) {
         ok = s.pfm->close();
+        if (!ok) error = std::strerror(errno);
     } else {
         void* oiio = std::exchange(s.oiio, nullptr);
         ok = image_io().close(oiio, true, error);

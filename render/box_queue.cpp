@@ -120,8 +120,22 @@ Image& BoxQueue::target(size_t i, Image& scratch) {
 void BoxQueue::done(size_t i, const Image& target) {
     bool wake = false;
     {
-        const std::lock_guard<std::mutex> lock(m_mutex);
+        std::unique_lock<std::mutex> lock(m_mutex);
+        if (m_stopped) return;  // after a failed delivery nothing more is delivered
         ++m_done;
+        // A delivery that throws (the file cannot be written) stops the queue before the lock
+        // is let go, so no other box is delivered after it and every waiting take() ends.
+        struct StopOnThrow {
+            BoxQueue& queue;
+            std::unique_lock<std::mutex>& lock;
+            bool armed = true;
+            ~StopOnThrow() {
+                if (!armed) return;
+                queue.m_stopped = true;
+                lock.unlock();
+                queue.m_delivered.notify_all();
+            }
+        } stop_on_throw{*this, lock};
         if (m_delivery == ImageDelivery::tiles) {
             // In order, so that the file's bytes do not depend on which box finished first.
             if (i != m_next_tile) {
@@ -149,6 +163,7 @@ void BoxQueue::done(size_t i, const Image& target) {
             m_stopped = true;
             wake = true;
         }
+        stop_on_throw.armed = false;
     }
     if (wake) m_delivered.notify_all();
 }

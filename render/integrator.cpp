@@ -297,11 +297,17 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     // A server handing boxes to other processes runs beside the render's threads.
     std::thread server;
     std::string server_error;
-    if (options.serve) server = std::thread([&] { server_error = options.serve(queue); });
     const auto stop = [&] {
         cancelled = true;
         queue.stop();
     };
+    // A server that fails (a rank failed, or writing what it sent) stops the render here too.
+    if (options.serve) {
+        server = std::thread([&] {
+            server_error = options.serve(queue);
+            if (!server_error.empty()) stop();
+        });
+    }
     const auto next_box = [&]() -> long {
         if (cancelled.load(std::memory_order_relaxed)) return -1;
         if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
@@ -312,6 +318,29 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     };
     tbb::enumerable_thread_specific<ThreadState> states;
     tbb::enumerable_thread_specific<Image> scratch;
+    // The boxes one thread renders: it takes them in order until none is left.
+    const auto render_boxes = [&] {
+        ThreadState& ts = states.local();
+        for (long i = next_box(); i >= 0; i = next_box()) {
+            Image& target = queue.target(static_cast<size_t>(i), scratch.local());
+            const PixelRect box = queue.box(i), kept = queue.kept(i);
+            BoxRenderer(*ctx, ts, box, crop, target, options.cancel).render();
+            if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+                stop();
+                break;
+            }
+            if (options.aovs) {
+                for (int y = kept.y0; y < kept.y1; ++y) {
+                    for (int x = kept.x0; x < kept.x1; ++x)
+                        write_aovs(*ctx, x, y, target.at(x - target.x, y - target.y) + 3);
+                }
+            }
+            if (options.exchange)
+                options.exchange->done(static_cast<size_t>(i), target);
+            else
+                queue.done(static_cast<size_t>(i), target);
+        }
+    };
     try {
         arena.execute([&] {
             // The oldest task of this thread's pool: another thread steals it first, and waits
@@ -320,25 +349,14 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
             if (options.yield_a_core && threads > 1) yielding.run([&] { options.yield_a_core(); });
             // One task per thread, each taking boxes in order until none is left.
             tbb::parallel_for(0, threads, [&](int) {
-                ThreadState& ts = states.local();
-                for (long i = next_box(); i >= 0; i = next_box()) {
-                    Image& target = queue.target(static_cast<size_t>(i), scratch.local());
-                    const PixelRect box = queue.box(i), kept = queue.kept(i);
-                    BoxRenderer(*ctx, ts, box, crop, target, options.cancel).render();
-                    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
-                        stop();
-                        break;
-                    }
-                    if (options.aovs) {
-                        for (int y = kept.y0; y < kept.y1; ++y) {
-                            for (int x = kept.x0; x < kept.x1; ++x)
-                                write_aovs(*ctx, x, y, target.at(x - target.x, y - target.y) + 3);
-                        }
-                    }
-                    if (options.exchange)
-                        options.exchange->done(static_cast<size_t>(i), target);
-                    else
-                        queue.done(static_cast<size_t>(i), target);
+                // A thread that fails stops the queue first: TBB waits for the other threads
+                // before it passes the exception on, and they may wait in take() for a band
+                // that the failed thread would have completed.
+                try {
+                    render_boxes();
+                } catch (...) {
+                    stop();
+                    throw;
                 }
             });
             yielding.wait();

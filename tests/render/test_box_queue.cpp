@@ -178,3 +178,28 @@ TEST_CASE("a streamed render, in bands or tiles, is the whole render's pixels") 
         }
     }
 }
+
+TEST_CASE("a stream that fails to write stops the render, which throws and does not hang") {
+    // One column of boxes, so that the other threads soon wait for the first band to be
+    // written: the failure must wake them.
+    const Scene scene = scene_from_json(
+        R"({
+      "camera": {"eye": [0, 2, -4], "look_at": [0, 0.5, 0], "fov": 60, "resolution": [8, 96]},
+      "render": {"hemicube": 8, "box": 8},
+      "materials": {"grey": {"diffuse": [0.6, 0.6, 0.6]}, "lamp": {"emission": [5, 5, 5]}},
+      "objects": [)" +
+        polygon_json("grey", {{-3, 0, -3}, {-3, 0, 3}, {3, 0, 3}, {3, 0, -3}}) + "," +
+        polygon_json("lamp", {{-0.5, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {-0.5, 2, 0.5}}) +
+        "]}");
+    for (ImageDelivery delivery : {ImageDelivery::bands, ImageDelivery::tiles}) {
+        RenderOptions options;
+        options.threads = 3;
+        options.stream.delivery = delivery;
+        int parts = 0;
+        options.stream.write = [&](const Image&) {
+            if (++parts == 1) throw std::runtime_error("disk full");
+        };
+        CHECK_THROWS_WITH_AS(render_image(scene, options), "disk full", std::runtime_error);
+        CHECK(parts == 1);
+    }
+}
