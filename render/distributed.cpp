@@ -118,6 +118,9 @@ std::function<std::string(BoxQueue&)> Distributed::server() {
         detail::ServeHooks hooks;
         hooks.take = [&queue](bool& must_wait) { return queue.try_take(must_wait); };
         hooks.done = [&queue](long box, const float* pixels, size_t count) {
+            if (box < 0 || static_cast<size_t>(box) >= queue.size())
+                throw std::runtime_error("a rank sent box " + std::to_string(box) + " of " +
+                                         std::to_string(queue.size()));
             const PixelRect k = queue.kept(static_cast<size_t>(box));
             const size_t expected =
                 size_t(k.x1 - k.x0) * size_t(k.y1 - k.y0) * queue.channel_count();
