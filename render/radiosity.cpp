@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <unordered_map>
 
@@ -184,6 +185,58 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
     for (int c = 0; c < 3; ++c)
         sum += weights[c] * m_corner_value[2 * corners[c] + side];
     return sum;
+}
+
+Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& x) const {
+    // reflected() in float, from tables packed for it: the same triangle, cell and corners
+    // but where a coordinate lies within float rounding of a cell's edge.
+    const auto [first, count] = m_polygon_triangles[polygon];
+    uint32_t best = first;
+    float best_score = -std::numeric_limits<float>::infinity(), b1 = 0.0f, b2 = 0.0f;
+    for (uint32_t t = first; t < first + count; ++t) {
+        const GatherTriangle& g = m_gather_triangle[t];
+        const float dx = static_cast<float>(x.x - g.origin.x);
+        const float dy = static_cast<float>(x.y - g.origin.y);
+        const float dz = static_cast<float>(x.z - g.origin.z);
+        const float u = dx * g.u[0] + dy * g.u[1] + dz * g.u[2];
+        const float v = dx * g.v[0] + dy * g.v[1] + dz * g.v[2];
+        const float score =
+            g.valid ? std::min({1.0f - u - v, u, v}) : -std::numeric_limits<float>::infinity();
+        const bool better = score > best_score;
+        best_score = better ? score : best_score;
+        best = better ? t : best;
+        b1 = better ? u : b1;
+        b2 = better ? v : b2;
+    }
+    const GatherTriangle& g = m_gather_triangle[best];
+    const int k = g.k;
+    b1 = std::clamp(b1, 0.0f, 1.0f);
+    b2 = std::clamp(b2, 0.0f, 1.0f - b1);
+    const float s = b1 * static_cast<float>(k), t = b2 * static_cast<float>(k);
+    // s, t >= 0: truncation is the floor.
+    const int i = std::min(static_cast<int>(s), k - 1);
+    const int j = std::min(static_cast<int>(t), k - 1 - i);
+    float fs = std::clamp(s - static_cast<float>(i), 0.0f, 1.0f);
+    float ft = std::clamp(t - static_cast<float>(j), 0.0f, 1.0f);
+    bool upper = fs + ft > 1.0f;
+    if (upper && i + j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
+        const float sum = fs + ft;
+        fs /= sum;
+        ft /= sum;
+        upper = false;
+    }
+    const uint32_t ij = grid_index(k, i, j), ij1 = ij + static_cast<uint32_t>(k + 1 - j);
+    const uint32_t c0 = m_grid_corner[g.first_grid + (upper ? ij1 + 1 : ij)];
+    const uint32_t c1 = m_grid_corner[g.first_grid + (upper ? ij1 : ij + 1)];
+    const uint32_t c2 = m_grid_corner[g.first_grid + (upper ? ij + 1 : ij1)];
+    const float w0 = upper ? fs + ft - 1.0f : 1.0f - fs - ft;
+    const float w1 = upper ? 1.0f - fs : fs;
+    const float w2 = upper ? 1.0f - ft : ft;
+    const auto& v0 = m_corner_float[2 * c0 + side];
+    const auto& v1 = m_corner_float[2 * c1 + side];
+    const auto& v2 = m_corner_float[2 * c2 + side];
+    return Rgb(w0 * v0[0] + w1 * v1[0] + w2 * v2[0], w0 * v0[1] + w1 * v1[1] + w2 * v2[1],
+               w0 * v0[2] + w1 * v1[2] + w2 * v2[2]);
 }
 
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
@@ -426,6 +479,30 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             r.m_corner_value[2 * c + 1] /= weight[c];
         }
     }
+    // The gather's tables: what reflected_in_gather() reads per pixel, packed and in float.
+    r.m_gather_triangle.resize(triangles);
+    for (size_t t = 0; t < triangles; ++t) {
+        const Radiosity::BarycentricMap& m = r.m_barycentric[t];
+        Radiosity::GatherTriangle& g = r.m_gather_triangle[t];
+        g.origin = m.origin;
+        for (int a = 0; a < 3; ++a) {
+            g.u[a] = static_cast<float>(m.u[a]);
+            g.v[a] = static_cast<float>(m.v[a]);
+        }
+        g.k = r.m_k[t];
+        g.first_grid = r.m_first_grid[t];
+        g.valid = m.valid;
+    }
+    r.m_polygon_triangles.resize(scene.polygons.size());
+    for (size_t p = 0; p < scene.polygons.size(); ++p) {
+        r.m_polygon_triangles[p] = {static_cast<uint32_t>(scene.polygons[p].first_triangle),
+                                    static_cast<uint32_t>(scene.polygons[p].triangle_count)};
+    }
+    r.m_corner_float.resize(r.m_corner_value.size());
+    for (size_t c = 0; c < r.m_corner_value.size(); ++c) {
+        for (int a = 0; a < 3; ++a)
+            r.m_corner_float[c][a] = static_cast<float>(r.m_corner_value[c][a]);
+    }
     r.m_stats.patches = patches;
     r.m_stats.form_factors = entries;
     r.m_stats.seconds =
@@ -449,8 +526,9 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
             const uint32_t stored = target.id[k];
             if (stored == kNoId) continue;
             const Vec3 x = eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
-            sum += dff.face[f][k] *
-                   radiosity.reflected(emitters.polygon(stored), seen_from_back(stored) ? 1 : 0, x);
+            sum +=
+                dff.face[f][k] * radiosity.reflected_in_gather(emitters.polygon(stored),
+                                                               seen_from_back(stored) ? 1 : 0, x);
         }
     }
     return sum;

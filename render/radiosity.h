@@ -59,6 +59,8 @@ class Radiosity {
   public:
     // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
     Rgb reflected(int polygon, int side, const Vec3& x) const;
+    // The same for the final gather, in float: within float rounding of reflected().
+    Rgb reflected_in_gather(int polygon, int side, const Vec3& x) const;
 
     // The patch of polygon `polygon` that holds x, a point on it.
     size_t patch_at(int polygon, const Vec3& x) const {
@@ -104,6 +106,17 @@ class Radiosity {
         bool valid = false;  // false for a triangle of no area
     };
     std::vector<BarycentricMap> m_barycentric;
+    // The final gather's per-pixel tables, each triangle's in one cache line.
+    struct GatherTriangle {
+        Vec3 origin{0.0};
+        float u[3] = {0, 0, 0}, v[3] = {0, 0, 0};
+        int k = 1;
+        uint32_t first_grid = 0;
+        bool valid = false;
+    };
+    std::vector<GatherTriangle> m_gather_triangle;
+    std::vector<std::array<uint32_t, 2>> m_polygon_triangles;  // first triangle, count
+    std::vector<std::array<float, 3>> m_corner_float;          // m_corner_value in float
     // Per patch.
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
