@@ -254,11 +254,13 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     const bool tiled = tiled_for(image_format_for(args.output), layout, box);
     std::optional<ImageFileStream> file;
     std::vector<Image> early;  // parts finished before the image library had loaded
+    size_t early_bytes = 0;
     const auto write_part = [&](const Image* part) {
         if (!file) file.emplace(args.output, layout, tiled ? box : 0);
         for (const Image& e : early)
             file->write(e);
         early.clear();
+        early_bytes = 0;
         if (part) file->write(*part);
     };
     Image row;  // --scanline's row, gathered from the parts that hold it
@@ -270,10 +272,14 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
     if (root)
         options.stream.write = [&](const Image& part) {
-            if (!file && !image_io_ready())
+            // At most kEarlyPartBytes are held: past that the render waits for the load.
+            const size_t bytes = part.pixels.size() * sizeof(float);
+            if (!file && early_bytes + bytes <= kEarlyPartBytes && !image_io_ready()) {
                 early.push_back(part);
-            else
+                early_bytes += bytes;
+            } else {
                 write_part(&part);
+            }
             if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
                 for (int x = 0; x < part.width; ++x) {
                     std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),

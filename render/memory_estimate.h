@@ -8,6 +8,7 @@
 // resident sizes of renders of 1 and 3 spheres of 1,047,552 triangles each on this build
 // (docs/benchmarks.md, "Memory").
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 
@@ -21,6 +22,9 @@ inline constexpr double kRenderBytesPerTriangle = 262.0;
 // size of a render to PNG less that of the same render to PFM, which loads none (132 MB
 // against 10 MB for the room at 64 x 48, docs/benchmarks.md "Memory").
 inline constexpr double kImageLibraryBytes = 128e6;
+// A render's finished parts held until the image library has loaded in the background (hcrt
+// render writes nothing before that): at most this many bytes, then the render waits for it.
+inline constexpr size_t kEarlyPartBytes = size_t{32} << 20;
 
 struct MemoryEstimate {
     double scene = 0;          // the loaded scene model
