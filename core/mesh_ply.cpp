@@ -235,9 +235,9 @@ class PlyReader {
             // (An element of no properties holds nothing: a count of them would be read as
             // that many empty entries, for nothing.)
             if (e.properties.empty() && e.count > 0) {
-                fail("line " + std::to_string(e.header_line),
-                     "the element '" + e.name + "' has " + std::to_string(e.count) +
-                         " entries but no properties");
+                fail("line " + std::to_string(e.header_line), "the element '" + e.name + "' has " +
+                                                                  std::to_string(e.count) +
+                                                                  " entries but no properties");
             }
             uint64_t least = 0;
             for (const Property& p : e.properties)

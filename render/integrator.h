@@ -3,10 +3,11 @@
 //
 // The image is rendered in item-buffer boxes of render.box x render.box pixels, handed to the
 // render's threads in row-major order by a BoxQueue (render/box_queue.h), which gives the
-// finished pixels to the caller whole, in bands or in tiles (ImageStream). A box's item buffer (polygon IDs and depth, from the visible-surface processor)
-// is rasterized at the finest sample resolution of the box; then each pixel's samples are
-// evaluated: primary surface from the item buffer plus an exact intersection, diffuse light
-// from a hemi-cube (eq. 4), specular light from a reflection frustum (eq. 5), recursively.
+// finished pixels to the caller whole, in bands or in tiles (ImageStream). A box's item
+// buffer (polygon IDs and depth, from the visible-surface processor) is rasterized at the
+// finest sample resolution of the box; then each pixel's samples are evaluated: primary
+// surface from the item buffer plus an exact intersection, diffuse light from a hemi-cube
+// (eq. 4), specular light from a reflection frustum (eq. 5), recursively.
 //
 // Sampling (docs/rendering.md): a pixel is split into a grid x grid cells. Without adaptive
 // supersampling each cell gets one sample at its centre, jittered within the cell with

@@ -237,8 +237,7 @@ TEST_CASE("meshes: bad values are one message with the file and line") {
          "count.ply: line 3: the element 'vertex' claims 4000000000 entries"},
         // Found by fuzz_ply: an element of no properties and a huge count read nothing for
         // ever.
-        {"empty_element.ply",
-         "ply\nformat ascii 1.0\nelement fact 67777777777777\nend_header\n",
+        {"empty_element.ply", "ply\nformat ascii 1.0\nelement fact 67777777777777\nend_header\n",
          "empty_element.ply: line 3: the element 'fact' has 67777777777777 entries but no "
          "properties"},
         {"nan.stl",
