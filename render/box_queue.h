@@ -41,8 +41,6 @@ class BoxQueue {
     const PixelRect& box(size_t i) const { return m_boxes[i]; }
     // The part of box i inside the crop.
     PixelRect kept(size_t i) const;
-    // The largest number of bands ever held at once, for a render's memory bound.
-    int max_bands() const { return m_max_bands; }
 
     // The next box, or -1 once every box is taken or the queue has stopped. With bands it
     // waits while the next box's band is too far ahead.

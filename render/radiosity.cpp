@@ -40,6 +40,44 @@ std::array<std::array<int, 2>, 3> patch_corners(int i, int j, bool upper) {
     return {{{i, j}, {i + 1, j}, {i, j + 1}}};
 }
 
+// The cell of a triangle's k x k grid that holds barycentric (b1, b2) and which half of it:
+// the patch's corners as grid indices and their weights, in patch_corners() order, chosen
+// without a branch (which half a hemi-cube pixel sees is a coin toss to the branch
+// predictor). In double for the pre-pass and tests, in float for the final gather.
+template <typename T>
+struct GridCell {
+    int i = 0, j = 0;
+    bool upper = false;
+    std::array<uint32_t, 3> grid{};
+    std::array<T, 3> weights{};
+};
+
+template <typename T>
+GridCell<T> grid_cell(int k, T b1, T b2) {
+    b1 = std::clamp(b1, T(0), T(1));
+    b2 = std::clamp(b2, T(0), T(1) - b1);
+    const T s = b1 * static_cast<T>(k), t = b2 * static_cast<T>(k);
+    GridCell<T> c;
+    // s, t >= 0: truncation is the floor.
+    c.i = std::min(static_cast<int>(s), k - 1);
+    c.j = std::min(static_cast<int>(t), k - 1 - c.i);
+    T fs = std::clamp(s - static_cast<T>(c.i), T(0), T(1));
+    T ft = std::clamp(t - static_cast<T>(c.j), T(0), T(1));
+    c.upper = fs + ft > T(1);
+    if (c.upper && c.i + c.j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
+        const T sum = fs + ft;
+        fs /= sum;
+        ft /= sum;
+        c.upper = false;
+    }
+    const bool upper = c.upper;
+    const uint32_t ij = grid_index(k, c.i, c.j), ij1 = ij + static_cast<uint32_t>(k + 1 - c.j);
+    c.grid = {upper ? ij1 + 1 : ij, upper ? ij1 : ij + 1, upper ? ij + 1 : ij1};
+    c.weights = {upper ? fs + ft - T(1) : T(1) - fs - ft, upper ? T(1) - fs : fs,
+                 upper ? T(1) - ft : ft};
+    return c;
+}
+
 struct CornerKey {
     int polygon;
     int64_t x, y, z;
@@ -149,32 +187,12 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
 
 size_t Radiosity::cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
                        std::array<double, 3>& weights) const {
-    const int best = triangle;
-    b1 = std::clamp(b1, 0.0, 1.0);
-    b2 = std::clamp(b2, 0.0, 1.0 - b1);
-    const int k = m_k[best];
-    const double s = b1 * k, t = b2 * k;
-    const int i = std::clamp(static_cast<int>(std::floor(s)), 0, k - 1);
-    const int j = std::clamp(static_cast<int>(std::floor(t)), 0, k - 1 - i);
-    double fs = std::clamp(s - i, 0.0, 1.0), ft = std::clamp(t - j, 0.0, 1.0);
-    bool upper = fs + ft > 1.0;
-    if (upper && i + j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
-        const double sum = fs + ft;
-        fs /= sum;
-        ft /= sum;
-        upper = false;
-    }
-    // The corners of patch_corners(i, j, upper), chosen without a branch: which half of its
-    // cell a hemi-cube pixel sees is a coin toss to the branch predictor.
-    const uint32_t first = m_first_grid[best];
-    const uint32_t ij = grid_index(k, i, j), ij1 = ij + static_cast<uint32_t>(k + 1 - j);
-    corners[0] = m_grid_corner[first + (upper ? ij1 + 1 : ij)];
-    corners[1] = m_grid_corner[first + (upper ? ij1 : ij + 1)];
-    corners[2] = m_grid_corner[first + (upper ? ij + 1 : ij1)];
-    weights[0] = upper ? fs + ft - 1.0 : 1.0 - fs - ft;
-    weights[1] = upper ? 1.0 - fs : fs;
-    weights[2] = upper ? 1.0 - ft : ft;
-    return m_first_patch[best] + patch_index(k, i, j, upper);
+    const int k = m_k[triangle];
+    const GridCell<double> c = grid_cell(k, b1, b2);
+    for (int n = 0; n < 3; ++n)
+        corners[n] = m_grid_corner[m_first_grid[triangle] + c.grid[n]];
+    weights = c.weights;
+    return m_first_patch[triangle] + patch_index(k, c.i, c.j, c.upper);
 }
 
 Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
@@ -209,29 +227,11 @@ Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& x) const {
         b2 = better ? v : b2;
     }
     const GatherTriangle& g = m_gather_triangle[best];
-    const int k = g.k;
-    b1 = std::clamp(b1, 0.0f, 1.0f);
-    b2 = std::clamp(b2, 0.0f, 1.0f - b1);
-    const float s = b1 * static_cast<float>(k), t = b2 * static_cast<float>(k);
-    // s, t >= 0: truncation is the floor.
-    const int i = std::min(static_cast<int>(s), k - 1);
-    const int j = std::min(static_cast<int>(t), k - 1 - i);
-    float fs = std::clamp(s - static_cast<float>(i), 0.0f, 1.0f);
-    float ft = std::clamp(t - static_cast<float>(j), 0.0f, 1.0f);
-    bool upper = fs + ft > 1.0f;
-    if (upper && i + j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
-        const float sum = fs + ft;
-        fs /= sum;
-        ft /= sum;
-        upper = false;
-    }
-    const uint32_t ij = grid_index(k, i, j), ij1 = ij + static_cast<uint32_t>(k + 1 - j);
-    const uint32_t c0 = m_grid_corner[g.first_grid + (upper ? ij1 + 1 : ij)];
-    const uint32_t c1 = m_grid_corner[g.first_grid + (upper ? ij1 : ij + 1)];
-    const uint32_t c2 = m_grid_corner[g.first_grid + (upper ? ij + 1 : ij1)];
-    const float w0 = upper ? fs + ft - 1.0f : 1.0f - fs - ft;
-    const float w1 = upper ? 1.0f - fs : fs;
-    const float w2 = upper ? 1.0f - ft : ft;
+    const GridCell<float> c = grid_cell(g.k, b1, b2);
+    const uint32_t c0 = m_grid_corner[g.first_grid + c.grid[0]];
+    const uint32_t c1 = m_grid_corner[g.first_grid + c.grid[1]];
+    const uint32_t c2 = m_grid_corner[g.first_grid + c.grid[2]];
+    const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
     const auto& v0 = m_corner_float[2 * c0 + side];
     const auto& v1 = m_corner_float[2 * c1 + side];
     const auto& v2 = m_corner_float[2 * c2 + side];
