@@ -6,6 +6,10 @@
 #include <cstring>
 #include <span>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "core/check.h"
 #include "core/form_factor.h"
 
@@ -67,6 +71,33 @@ constexpr double kPlaneMargin = 1e-5;
 
 // How far a pixel that straddles an emitter's outline looks for pixels inside it.
 constexpr int kVoteRadius = 4;
+
+// Bit i set where pixel i of a tile's row sees an occluder: a stored ID that is neither the
+// emitter's (`back`, its back side's, or the front's) nor empty, nearer than the emitter's
+// `plane` (a depth, 1 / W). (GCC leaves the scalar loop scalar.)
+inline uint32_t occluder_bits(const uint32_t* ids, const float* depths, uint32_t back,
+                              float plane) {
+    static_assert(kTileSize == 8);
+#if defined(__AVX2__)
+    const __m256i id = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ids));
+    const __m256 depth = _mm256_loadu_ps(depths);
+    const __m256i emitter =
+        _mm256_cmpeq_epi32(_mm256_or_si256(id, _mm256_set1_epi32(1)), _mm256_set1_epi32(back));
+    const __m256i none = _mm256_cmpeq_epi32(id, _mm256_set1_epi32(static_cast<int>(kNoId)));
+    const __m256 nearer = _mm256_cmp_ps(depth, _mm256_set1_ps(plane), _CMP_GT_OQ);
+    return static_cast<uint32_t>(_mm256_movemask_ps(nearer) &
+                                 ~_mm256_movemask_ps(_mm256_castsi256_ps(emitter)) &
+                                 ~_mm256_movemask_ps(_mm256_castsi256_ps(none)));
+#else
+    uint32_t bits = 0;
+    for (int i = 0; i < kTileSize; ++i) {
+        const uint32_t stored = ids[i];
+        bits |= static_cast<uint32_t>((stored | 1u) != back && stored != kNoId && depths[i] > plane)
+                << i;
+    }
+    return bits;
+#endif
+}
 
 // Whether emitter e gets a window at `eye`: the caller has not summed it itself, and the eye
 // sees its emitting side (see emitter_side_seen()).
@@ -324,30 +355,46 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
         summed += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
     };
-    // Per pixel: whether it sees an occluder, and whether its centre lies inside the outline
-    // (even-odd, from the outline's crossings of the row's centre line); per row, the
-    // outline's extent across the row's band [y, y + 1] (pixels beyond it do not touch the
-    // outline, and whether they are hidden does not matter).
+    // Per pixel, one bit each, rows of `words` 64-bit words: whether it sees an occluder, and
+    // whether its centre lies inside the outline (even-odd, from the outline's crossings of the
+    // row's centre line); per row, the outline's extent across the row's band [y, y + 1]
+    // (pixels beyond it do not touch the outline, and whether they are hidden does not matter).
+    // Bits past a row's width stay clear.
     const int width = w.x1 - w.x0, height = w.y1 - w.y0;
-    const size_t cells = static_cast<size_t>(width) * height;
-    state.occluded.assign(cells + 8, 0);
-    state.inside.assign(cells + 8, 0);
+    const int words = (width + 63) / 64;
+    const size_t total = static_cast<size_t>(words) * height;
+    const uint64_t last_word = width % 64 == 0 ? ~uint64_t{0} : (uint64_t{1} << (width % 64)) - 1;
+    state.occluded.assign(total, 0);
+    state.inside.assign(total, 0);
+    state.band.assign(total, 0);
+    state.hidden.resize(total);
     state.band_lo.assign(height, width);
     state.band_hi.assign(height, -1);
+    // (Local pointers: the compiler cannot tell these vectors' data from each other's.)
+    uint64_t* const occluded = state.occluded.data();
+    uint64_t* const inside = state.inside.data();
+    uint64_t* const band = state.band.data();
+    uint64_t* const hidden = state.hidden.data();
+    // Bits [x0, x1) of row `r`.
+    auto set_bits = [](uint64_t* r, int x0, int x1) {
+        while (x0 < x1) {
+            const int b = x0 & 63, n = std::min(64 - b, x1 - x0);
+            r[x0 >> 6] |= (n == 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1) << b;
+            x0 += n;
+        }
+    };
     {
-        uint8_t* const occ_flags = state.occluded.data();
+        // A tile's row of pixels at a time: plane windows start on a tile's corner (x0 = 0),
+        // so a tile's row is eight stored pixels in a row, and eight bits of one word.
         const uint32_t* const ids = target.id.data();
         const float* const depths = target.depth.data();
         for (int y = 0; y < height; ++y) {
-            uint8_t* occ = occ_flags + static_cast<size_t>(y) * width;
+            uint64_t* row = occluded + static_cast<size_t>(y) * words;
             for (int x = 0; x < width; x += kTileSize) {
                 const size_t base = target.index(w.x0 + x, w.y0 + y);
+                const uint32_t bits = occluder_bits(ids + base, depths + base, back, plane);
                 const int count = std::min(kTileSize, width - x);
-                for (int i = 0; i < count; ++i) {
-                    const uint32_t stored = ids[base + i];
-                    occ[x + i] =
-                        (stored | 1u) != back && stored != kNoId && depths[base + i] > plane;
-                }
+                row[x >> 6] |= static_cast<uint64_t>(bits & ((1u << count) - 1)) << (x & 63);
             }
         }
     }
@@ -389,26 +436,21 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             continue;
         }
         // Centres x + 0.5 in [c0, c1).
-        uint8_t* in = state.inside.data() + static_cast<size_t>(c0.row) * width;
         const int x0 = std::max(0, static_cast<int>(std::ceil(c0.x - 0.5)));
         const int x1 = std::min(width, static_cast<int>(std::ceil(c1.x - 0.5)));
-        if (x1 > x0) std::memset(in + x0, 1, static_cast<size_t>(x1 - x0));
+        set_bits(inside + static_cast<size_t>(c0.row) * words, x0, x1);
     }
+    for (int y = 0; y < height; ++y)
+        set_bits(band + static_cast<size_t>(y) * words, std::max(state.band_lo[y], 0),
+                 std::min(state.band_hi[y], width));
     // Hidden: a pixel whose centre sees an occluder through the emitter. One whose centre lies
     // outside the outline (it straddles the outline) says nothing about the emitter's part of
     // it: a wall the emitter is set against is nearer than its plane there. It takes the word
     // of its nearest neighbours whose centres lie inside (4-neighbours, else diagonal ones,
     // else the rings out to kVoteRadius pixels), and its own only when it has none.
-    // (Local pointers: stores through uint8_t may alias anything, and would make the compiler
-    // reload every vector's data pointer.)
-    const uint8_t* const occluded = state.occluded.data();
-    const uint8_t* const inside = state.inside.data();
-    state.hidden.assign(cells + 8, 0);
-    uint8_t* const hidden_flags = state.hidden.data();
-    const int* const band_lo = state.band_lo.data();
-    const int* const band_hi = state.band_hi.data();
-    auto at = [&](const uint8_t* a, int x, int y) {
-        return x >= 0 && y >= 0 && x < width && y < height && a[static_cast<size_t>(y) * width + x];
+    auto at = [&](const uint64_t* a, int x, int y) {
+        return x >= 0 && y >= 0 && x < width && y < height &&
+               ((a[static_cast<size_t>(y) * words + (x >> 6)] >> (x & 63)) & 1u) != 0;
     };
     auto vote = [&](int x, int y) {
         int voters = 0, votes = 0;
@@ -436,50 +478,42 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 }
             }
         }
-        return static_cast<uint8_t>(voters == 0 || votes > 0);
+        return voters == 0 || votes > 0;
     };
-    // Inside pixels (the most) in one pass over the whole window, which the compiler
-    // vectorizes (rows are short); then the few that straddle the outline within a row's
-    // band, found eight at a time (the flags are padded to whole words).
-    for (size_t i = 0; i < cells; ++i)
-        hidden_flags[i] = occluded[i] & inside[i];
-    state.band.assign(cells + 8, 0);
-    uint8_t* const band = state.band.data();
-    for (int y = 0; y < height; ++y) {
-        const int x_begin = std::max(band_lo[y], 0), x_end = std::min(band_hi[y], width);
-        if (x_end > x_begin)
-            std::memset(band + static_cast<size_t>(y) * width + x_begin, 1,
-                        static_cast<size_t>(x_end - x_begin));
-    }
-    for (size_t i = 0; i < cells; i += 8) {
-        uint64_t o, in, b;
-        std::memcpy(&o, occluded + i, 8);
-        std::memcpy(&in, inside + i, 8);
-        std::memcpy(&b, band + i, 8);
-        for (uint64_t m = o & ~in & b; m != 0; m &= m - 1)
-            [[unlikely]] {
-                const size_t cell = i + static_cast<size_t>(std::countr_zero(m) / 8);
-                const int y = static_cast<int>(cell / width), x = static_cast<int>(cell % width);
-                hidden_flags[cell] = vote(x, y);
-            }
-    }
     // The pixels of the band partition the outline (those beyond it hold none of it), so the
     // emitter's visible form factor is its exact one less that of its part under the hidden
-    // pixels, or the sum of that of its part under the others: whichever takes fewer runs.
-    // Both are exact up to rounding, and in umbra the second is exactly zero. Runs start where
-    // a flag differs from the one before it, or at a row's first pixel.
-    size_t hidden_runs = hidden_flags[0], visible_runs = hidden_flags[0] ^ 1u;
-    for (size_t i = 1; i < cells; ++i) {
-        hidden_runs += hidden_flags[i] & (hidden_flags[i - 1] ^ 1u);
-        visible_runs += hidden_flags[i - 1] & (hidden_flags[i] ^ 1u);
-    }
-    for (int y = 1; y < height; ++y) {
-        const size_t first = static_cast<size_t>(y) * width;
-        hidden_runs += hidden_flags[first] & hidden_flags[first - 1];
-        visible_runs += (hidden_flags[first] | hidden_flags[first - 1]) ^ 1u;
+    // pixels, or the sum of that of its part under the others: whichever takes fewer runs
+    // along rows. Both are exact up to rounding, and in umbra the second is exactly zero.
+    size_t hidden_runs = 0, visible_runs = 0;
+    for (int y = 0; y < height; ++y) {
+        uint64_t hidden_before = 0, visible_before = 0;  // the bit before each word's first
+        for (int k = 0; k < words; ++k) {
+            const size_t i = static_cast<size_t>(y) * words + k;
+            uint64_t h = occluded[i] & inside[i];
+            for (uint64_t m = occluded[i] & ~inside[i] & band[i]; m != 0; m &= m - 1)
+                [[unlikely]] {
+                    const int x = k * 64 + std::countr_zero(m);
+                    if (vote(x, y)) h |= m & -m;
+                }
+            hidden[i] = h;
+            const uint64_t v = ~h & (k + 1 == words ? last_word : ~uint64_t{0});
+            hidden_runs += static_cast<size_t>(std::popcount(h & ~((h << 1) | hidden_before)));
+            visible_runs += static_cast<size_t>(std::popcount(v & ~((v << 1) | visible_before)));
+            hidden_before = h >> 63;
+            visible_before = v >> 63;
+        }
     }
     if (hidden_runs == 0) return w.form_factor * emitters.intensity[w.stored];
-    const uint8_t counted = hidden_runs <= visible_runs ? 1 : 0;
+    const bool counted = hidden_runs <= visible_runs;
+    // The row's next counted pixel at or after x (width: none).
+    auto next_counted = [&](const uint64_t* r, int x, bool want) {
+        for (int k = x >> 6; k < words; ++k) {
+            uint64_t bits = want ? r[k] : ~r[k];
+            if (k == x >> 6) bits &= ~uint64_t{0} << (x & 63);
+            if (bits != 0) return std::min(k * 64 + std::countr_zero(bits), width);
+        }
+        return width;
+    };
     // Runs of counted pixels along each row; a run with the same ends as one in the row above
     // extends it into a block, so that each block is clipped once.
     std::vector<OccludedBlock>& open = state.blocks;
@@ -488,16 +522,11 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     for (int y = 0; y <= height; ++y) {
         next.clear();
         if (y < height) {
-            const uint8_t* row = hidden_flags + static_cast<size_t>(y) * width;
-            for (int x = 0; x < width;) {
-                if (row[x] != counted) {
-                    ++x;
-                    continue;
-                }
-                const int s = x;
-                while (x < width && row[x] == counted)
-                    ++x;
-                next.push_back({s + w.x0, x + w.x0, y + w.y0});
+            const uint64_t* row = hidden + static_cast<size_t>(y) * words;
+            for (int x = next_counted(row, 0, counted); x < width;) {
+                const int e = next_counted(row, x, !counted);
+                next.push_back({x + w.x0, e + w.x0, y + w.y0});
+                x = e < width ? next_counted(row, e, counted) : width;
             }
         }
         // Match this row's runs with the blocks above (both sorted by s).

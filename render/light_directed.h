@@ -95,7 +95,7 @@ struct LightDirectedState {
     std::vector<Vec2> outline;        // per window, see EmitterWindow
     std::vector<Vec2> piece, piece2;  // scratch of sum_window()
     std::vector<Vec3> lifted;
-    std::vector<uint8_t> occluded, inside, hidden, band;
+    std::vector<uint64_t> occluded, inside, hidden, band;  // bits per pixel (sum_window())
     struct Crossing {
         int row;
         double x;
