@@ -515,7 +515,9 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         return width;
     };
     // Runs of counted pixels along each row; a run with the same ends as one in the row above
-    // extends it into a block, so that each block is clipped once.
+    // extends it into a block, so that each block is clipped once. Pixels beyond the row's band
+    // hold none of the outline: a run that reaches past the band's end extends to the
+    // window's edge there (so that more runs share their ends), and one beyond it is dropped.
     std::vector<OccludedBlock>& open = state.blocks;
     std::vector<OccludedBlock>& next = state.next_blocks;
     open.clear();
@@ -523,9 +525,13 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         next.clear();
         if (y < height) {
             const uint64_t* row = hidden + static_cast<size_t>(y) * words;
-            for (int x = next_counted(row, 0, counted); x < width;) {
+            const int band_begin = std::max(state.band_lo[y], 0);
+            const int band_end = std::min(state.band_hi[y], width);
+            for (int x = next_counted(row, 0, counted); x < band_end;) {
                 const int e = next_counted(row, x, !counted);
-                next.push_back({x + w.x0, e + w.x0, y + w.y0});
+                if (e > band_begin)
+                    next.push_back({(x <= band_begin ? 0 : x) + w.x0,
+                                    (e >= band_end ? width : e) + w.x0, y + w.y0});
                 x = e < width ? next_counted(row, e, counted) : width;
             }
         }
