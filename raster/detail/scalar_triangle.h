@@ -267,12 +267,6 @@ inline void setup_snapped(SnappedVertex v[3], const DepthPlane& plane, uint32_t 
     }
 }
 
-// Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman), in
-// double precision: a triangle can reach from far away to behind the eye, and float
-// interpolation down to a near plane of 1e-12 would lose W entirely. Vertices that survive
-// unclipped keep their float snapping (shared with neighbours on other paths); new vertices are
-// computed from the edge's inside end, so two triangles sharing a clipped edge get identical
-// ones.
 // Whether the triangle's plane has the whole of the view on one side: the scissor's pyramid
 // from near to the face's far_cull (its eight corners; or, with no far_cull, the four at near
 // and the corner directions). A large triangle whose vertices straddle the pyramid's planes
@@ -306,6 +300,13 @@ inline bool misses_view(const Vec3f in[3], float near, const FaceState& fs) {
     return positive == 8 || negative == 8;
 }
 
+// Clips against W >= near and the guard band in homogeneous space (Sutherland-Hodgman), in
+// double precision: a triangle can reach from far away to behind the eye, and float
+// interpolation down to a near plane of 1e-12 would lose W entirely. Vertices that survive
+// unclipped keep their float snapping (shared with neighbours on other paths); new vertices are
+// computed from the edge's inside end, so two triangles sharing a clipped edge get identical
+// ones.
+// The caller has checked misses_view().
 inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t id, CullMode cull,
                            float near, const FaceState& fs, RasterTarget& target,
                            RasterStats& stats) {
@@ -315,10 +316,6 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
     };
     const double cx = 0.5 * fs.face->width, cy = 0.5 * fs.face->height, g = kGuardBand,
                  w_min = near;
-    if (misses_view(in, near, fs)) {
-        ++stats.triangles_empty;
-        return;
-    }
     auto distance = [&](const Vec3& p, int plane) {
         switch (plane) {
             case 0:
@@ -429,6 +426,11 @@ inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float ne
     bool clip = false;
     for (int k = 0; k < 3; ++k)
         clip |= !(v[k].z >= near) || !inside_guard_band(v[k], fs);
+    if (clip && misses_view(v, near, fs)) {
+        ++stats.triangles_clipped;
+        ++stats.triangles_empty;
+        return;
+    }
     const DepthPlane depth = make_depth_plane(v);
     if (clip) {
         ++stats.triangles_clipped;
