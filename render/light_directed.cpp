@@ -344,14 +344,22 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     }
     double summed = 0.0;
     // The form factor of the part of the emitter's outline under pixels [s, e) x [y0, y1).
+    // (A side on the window's edge clips nothing: the outline lies inside the window.)
     auto under = [&](const OccludedBlock& b, int y1) {
-        clip_outline(outline, 0, b.s, 1.0, state.piece);
-        clip_outline(state.piece, 0, b.e, -1.0, state.piece2);
-        clip_outline(state.piece2, 1, b.y0, 1.0, state.piece);
-        clip_outline(state.piece, 1, y1, -1.0, state.piece2);
-        if (state.piece2.size() < 3) return;
+        std::span<const Vec2> piece = outline;
+        std::vector<Vec2>* into = &state.piece;
+        auto clip = [&](int axis, int bound, double s) {
+            clip_outline(piece, axis, bound, s, *into);
+            piece = *into;
+            into = into == &state.piece ? &state.piece2 : &state.piece;
+        };
+        if (b.s > w.x0) clip(0, b.s, 1.0);
+        if (b.e < w.x1) clip(0, b.e, -1.0);
+        if (b.y0 > w.y0) clip(1, b.y0, 1.0);
+        if (y1 < w.y1) clip(1, y1, -1.0);
+        if (piece.size() < 3) return;
         state.lifted.clear();
-        for (const Vec2& q : state.piece2)
+        for (const Vec2& q : piece)
             state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
         summed += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
     };
