@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <span>
 
 #if defined(__AVX2__)
@@ -513,7 +512,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     }
     if (hidden_runs == 0) return w.form_factor * emitters.intensity[w.stored];
     const bool counted = hidden_runs <= visible_runs;
-    // The row's next counted pixel at or after x (width: none).
+    // The row's first pixel at or after x whose bit is `want` (width: none).
     auto next_counted = [&](const uint64_t* r, int x, bool want) {
         for (int k = x >> 6; k < words; ++k) {
             uint64_t bits = want ? r[k] : ~r[k];
