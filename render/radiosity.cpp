@@ -205,19 +205,29 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
     return sum;
 }
 
-Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& x) const {
+Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& d, double w,
+                                   GatherMaps& maps) const {
     // reflected() in float, from tables packed for it: the same triangle, cell and corners
-    // but where a coordinate lies within float rounding of a cell's edge.
+    // but where a coordinate lies within rounding of a cell's edge.
     const auto [first, count] = m_polygon_triangles[polygon];
     uint32_t best = first;
     float best_score = -std::numeric_limits<float>::infinity(), b1 = 0.0f, b2 = 0.0f;
     for (uint32_t t = first; t < first + count; ++t) {
         const GatherTriangle& g = m_gather_triangle[t];
-        const float dx = static_cast<float>(x.x - g.origin.x);
-        const float dy = static_cast<float>(x.y - g.origin.y);
-        const float dz = static_cast<float>(x.z - g.origin.z);
-        const float u = dx * g.u[0] + dy * g.u[1] + dz * g.u[2];
-        const float v = dx * g.v[0] + dy * g.v[1] + dz * g.v[2];
+        GatherMaps::Map& m = maps.map[t];
+        if (maps.stamp[t] != maps.gather) {
+            const BarycentricMap& b = m_barycentric[t];
+            const Vec3 e = maps.eye - b.origin;
+            m.a_u = glm::dot(e, b.u);
+            m.a_v = glm::dot(e, b.v);
+            m.b_u = Vec3(glm::dot(maps.frame.t, b.u), glm::dot(maps.frame.b, b.u),
+                         glm::dot(maps.frame.n, b.u));
+            m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
+                         glm::dot(maps.frame.n, b.v));
+            maps.stamp[t] = maps.gather;
+        }
+        const float u = static_cast<float>(m.a_u + w * glm::dot(d, m.b_u));
+        const float v = static_cast<float>(m.a_v + w * glm::dot(d, m.b_v));
         const float score =
             g.valid ? std::min({1.0f - u - v, u, v}) : -std::numeric_limits<float>::infinity();
         const bool better = score > best_score;
@@ -482,16 +492,10 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     // The gather's tables: what reflected_in_gather() reads per pixel, packed and in float.
     r.m_gather_triangle.resize(triangles);
     for (size_t t = 0; t < triangles; ++t) {
-        const Radiosity::BarycentricMap& m = r.m_barycentric[t];
         Radiosity::GatherTriangle& g = r.m_gather_triangle[t];
-        g.origin = m.origin;
-        for (int a = 0; a < 3; ++a) {
-            g.u[a] = static_cast<float>(m.u[a]);
-            g.v[a] = static_cast<float>(m.v[a]);
-        }
         g.k = r.m_k[t];
         g.first_grid = r.m_first_grid[t];
-        g.valid = m.valid;
+        g.valid = r.m_barycentric[t].valid;
     }
     r.m_polygon_triangles.resize(scene.polygons.size());
     for (size_t p = 0; p < scene.polygons.size(); ++p) {
@@ -514,21 +518,29 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
                                const EmitterTable& emitters, const DeltaFormFactors& dff,
                                const HemicubePoints& points, const HemicubeParams& params,
                                const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
-                               RasterStats& stats) {
+                               GatherMaps& maps, RasterStats& stats) {
     const Frame frame = rotate_about_normal(make_frame(n), angle);
     const Vec3 eye = p + params.offset * n;
     const MultiView view = make_hemicube_view(eye, frame, params.n, params.near);
     vsp.render(view, state.faces, state.scratch, stats);
+    const size_t triangles = radiosity.triangle_count();
+    if (maps.stamp.size() != triangles) {
+        maps.stamp.assign(triangles, 0);
+        maps.map.resize(triangles);
+    }
+    ++maps.gather;  // (from 1: a stamp of 0 is no gather's)
+    maps.eye = eye;
+    maps.frame = frame;
     Rgb sum(0.0);
     for (int f = 0; f < kHemicubeFaces; ++f) {
         const RasterTarget& target = state.faces[f];
         for (size_t k = 0; k < target.id.size(); ++k) {
             const uint32_t stored = target.id[k];
             if (stored == kNoId) continue;
-            const Vec3 x = eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
             sum +=
-                dff.face[f][k] * radiosity.reflected_in_gather(emitters.polygon(stored),
-                                                               seen_from_back(stored) ? 1 : 0, x);
+                dff.face[f][k] * radiosity.reflected_in_gather(
+                                     emitters.polygon(stored), seen_from_back(stored) ? 1 : 0,
+                                     points.unit_point[f][k], 1.0 / double(target.depth[k]), maps);
         }
     }
     return sum;

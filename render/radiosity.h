@@ -55,12 +55,29 @@ struct HemicubePoints {
 };
 HemicubePoints make_hemicube_points(int n);
 
+// Per thread: the final gather's barycentric maps in the current gather's frame, made as its
+// pixels first see each triangle. A pixel's point is eye + frame (d w), its unit point d times
+// W = 1 / depth, so its barycentric coordinates are a + w (d . b) for each triangle's a and b.
+struct GatherMaps {
+    struct Map {
+        double a_u = 0.0, a_v = 0.0;
+        Vec3 b_u{0.0}, b_v{0.0};
+    };
+    std::vector<uint64_t> stamp;  // per scene triangle: the gather its map was made for
+    std::vector<Map> map;
+    uint64_t gather = 0;
+    Vec3 eye{0.0};
+    Frame frame;
+};
+
 class Radiosity {
   public:
     // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
     Rgb reflected(int polygon, int side, const Vec3& x) const;
-    // The same for the final gather, in float: within float rounding of reflected().
-    Rgb reflected_in_gather(int polygon, int side, const Vec3& x) const;
+    // The same for the final gather, at the point a gather pixel sees (unit point d, W = w;
+    // see GatherMaps), in float: within float rounding of reflected().
+    Rgb reflected_in_gather(int polygon, int side, const Vec3& d, double w, GatherMaps& maps) const;
+    size_t triangle_count() const { return m_barycentric.size(); }
 
     // The patch of polygon `polygon` that holds x, a point on it.
     size_t patch_at(int polygon, const Vec3& x) const {
@@ -106,10 +123,8 @@ class Radiosity {
         bool valid = false;  // false for a triangle of no area
     };
     std::vector<BarycentricMap> m_barycentric;
-    // The final gather's per-pixel tables, each triangle's in one cache line.
+    // The final gather's per-pixel tables.
     struct GatherTriangle {
-        Vec3 origin{0.0};
-        float u[3] = {0, 0, 0}, v[3] = {0, 0, 0};
         int k = 1;
         uint32_t first_grid = 0;
         bool valid = false;
@@ -157,6 +172,6 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
                                const EmitterTable& emitters, const DeltaFormFactors& dff,
                                const HemicubePoints& points, const HemicubeParams& params,
                                const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
-                               RasterStats& stats);
+                               GatherMaps& maps, RasterStats& stats);
 
 }  // namespace hcrt

@@ -57,6 +57,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
 
 struct ThreadState {
     HemicubeState hemicube;
+    GatherMaps gather_maps;  // render.indirect = radiosity
     LightDirectedState light_directed;
     std::array<RasterTarget, 1> frustum;
     RasterTarget item_buffer;

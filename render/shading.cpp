@@ -183,7 +183,7 @@ Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, cons
             ++ts.stats.gathers;
             arriving += gather_reflected_radiosity(
                 *ctx.radiosity, *ctx.vsp, ctx.emitters, *ctx.gather_dff, ctx.gather_points,
-                ctx.gather, hit.position, n, angle, ts.hemicube, ts.stats.raster);
+                ctx.gather, hit.position, n, angle, ts.hemicube, ts.gather_maps, ts.stats.raster);
         }
         radiance += m.diffuse * arriving;
     }
