@@ -12,6 +12,7 @@
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
 #include "render/radiosity.h"
+#include "render/render_context.h"
 #include "render_test_util.h"
 
 using namespace hcrt;
@@ -145,6 +146,54 @@ TEST_CASE("indirect light: the same image at 1, 2 and 3 threads, and light where
     }
     CHECK(without == 0.0);
     CHECK(with > 0.0);
+}
+
+TEST_CASE("the final gather is the sum of dF times reflected() at each pixel's point") {
+    // Radiosity that varies over the floor and the walls; gathers at several points one after
+    // the other on one thread's maps, each against the same sum taken with reflected() (in
+    // double) at the world point each pixel sees.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        polygon_json("grey", {{-2, 0, 2}, {-2, 2, 2}, {2, 2, 2}, {2, 0, 2}}) + "," +
+        polygon_json("grey", {{-2, 2, -2}, {2, 2, -2}, {2, 2, 2}, {-2, 2, 2}}) + "," +
+        polygon_json("lamp",
+                     {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    const Scene scene =
+        scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    const std::unique_ptr<RenderContext> ctx = make_render_context(scene, VspKind::raster);
+    REQUIRE(ctx->radiosity);
+    HemicubeState state, reference_state;
+    GatherMaps maps;
+    RasterStats stats;
+    const Vec3 points[] = {{0.5, 0.0, 0.3}, {-1.2, 0.0, 1.1}, {0.1, 1.9, -0.4}, {0.5, 0.0, 0.3}};
+    const Vec3 normals[] = {{0, 1, 0}, {0, 1, 0}, {0, -1, 0}, {0, 1, 0}};
+    for (int i = 0; i < 4; ++i) {
+        CAPTURE(i);
+        const double angle = 0.7 * i;
+        const Rgb gathered = gather_reflected_radiosity(
+            *ctx->radiosity, *ctx->vsp, ctx->emitters, *ctx->gather_dff, ctx->gather_points,
+            ctx->gather, points[i], normals[i], angle, state, maps, stats);
+        const Frame frame = rotate_about_normal(make_frame(normals[i]), angle);
+        const Vec3 eye = points[i] + ctx->gather.offset * normals[i];
+        ctx->vsp->render(make_hemicube_view(eye, frame, ctx->gather.n, ctx->gather.near),
+                         reference_state.faces, reference_state.scratch, stats);
+        Rgb expected(0.0);
+        for (int f = 0; f < kHemicubeFaces; ++f) {
+            const RasterTarget& target = reference_state.faces[f];
+            for (size_t k = 0; k < target.id.size(); ++k) {
+                const uint32_t stored = target.id[k];
+                if (stored == kNoId) continue;
+                const Vec3 x = eye + frame.to_world(ctx->gather_points.unit_point[f][k] /
+                                                    double(target.depth[k]));
+                expected += ctx->gather_dff->face[f][k] *
+                            ctx->radiosity->reflected(ctx->emitters.polygon(stored),
+                                                      seen_from_back(stored) ? 1 : 0, x);
+            }
+        }
+        CHECK(expected.r > 0.0);
+        for (int c = 0; c < 3; ++c)
+            CHECK(std::abs(gathered[c] - expected[c]) <= 1e-5 * expected[c]);
+    }
 }
 
 TEST_CASE("energy: light emitted is light absorbed plus light that leaves the open scene") {
