@@ -207,13 +207,14 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
 
 Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& d, double w,
                                    GatherMaps& maps) const {
-    // reflected() in float, from tables packed for it: the same triangle, cell and corners
-    // but where a coordinate lies within rounding of a cell's edge.
-    const auto [first, count] = m_polygon_triangles[polygon];
+    // reflected() with float barycentric coordinates and corner values: the same triangle,
+    // cell and corners but where a coordinate lies within rounding of a cell's edge.
+    const Polygon& pg = m_scene->polygons[polygon];
+    const uint32_t first = static_cast<uint32_t>(pg.first_triangle);
+    const uint32_t count = static_cast<uint32_t>(pg.triangle_count);
     uint32_t best = first;
     float best_score = -std::numeric_limits<float>::infinity(), b1 = 0.0f, b2 = 0.0f;
     for (uint32_t t = first; t < first + count; ++t) {
-        const GatherTriangle& g = m_gather_triangle[t];
         GatherMaps::Map& m = maps.map[t];
         if (maps.stamp[t] != maps.gather) {
             const BarycentricMap& b = m_barycentric[t];
@@ -228,19 +229,17 @@ Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& d, double 
         }
         const float u = static_cast<float>(m.a_u + w * glm::dot(d, m.b_u));
         const float v = static_cast<float>(m.a_v + w * glm::dot(d, m.b_v));
-        const float score =
-            g.valid ? std::min({1.0f - u - v, u, v}) : -std::numeric_limits<float>::infinity();
+        const float score = m_barycentric[t].valid ? std::min({1.0f - u - v, u, v})
+                                                   : -std::numeric_limits<float>::infinity();
         const bool better = score > best_score;
         best_score = better ? score : best_score;
         best = better ? t : best;
         b1 = better ? u : b1;
         b2 = better ? v : b2;
     }
-    const GatherTriangle& g = m_gather_triangle[best];
-    const GridCell<float> c = grid_cell(g.k, b1, b2);
-    const uint32_t c0 = m_grid_corner[g.first_grid + c.grid[0]];
-    const uint32_t c1 = m_grid_corner[g.first_grid + c.grid[1]];
-    const uint32_t c2 = m_grid_corner[g.first_grid + c.grid[2]];
+    const GridCell<float> c = grid_cell(m_k[best], b1, b2);
+    const uint32_t* grid = m_grid_corner.data() + m_first_grid[best];
+    const uint32_t c0 = grid[c.grid[0]], c1 = grid[c.grid[1]], c2 = grid[c.grid[2]];
     const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
     const auto& v0 = m_corner_float[2 * c0 + side];
     const auto& v1 = m_corner_float[2 * c1 + side];
@@ -489,19 +488,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             r.m_corner_value[2 * c + 1] /= weight[c];
         }
     }
-    // The gather's tables: what reflected_in_gather() reads per pixel, packed and in float.
-    r.m_gather_triangle.resize(triangles);
-    for (size_t t = 0; t < triangles; ++t) {
-        Radiosity::GatherTriangle& g = r.m_gather_triangle[t];
-        g.k = r.m_k[t];
-        g.first_grid = r.m_first_grid[t];
-        g.valid = r.m_barycentric[t].valid;
-    }
-    r.m_polygon_triangles.resize(scene.polygons.size());
-    for (size_t p = 0; p < scene.polygons.size(); ++p) {
-        r.m_polygon_triangles[p] = {static_cast<uint32_t>(scene.polygons[p].first_triangle),
-                                    static_cast<uint32_t>(scene.polygons[p].triangle_count)};
-    }
+    // The corners' values in float, for reflected_in_gather().
     r.m_corner_float.resize(r.m_corner_value.size());
     for (size_t c = 0; c < r.m_corner_value.size(); ++c) {
         for (int a = 0; a < 3; ++a)

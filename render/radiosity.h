@@ -123,15 +123,7 @@ class Radiosity {
         bool valid = false;  // false for a triangle of no area
     };
     std::vector<BarycentricMap> m_barycentric;
-    // The final gather's per-pixel tables.
-    struct GatherTriangle {
-        int k = 1;
-        uint32_t first_grid = 0;
-        bool valid = false;
-    };
-    std::vector<GatherTriangle> m_gather_triangle;
-    std::vector<std::array<uint32_t, 2>> m_polygon_triangles;  // first triangle, count
-    std::vector<std::array<float, 3>> m_corner_float;          // m_corner_value in float
+    std::vector<std::array<float, 3>> m_corner_float;  // m_corner_value in float
     // Per patch.
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
