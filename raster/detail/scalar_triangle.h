@@ -426,18 +426,16 @@ inline void draw_triangle(const Vec3f v[3], uint32_t id, CullMode cull, float ne
     bool clip = false;
     for (int k = 0; k < 3; ++k)
         clip |= !(v[k].z >= near) || !inside_guard_band(v[k], fs);
-    if (clip && misses_view(v, near, fs)) {
-        ++stats.triangles_clipped;
-        ++stats.triangles_empty;
-        return;
-    }
-    const DepthPlane depth = make_depth_plane(v);
     if (clip) {
         ++stats.triangles_clipped;
-        clip_and_setup(v, depth, id, cull, near, fs, target, stats);
+        if (misses_view(v, near, fs)) {
+            ++stats.triangles_empty;
+            return;
+        }
+        clip_and_setup(v, make_depth_plane(v), id, cull, near, fs, target, stats);
     } else {
         SnappedVertex s[3] = {snap(v[0]), snap(v[1]), snap(v[2])};
-        setup_snapped(s, depth, id, cull, fs, target, stats);
+        setup_snapped(s, make_depth_plane(v), id, cull, fs, target, stats);
     }
 }
 
