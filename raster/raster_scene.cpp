@@ -1,5 +1,6 @@
 #include "raster/raster_scene.h"
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <unordered_map>
@@ -160,6 +161,12 @@ std::vector<int> make_clusters(const Bvh& bvh, std::span<const Vec3> positions,
 // Stage 3: the clusters' centres and half sizes as arrays for the flat SIMD cluster tests, and
 // the padding that lets batched loads read kLanes entries past the last cluster or triangle.
 void pad_for_batches(RasterScene& rs) {
+    for (std::vector<float>* a : {&rs.cluster_cx, &rs.cluster_cy, &rs.cluster_cz, &rs.cluster_hx,
+                                  &rs.cluster_hy, &rs.cluster_hz})
+        a->reserve(rs.clusters.size() + kTrianglePadding);
+    for (std::vector<uint8_t>* a : {&rs.i0, &rs.i1, &rs.i2})
+        a->reserve(a->size() + kTrianglePadding);
+    rs.id.reserve(rs.id.size() + kTrianglePadding);
     for (const RasterCluster& c : rs.clusters) {
         const Vec3f centre = 0.5f * (c.lo + c.hi), half = 0.5f * (c.hi - c.lo);
         rs.cluster_cx.push_back(centre.x);
@@ -236,6 +243,125 @@ RasterScene make_raster_scene(std::span<const Vec3> positions,
     pad_for_batches(rs);
     make_nodes(bvh, cluster_of_node, rs);
     if (triangles.empty()) rs.nodes.clear();
+    return rs;
+}
+
+RasterScene make_raster_subscene(const RasterScene& parent, std::span<const uint32_t> triangles) {
+    RasterScene rs;
+    rs.centre = parent.centre;
+    // The parent cluster of each triangle (clusters hold ascending runs of triangles).
+    auto cluster_of = [&](uint32_t t) {
+        const auto it = std::upper_bound(
+            parent.clusters.begin(), parent.clusters.end(), t,
+            [](uint32_t v, const RasterCluster& c) { return v < c.first_triangle; });
+        return static_cast<uint32_t>(it - parent.clusters.begin()) - 1;
+    };
+    // (Room for one cluster's padding; more clusters grow the arrays.)
+    for (LineVector<float>* a : {&rs.vx, &rs.vy, &rs.vz})
+        a->reserve(3 * triangles.size() + 16);
+    for (std::vector<uint8_t>* a : {&rs.i0, &rs.i1, &rs.i2})
+        a->reserve(triangles.size() + kTrianglePadding);
+    rs.id.reserve(triangles.size() + kTrianglePadding);
+    std::array<int, kMaxClusterVertices> local;  // parent cluster-local vertex -> new index
+    uint32_t current = UINT32_MAX;               // the parent cluster `local` maps
+    auto close_cluster = [&] {
+        if (rs.clusters.empty()) return;
+        RasterCluster& c = rs.clusters.back();
+        c.vertex_count = static_cast<uint32_t>(rs.vx.size()) - c.first_vertex;
+        c.triangle_count = static_cast<uint32_t>(rs.id.size()) - c.first_triangle;
+        c.lo = Vec3f(INFINITY);
+        c.hi = Vec3f(-INFINITY);
+        for (uint32_t v = c.first_vertex; v < c.first_vertex + c.vertex_count; ++v) {
+            const Vec3f p(rs.vx[v], rs.vy[v], rs.vz[v]);
+            c.lo = glm::min(c.lo, p);
+            c.hi = glm::max(c.hi, p);
+        }
+        while ((rs.vx.size() - c.first_vertex) % 16 != 0) {
+            rs.vx.push_back(rs.vx.back());
+            rs.vy.push_back(rs.vy.back());
+            rs.vz.push_back(rs.vz.back());
+        }
+    };
+    for (size_t k = 0; k < triangles.size(); ++k) {
+        const uint32_t t = triangles[k];
+        HCRT_CHECK_LT(t, parent.triangle_count());
+        HCRT_CHECK(k == 0 || triangles[k - 1] < t);
+        const uint32_t pc = cluster_of(t);
+        const RasterCluster& from = parent.clusters[pc];
+        const uint8_t corners[3] = {parent.i0[t], parent.i1[t], parent.i2[t]};
+        int fresh = 0;  // vertices this triangle adds to the open cluster
+        if (pc == current) {
+            for (uint8_t v : corners)
+                fresh += local[v] < 0;
+        }
+        const bool full =
+            rs.clusters.empty() ||
+            rs.id.size() - rs.clusters.back().first_triangle >= kMaxClusterTriangles ||
+            rs.vx.size() - rs.clusters.back().first_vertex + (pc == current ? fresh : 3) >
+                kMaxClusterVertices;
+        if (full) {
+            close_cluster();
+            RasterCluster c;
+            c.first_vertex = static_cast<uint32_t>(rs.vx.size());
+            c.first_triangle = static_cast<uint32_t>(rs.id.size());
+            rs.clusters.push_back(c);
+            current = UINT32_MAX;
+        }
+        if (pc != current) {
+            local.fill(-1);
+            current = pc;
+        }
+        uint8_t idx[3];
+        for (int j = 0; j < 3; ++j) {
+            int& l = local[corners[j]];
+            if (l < 0) {
+                l = static_cast<int>(rs.vx.size() - rs.clusters.back().first_vertex);
+                const uint32_t v = from.first_vertex + corners[j];
+                rs.vx.push_back(parent.vx[v]);
+                rs.vy.push_back(parent.vy[v]);
+                rs.vz.push_back(parent.vz[v]);
+            }
+            idx[j] = static_cast<uint8_t>(l);
+        }
+        rs.i0.push_back(idx[0]);
+        rs.i1.push_back(idx[1]);
+        rs.i2.push_back(idx[2]);
+        rs.id.push_back(parent.id[t]);
+    }
+    close_cluster();
+    pad_for_batches(rs);
+    if (rs.clusters.empty()) return rs;
+    // A balanced hierarchy over the clusters in order: node [b, e) splits at its middle; a
+    // node's children are stored together, after it.
+    struct Range {
+        uint32_t node, b, e;
+    };
+    rs.nodes.resize(1);
+    std::vector<Range> stack{{0, 0, static_cast<uint32_t>(rs.clusters.size())}};
+    while (!stack.empty()) {
+        const Range r = stack.back();
+        stack.pop_back();
+        RasterNode& node = rs.nodes[r.node];
+        node.lo = Vec3f(INFINITY);
+        node.hi = Vec3f(-INFINITY);
+        for (uint32_t c = r.b; c < r.e; ++c) {
+            node.lo = glm::min(node.lo, rs.clusters[c].lo);
+            node.hi = glm::max(node.hi, rs.clusters[c].hi);
+        }
+        node.clusters_begin = r.b;
+        node.clusters_end = r.e;
+        node.leaf = r.e - r.b == 1;
+        if (node.leaf) {
+            node.first = r.b;
+            continue;
+        }
+        const uint32_t left = static_cast<uint32_t>(rs.nodes.size());
+        node.first = left;
+        const uint32_t mid = r.b + (r.e - r.b) / 2;
+        rs.nodes.resize(rs.nodes.size() + 2);
+        stack.push_back({left, r.b, mid});
+        stack.push_back({left + 1, mid, r.e});
+    }
     return rs;
 }
 

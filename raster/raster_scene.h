@@ -74,6 +74,13 @@ struct RasterScene {
 // for polygon p when given.
 RasterScene make_raster_scene(const Scene& scene, std::span<const uint32_t> id_of_polygon = {});
 
+// The triangles `triangles` (indices into `parent`'s per-triangle arrays, ascending) as a scene
+// of their own: the parent's centre and float vertices, bit for bit, so that each triangle
+// rasterizes exactly as it does in the parent; clusters are runs of the parent's, at most
+// kMaxClusterTriangles triangles and kMaxClusterVertices vertices each, under a balanced
+// hierarchy.
+RasterScene make_raster_subscene(const RasterScene& parent, std::span<const uint32_t> triangles);
+
 // From raw triangles (tests, benchmarks).
 RasterScene make_raster_scene(std::span<const Vec3> positions,
                               std::span<const std::array<uint32_t, 3>> triangles,

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <numeric>
+#include <set>
 
 #include <tbb/parallel_for.h>
 
@@ -602,4 +603,59 @@ TEST_CASE("degenerate triangles on pixel centres draw nothing, in clusters insid
         CHECK(with_degenerate[f].id == alone[f].id);
         CHECK(with_degenerate[f].depth == alone[f].depth);
     }
+}
+
+TEST_CASE("a subscene draws each of its triangles bit for bit as the whole scene does") {
+    Rng rng(17);
+    TriangleSoup soup = closed_room(10.0, 4);
+    add_random_triangles(soup, 300, Vec3(1.0), Vec3(9.0), 1.5, 100, rng);
+    const RasterScene whole = raster_scene(soup);
+    // Every triangle, and those of every third ID (the subscene's clusters are runs of the
+    // whole's).
+    std::vector<uint32_t> all(whole.triangle_count()), some;
+    std::iota(all.begin(), all.end(), 0u);
+    for (uint32_t t = 0; t < whole.triangle_count(); ++t) {
+        if (whole.id[t] % 3 == 0) some.push_back(t);
+    }
+    const RasterScene same = make_raster_subscene(whole, all);
+    const RasterScene part = make_raster_subscene(whole, some);
+    CHECK(same.triangle_count() == whole.triangle_count());
+    CHECK(part.triangle_count() == some.size());
+    CHECK(part.clusters.size() > 1);
+    std::set<uint32_t> part_ids;
+    for (uint32_t t : some)
+        part_ids.insert(whole.id[t]);
+    RasterScratch scratch;
+    RasterStats stats;
+    size_t compared = 0;
+    for (int i = 0; i < 48; ++i) {
+        const Vec3 p(rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5), rng.uniform(0.5, 9.5));
+        // Hemi-cubes, and small windows (the packed path).
+        MultiView view = make_hemicube_view(p, random_frame(rng), 32, 1e-6);
+        if (i % 2 == 1) {
+            view.face_count = 1;
+            view.faces[0] = make_hemicube_face(0, 64, 64);
+            view.faces[0].scissor = Scissor{16, 24, 40, 48};
+            view.faces[0].scissor_storage = true;
+        }
+        std::array<RasterTarget, 5> a, b, c;
+        rasterize(whole, view, a, scratch, stats);
+        rasterize(same, view, b, scratch, stats);
+        rasterize(part, view, c, scratch, stats);
+        for (int f = 0; f < view.face_count; ++f) {
+            REQUIRE(a[f].id == b[f].id);
+            REQUIRE(a[f].depth == b[f].depth);
+            // Where the whole scene shows one of the part's triangles, the part shows it too,
+            // at the same depth; the part shows nothing else.
+            for (size_t k = 0; k < a[f].id.size(); ++k) {
+                REQUIRE((c[f].id[k] == kNoId || part_ids.count(decoded_id(c[f].id[k])) == 1));
+                if (a[f].id[k] != kNoId && part_ids.count(decoded_id(a[f].id[k])) == 1) {
+                    REQUIRE(c[f].id[k] == a[f].id[k]);
+                    REQUIRE(c[f].depth[k] == a[f].depth[k]);
+                    ++compared;
+                }
+            }
+        }
+    }
+    CHECK(compared > 10000);
 }
