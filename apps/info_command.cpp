@@ -49,6 +49,7 @@ int run_info(const InfoArgs& args) {
         m.total * mib, threads, m.scene * mib, m.render * mib, args.aovs ? " with AOVs" : "",
         m.image * mib, m.per_thread * mib, m.image_library * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
+    if (m.shafts > 0) std::printf(", shafts up to %.0f", m.shafts * mib);
     std::printf("\n");
     return 0;
 }

@@ -12,6 +12,7 @@ add_library(hcrt_render STATIC
   reflection_frustum.cpp
   render_stats.cpp
   shading.cpp
+  shaft_cache.cpp
 )
 target_link_libraries(hcrt_render PUBLIC hcrt_raster PRIVATE TBB::tbb PkgConfig::polyclipping)
 

@@ -11,6 +11,8 @@
 
 #include "core/check.h"
 #include "core/form_factor.h"
+#include "raster/rasterizer.h"
+#include "render/shaft_cache.h"
 
 namespace hcrt {
 namespace {
@@ -63,10 +65,6 @@ const UnitFace& unit_face(int f) {
     }();
     return faces[f];
 }
-
-// A surface hides an emitter where it lies nearer than the emitter's plane by more than this
-// fraction of the plane's distance: far above float rounding, below any modelled gap.
-constexpr double kPlaneMargin = 1e-5;
 
 // How far a pixel that straddles an emitter's outline looks for pixels inside it.
 constexpr int kVoteRadius = 4;
@@ -245,6 +243,8 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         }
         // The part above the point's tangent plane.
         clip_polygon(state.polygon, Vec3(0, 0, 1), state.clipped);
+        const bool cut = std::any_of(state.polygon.begin(), state.polygon.end(),
+                                     [](const Vec3& q) { return q.z < 0.0; });
         if (state.clipped.size() < 3) continue;
         const Vec3 es0 = glm::normalize(along - glm::dot(along, towards) * towards);
         const Vec3 et0 = glm::cross(es0, towards);
@@ -316,8 +316,15 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
             state.outline.emplace_back(glm::dot(es, q - win.corner) / cs,
                                        glm::dot(et, q - win.corner) / ct);
         win.vertex_count = static_cast<int>(state.clipped.size());
+        win.cut = cut;
         out.push_back(win);
     }
+}
+
+// A wholly seen plane window's light: its exact form factor times the intensity. Not inlined,
+// so that the product is rounded alike wherever it is taken, not fused into a sum there.
+[[gnu::noinline]] Rgb unoccluded_light(const EmitterWindow& w, const EmitterTable& emitters) {
+    return w.form_factor * emitters.intensity[w.stored];
 }
 
 // The exact outline's sum over a plane window (see the header).
@@ -338,8 +345,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         int32_t nearest = 0;
         for (size_t i = 0; i < n; ++i)
             nearest = std::max(nearest, std::bit_cast<int32_t>(depth[i]));
-        if (nearest <= std::bit_cast<int32_t>(plane))
-            return w.form_factor * emitters.intensity[w.stored];
+        if (nearest <= std::bit_cast<int32_t>(plane)) return unoccluded_light(w, emitters);
     }
     double summed = 0.0;
     // The form factor of the part of the emitter's outline under pixels [s, e) x [y0, y1).
@@ -454,11 +460,21 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     // outside the outline (it straddles the outline) says nothing about the emitter's part of
     // it: a wall the emitter is set against is nearer than its plane there. It takes the word
     // of its nearest neighbours whose centres lie inside (4-neighbours, else diagonal ones,
-    // else the rings out to kVoteRadius pixels), and its own only when it has none.
+    // else the rings out to kVoteRadius pixels), and its own only when it has none; but where
+    // its centre looks below the tangent plane (the plane cuts the emitter) its own is not
+    // defined (FaceView::keep), and with no neighbours to vote it is not hidden.
     auto at = [&](const uint64_t* a, int x, int y) {
         return x >= 0 && y >= 0 && x < width && y < height &&
                ((a[static_cast<size_t>(y) * words + (x >> 6)] >> (x & 63)) & 1u) != 0;
     };
+    // Whether pixel (x, y)'s centre lies below the tangent plane (its local z below the eye's),
+    // or within a sixteenth of a pixel above it, closer than rasterization can tell sides apart
+    // (vertices snap to 1/256 pixel).
+    const double rise_s = w.step_s.z, rise_t = w.step_t.z;
+    const double rise0 = w.corner.z + 0.5 * (rise_s + rise_t);
+    const double rounding = (std::abs(rise_s) + std::abs(rise_t)) / 16.0;
+    auto below = [&](int x, int y) { return rise0 + x * rise_s + y * rise_t < rounding; };
+    // How many of the pixel's nearest neighbours inside vote, and whether any says hidden.
     auto vote = [&](int x, int y) {
         int voters = 0, votes = 0;
         for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
@@ -485,7 +501,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 }
             }
         }
-        return voters == 0 || votes > 0;
+        return std::pair{voters, votes > 0};
     };
     // The pixels of the band partition the outline (those beyond it hold none of it), so the
     // emitter's visible form factor is its exact one less that of its part under the hidden
@@ -497,10 +513,18 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         for (int k = 0; k < words; ++k) {
             const size_t i = static_cast<size_t>(y) * words + k;
             uint64_t h = occluded[i] & inside[i];
-            for (uint64_t m = occluded[i] & ~inside[i] & band[i]; m != 0; m &= m - 1)
+            const uint64_t straddling = ~inside[i] & band[i] & (w.cut ? ~uint64_t{0} : occluded[i]);
+            for (uint64_t m = straddling; m != 0; m &= m - 1)
                 [[unlikely]] {
                     const int x = k * 64 + std::countr_zero(m);
-                    if (vote(x, y)) h |= m & -m;
+                    const bool own = (occluded[i] & m & -m) != 0;
+                    if (w.cut && below(x, y)) {
+                        const auto [voters, hides] = vote(x, y);
+                        if (voters > 0 && hides) h |= m & -m;
+                    } else if (own) {
+                        const auto [voters, hides] = vote(x, y);
+                        if (voters == 0 || hides) h |= m & -m;
+                    }
                 }
             hidden[i] = h;
             const uint64_t v = ~h & (k + 1 == words ? last_word : ~uint64_t{0});
@@ -510,7 +534,7 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             visible_before = v >> 63;
         }
     }
-    if (hidden_runs == 0) return w.form_factor * emitters.intensity[w.stored];
+    if (hidden_runs == 0) return unoccluded_light(w, emitters);
     const bool counted = hidden_runs <= visible_runs;
     // The row's first pixel at or after x whose bit is `want` (width: none).
     auto next_counted = [&](const uint64_t* r, int x, bool want) {
@@ -647,7 +671,8 @@ Rgb sum_window(const EmitterWindow& w, const RasterTarget& target, const Emitter
 Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp,
                           const EmitterTable& emitters, const LightDirectedParams& params,
                           const Vec3& p, const Vec3& n, double angle, LightDirectedState& state,
-                          RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts) {
+                          RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts,
+                          const ShaftCache* shafts, ShaftLookup* lookup) {
     if (emitters.empty()) return Rgb(0.0);
     const Frame frame = rotate_about_normal(make_frame(n), angle);
     const Vec3 eye = p + params.hemicube.offset * n;
@@ -656,6 +681,33 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
     find_emitter_windows(scene, emitters, params, eye, frame, angle / (2.0 * kPi), state,
                          state.windows);
     Rgb sum(0.0);
+    counts.windows += state.windows.size();
+    if (shafts != nullptr && params.exact_outline) {
+        // Windows whose shafts hold their occluders: each alone, with those triangles only, or
+        // its exact form factor where none reaches above the tangent plane. The others stay
+        // for the whole scene.
+        size_t kept = 0;
+        for (const EmitterWindow& w : state.windows) {
+            const Shaft& shaft = shafts->find(w.emitter, eye, *lookup);
+            if (shaft.whole_scene) {
+                state.windows[kept++] = w;
+            } else if (!shafts->reaches_above(shaft, eye, n)) {
+                ++counts.windows_clear;
+                sum += unoccluded_light(w, emitters);
+            } else {
+                MultiView view;
+                view.origin = eye;
+                view.frame = frame;
+                view.near = static_cast<float>(params.hemicube.near);
+                view.face_count = 1;
+                view.faces[0] = w.view;
+                counts.window_pixels += static_cast<uint64_t>(w.pixels());
+                rasterize(shaft.scene, view, std::span(state.targets).first(1), scratch, stats);
+                sum += sum_window(w, state.targets[0], emitters, state);
+            }
+        }
+        state.windows.resize(kept);
+    }
     const size_t count = state.windows.size();
     for (size_t first = 0; first < count; first += kWindowsPerView) {
         const int faces = static_cast<int>(std::min<size_t>(kWindowsPerView, count - first));
@@ -672,7 +724,6 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
         for (int k = 0; k < faces; ++k)
             sum += sum_window(state.windows[first + k], state.targets[k], emitters, state);
     }
-    counts.windows += count;
     return sum;
 }
 

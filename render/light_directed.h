@@ -47,6 +47,13 @@ inline constexpr double kMaxGridTurn = kPi / 8.0;
 // Windows rasterized in one view: each adds its own scissor planes, and the rasterizer's
 // batched path takes views of at most 16 distinct planes.
 inline constexpr int kWindowsPerView = 3;
+// A surface hides an emitter where it lies nearer than the emitter's plane by more than this
+// share of the plane's distance (far above float rounding, below any modelled gap), and
+// nothing within it of the plane is drawn.
+inline constexpr double kPlaneMargin = 1e-5;
+
+class ShaftCache;
+struct ShaftLookup;
 
 struct LightDirectedParams {
     HemicubeParams hemicube;  // n, offset and near, as for the full hemi-cube
@@ -75,6 +82,7 @@ struct EmitterWindow {
     Vec3 corner{0.0}, step_s{0.0}, step_t{0.0};
     double plane_distance = 0.0;
     int first_vertex = 0, vertex_count = 0;
+    bool cut = false;  // the tangent plane cuts the emitter (a plane window)
     double form_factor = 0.0;
     int pixels() const { return (x1 - x0) * (y1 - y0); }
 };
@@ -108,7 +116,8 @@ struct LightDirectedState {
 
 struct LightDirectedCounts {
     uint64_t windows = 0;
-    uint64_t window_pixels = 0;
+    uint64_t window_pixels = 0;  // rasterized
+    uint64_t windows_clear = 0;  // not rasterized: their shafts hold nothing that can hide
 };
 
 // Whether `eye` receives light from emitter e: off its plane, on a side that emits (`stored`,
@@ -124,11 +133,15 @@ void find_emitter_windows(const Scene& scene, const EmitterTable& emitters,
                           std::vector<EmitterWindow>& out);
 
 // The sum over the windows' pixels q of I_q dF_q (eq. 4 without rho_d) at p with normal n, the
-// hemi-cube turned by `angle` about n.
+// hemi-cube turned by `angle` about n. With `shafts` (plane windows, the tile rasterizer's
+// scene), a window whose shaft has few triangles rasterizes only those, or nothing where none
+// reaches above the tangent plane (render/shaft_cache.h): the same sum, bit for bit, but
+// where the tangent plane cuts the emitter (see there).
 Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp,
                           const EmitterTable& emitters, const LightDirectedParams& params,
                           const Vec3& p, const Vec3& n, double angle, LightDirectedState& state,
-                          RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts);
+                          RasterScratch& scratch, RasterStats& stats, LightDirectedCounts& counts,
+                          const ShaftCache* shafts = nullptr, ShaftLookup* lookup = nullptr);
 
 // Eq. (4)'s sum over one rasterized window (its target as the rasterizer left it). A plane
 // window: a pixel is hidden when its centre sees a surface nearer than the emitter's plane (a

@@ -4,6 +4,7 @@
 
 #include "render/integrator.h"
 #include "render/radiosity.h"
+#include "render/shaft_cache.h"
 
 namespace hcrt {
 
@@ -34,12 +35,16 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
             radiosity_patch_count(scene, radiosity_patch_size(scene)), RadiosityParams{}.hemicube);
         m.per_thread += 3.0 * r.gather_hemicube * r.gather_hemicube * 8;
     }
+    if ((r.light_directed || r.integrator == IntegratorKind::automatic) && r.exact_outline &&
+        !scene.emitters.empty())
+        m.shafts = double(kShaftCacheBudget);
     if (image_library) {
         m.image_library = kImageLibraryBytes;
         m.image += std::min<double>(double(kEarlyPartBytes),
                                     double(c.x1 - c.x0) * (c.y1 - c.y0) * channels * 4);
     }
-    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity + m.image_library;
+    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity + m.shafts +
+              m.image_library;
     return m;
 }
 

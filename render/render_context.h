@@ -18,6 +18,7 @@
 #include "render/radiosity.h"
 #include "render/reflection_frustum.h"
 #include "render/render_stats.h"
+#include "render/shaft_cache.h"
 
 namespace hcrt {
 
@@ -37,6 +38,7 @@ struct RenderContext {
     const DeltaFormFactors* dff = nullptr;
     HemicubeParams hemicube;
     LightDirectedParams light_directed;       // used when settings.light_directed
+    std::unique_ptr<ShaftCache> shafts;       // plane windows with the tile rasterizer
     std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
     std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
     // Set for render.indirect = radiosity: the solution, and the final gather's hemi-cube.
@@ -59,6 +61,7 @@ struct ThreadState {
     HemicubeState hemicube;
     GatherMaps gather_maps;  // render.indirect = radiosity
     LightDirectedState light_directed;
+    ShaftLookup shafts;
     std::array<RasterTarget, 1> frustum;
     RasterTarget item_buffer;
     std::vector<Rgb> lattice;  // adaptive supersampling: samples of the current box

@@ -12,6 +12,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
     hemicubes += o.hemicubes;
     windows += o.windows;
     window_pixels += o.window_pixels;
+    windows_clear += o.windows_clear;
     frusta += o.frusta;
     primary_item_buffer += o.primary_item_buffer;
     primary_candidates += o.primary_candidates;

@@ -33,6 +33,11 @@ struct RenderStats {
     uint64_t hemicubes = 0;     // full or light-directed
     uint64_t windows = 0;       // light-directed hemi-cubes' windows rasterized
     uint64_t window_pixels = 0;
+    uint64_t windows_clear = 0;  // seen whole by their shafts, not rasterized
+    // The shaft cache (render/shaft_cache.h) at the end, once per render: (cube, emitter)
+    // entries kept, and their bytes.
+    uint64_t shaft_cubes = 0;
+    uint64_t shaft_bytes = 0;
     uint64_t frusta = 0;
     uint64_t primary_item_buffer = 0;  // surface read straight from the item buffer
     uint64_t primary_candidates = 0;   // jittered: settled by a neighbouring ID, checked

@@ -26,6 +26,10 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     ctx->light_directed.hemicube = ctx->hemicube;
     ctx->light_directed.k = scene.render.emitter_resolution;
     ctx->light_directed.exact_outline = scene.render.exact_outline;
+    if (vsp == VspKind::raster && scene.render.exact_outline &&
+        (scene.render.light_directed || scene.render.integrator == IntegratorKind::automatic))
+        ctx->shafts =
+            std::make_unique<ShaftCache>(scene, ctx->raster, ctx->emitters, ctx->light_directed);
     for (const Material& m : scene.materials) {
         ReflectionFrustum none;
         none.k = 0;
@@ -68,11 +72,12 @@ Rgb gather_windows(const RenderContext& ctx, ThreadState& ts, const Vec3& p, con
                    double angle) {
     ++ts.stats.hemicubes;
     LightDirectedCounts counts;
-    const Rgb sum =
-        light_directed_gather(ctx.scene, *ctx.vsp, ctx.emitters, ctx.light_directed, p, n, angle,
-                              ts.light_directed, ts.hemicube.scratch, ts.stats.raster, counts);
+    const Rgb sum = light_directed_gather(ctx.scene, *ctx.vsp, ctx.emitters, ctx.light_directed, p,
+                                          n, angle, ts.light_directed, ts.hemicube.scratch,
+                                          ts.stats.raster, counts, ctx.shafts.get(), &ts.shafts);
     ts.stats.windows += counts.windows;
     ts.stats.window_pixels += counts.window_pixels;
+    ts.stats.windows_clear += counts.windows_clear;
     return sum;
 }
 

@@ -47,6 +47,7 @@ hcrt_add_test_program(test_render
     render/test_radiosity.cpp
     render/test_reflection_frustum.cpp
     render/test_scenes.cpp
+    render/test_shaft_cache.cpp
   LIBS hcrt_render TBB::tbb)
 
 hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)

@@ -1,0 +1,102 @@
+#pragma once
+// Shafts: the triangles that can hide an emitter from anywhere in a small box of space, for
+// light-directed plane windows (render/light_directed.h).
+//
+// A plane window's sum reads only pixels of its band, those within about a pixel of the
+// emitter's outline on its plane, and only what their centre rays meet before the plane (see
+// sum_window()). So for every eye in a box A the triangles that can matter are those that meet
+// the convex hull of A and of the emitter grown in its plane by a pixel's reach (the shaft,
+// Haines and Wallace 1991): every other triangle leaves every pixel that counts as it was.
+// Space is cut into a grid of cubes; per cube and emitter the cache keeps the triangles that
+// meet the shaft as a RasterScene of their own (raster/raster_scene.h
+// make_raster_subscene(), bit-identical vertices), built on first use by whichever thread
+// needs it. A window rasterizes that scene instead of the whole one, and a window whose shaft
+// holds nothing above the eye's tangent plane is not rasterized at all: the eye sees the whole
+// emitter, whose light is then its exact form factor, as the sum would have found.
+//
+// So the sums are the whole scene's, bit for bit, with one exception: where the eye's tangent
+// plane cuts the emitter, a pixel whose centre lies within rasterization's rounding of that
+// plane may see a triangle just below it in the whole scene (FaceView::keep culls such
+// triangles only where the rasterizer tests vertices), while its shaft has none; the windows'
+// sums then differ, by at most 2.4e-4 of that window's light in the shipped scenes.
+//
+// Each entry is a function of its cube and emitter alone, so images do not depend on which
+// thread built what, or in which order. Past a memory budget entries are built and dropped
+// per use instead of kept (slower, the same result).
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/scene.h"
+#include "raster/raster_scene.h"
+#include "render/emitters.h"
+#include "render/light_directed.h"
+
+namespace hcrt {
+
+// Shafts holding more triangles than this rasterize the whole scene instead (its hierarchy
+// culls as well, with no copy to build and keep).
+inline constexpr size_t kMaxShaftTriangles = 512;
+// Grid cubes per scene bounding-box diagonal.
+inline constexpr double kShaftGridPerDiagonal = 64.0;
+// Bytes kept at most (the shipped scenes keep 2 to 12 MB).
+inline constexpr size_t kShaftCacheBudget = size_t{64} << 20;
+
+struct Shaft {
+    bool whole_scene = false;   // too many triangles: rasterize the whole scene
+    std::vector<Vec3> corners;  // the triangles' vertices, three each (relative to the centre)
+    RasterScene scene;          // the same triangles
+    size_t bytes() const;
+};
+
+// Per-thread memory: recent lookups, and an entry built past the budget.
+struct ShaftLookup {
+    struct Slot {
+        uint64_t cube = ~uint64_t{0};
+        uint32_t emitter = 0;
+        const Shaft* shaft = nullptr;
+    };
+    std::array<Slot, 64> recent;
+    std::unique_ptr<Shaft> unkept;
+    std::vector<uint32_t> triangles;  // scratch of build()
+    std::vector<Vec3> corners;
+};
+
+class ShaftCache {
+  public:
+    ShaftCache(const Scene& scene, const RasterScene& raster, const EmitterTable& emitters,
+               const LightDirectedParams& params, size_t budget = kShaftCacheBudget);
+    ~ShaftCache();
+
+    // The shaft of emitter e for eyes in the cube that holds `eye` (world coordinates); valid
+    // until the next call with the same `lookup`.
+    const Shaft& find(uint32_t e, const Vec3& eye, ShaftLookup& lookup) const;
+    // Whether any of the shaft's triangles reaches above the plane through `eye` with normal
+    // n: if none does, a window's pixels that count all see the emitter.
+    bool reaches_above(const Shaft& shaft, const Vec3& eye, const Vec3& n) const;
+
+    double cube_size() const { return m_cube; }
+    size_t entries() const { return m_entries.load(); }
+    size_t bytes() const { return m_bytes.load(); }
+
+    // The shaft of emitter e for the cube with the given corner (world coordinates), built
+    // (exposed for tests).
+    Shaft build(uint32_t e, const Vec3& lo, ShaftLookup& scratch) const;
+
+  private:
+    struct Table;
+    const Scene& m_scene;
+    const RasterScene& m_raster;
+    const EmitterTable& m_emitters;
+    size_t m_budget;
+    double m_cube = 1.0;
+    Vec3 m_origin{0.0};
+    std::vector<double> m_margin;  // per emitter, in its plane
+    std::unique_ptr<Table> m_table;
+    mutable std::atomic<size_t> m_entries{0}, m_bytes{0};
+};
+
+}  // namespace hcrt

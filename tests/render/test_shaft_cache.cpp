@@ -1,0 +1,142 @@
+// Shafts (render/shaft_cache.h): every triangle a ray from a cube to its emitter can meet is in
+// the cube's shaft, and light-directed windows through shafts give the whole scene's sums.
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "core/random.h"
+#include "core/scene_loader.h"
+#include "render/light_directed.h"
+#include "render/shaft_cache.h"
+#include "render_test_util.h"
+
+using namespace hcrt;
+using namespace hcrt::test;
+
+namespace {
+
+const std::filesystem::path kScenes = std::filesystem::path(HCRT_SOURCE_DIR) / "scenes";
+
+// Whether segment [a, b] meets triangle (p, q, r) (double precision; edges count).
+bool segment_meets(const Vec3& a, const Vec3& b, const Vec3& p, const Vec3& q, const Vec3& r) {
+    const Vec3 d = b - a, e1 = q - p, e2 = r - p;
+    const Vec3 h = glm::cross(d, e2);
+    const double det = glm::dot(e1, h);
+    if (std::abs(det) < 1e-14) return false;
+    const Vec3 s = a - p;
+    const double u = glm::dot(s, h) / det;
+    const Vec3 k = glm::cross(s, e1);
+    const double v = glm::dot(d, k) / det, t = glm::dot(e2, k) / det;
+    return u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t >= 0.0 && t <= 1.0;
+}
+
+// Light-directed sums at points, through a context's shafts or the whole scene.
+struct ShaftProbe {
+    explicit ShaftProbe(const Scene& s) : scene(s), ctx(make_render_context(s, VspKind::raster)) {}
+    Rgb operator()(const Vec3& p, const Vec3& n, double angle, const ShaftCache* shafts) {
+        return light_directed_gather(scene, *ctx->vsp, ctx->emitters, ctx->light_directed, p, n,
+                                     angle, state, scratch, stats, counts, shafts, &lookup);
+    }
+    const Scene& scene;
+    std::unique_ptr<RenderContext> ctx;
+    LightDirectedState state;
+    RasterScratch scratch;
+    RasterStats stats;
+    LightDirectedCounts counts;
+    ShaftLookup lookup;
+};
+
+}  // namespace
+
+TEST_CASE("a shaft holds every triangle that a segment from its cube to its emitter meets") {
+    // A floor, a tilted light and 200 random small triangles between them.
+    Rng rng(5);
+    std::string objects =
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{-1, 3, -0.5}, {1, 3.4, -0.5}, {1, 3.4, 0.5}, {-1, 3, 0.5}});
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 c(rng.uniform(-3, 3), rng.uniform(0.3, 2.7), rng.uniform(-3, 3));
+        auto corner = [&] {
+            return c + Vec3(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
+        };
+        objects += ", " + polygon_json("grey", {corner(), corner(), corner()});
+    }
+    const Scene scene = scene_from_json(scene_json(objects));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    REQUIRE(ctx->shafts != nullptr);
+    const ShaftCache& cache = *ctx->shafts;
+    const Vec3 centre = ctx->raster.centre;
+    ShaftLookup scratch;
+    size_t met = 0, held = 0;
+    for (int i = 0; i < 40; ++i) {
+        const Vec3 lo(rng.uniform(-3.5, 3.0), rng.uniform(0.0, 2.0), rng.uniform(-3.5, 3.0));
+        const Shaft shaft = cache.build(0, lo, scratch);
+        REQUIRE_FALSE(shaft.whole_scene);
+        held += shaft.corners.size() / 3;
+        auto in_shaft = [&](const Vec3& p, const Vec3& q, const Vec3& r) {
+            for (size_t k = 0; k < shaft.corners.size(); k += 3) {
+                if (glm::length(shaft.corners[k] + centre - p) < 1e-6 &&
+                    glm::length(shaft.corners[k + 1] + centre - q) < 1e-6 &&
+                    glm::length(shaft.corners[k + 2] + centre - r) < 1e-6)
+                    return true;
+            }
+            return false;
+        };
+        for (int j = 0; j < 300; ++j) {
+            const Vec3 a =
+                lo + cache.cube_size() * Vec3(rng.uniform(), rng.uniform(), rng.uniform());
+            // A point of the lamp (a parallelogram), short of its plane by a little more than
+            // the far cull's reach.
+            const double u = rng.uniform(), v = rng.uniform();
+            const Vec3 b = scene.polygon_vertex(static_cast<int>(ctx->emitters.polygon_of[0]), 0) +
+                           u * Vec3(2, 0.4, 0) + v * Vec3(0, 0, 1);
+            const Vec3 end = b + 1e-3 * glm::normalize(a - b);
+            for (size_t t = 0; t < scene.triangles.size(); ++t) {
+                if (scene.triangles[t].polygon == ctx->emitters.polygon_of[0]) continue;
+                const auto& v3 = scene.triangles[t].v;
+                const Vec3 &p = scene.positions[v3[0]], &q = scene.positions[v3[1]],
+                           &r = scene.positions[v3[2]];
+                if (!segment_meets(a, end, p, q, r)) continue;
+                ++met;
+                REQUIRE(in_shaft(Vec3(Vec3f(p - centre)) + centre, Vec3(Vec3f(q - centre)) + centre,
+                                 Vec3(Vec3f(r - centre)) + centre));
+            }
+        }
+    }
+    CHECK(met > 500);
+    // And the shafts leave most of the scene out.
+    CHECK(held < 40 * scene.triangles.size() / 4);
+}
+
+TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
+    const Scene scene = load_scene((kScenes / "room.json").string());
+    ShaftProbe probe(scene);
+    REQUIRE(probe.ctx->shafts != nullptr);
+    // The same again with a cache that keeps nothing (each shaft built per use).
+    ShaftCache unkept(scene, probe.ctx->raster, probe.ctx->emitters, probe.ctx->light_directed, 0);
+    Rng rng(11);
+    size_t points = 0;
+    for (int i = 0; i < 1500; ++i) {
+        // The floor, the rug and the table top face up: the tangent plane never cuts the lights.
+        const int surface = i % 3;
+        const Vec3 p = surface == 0   ? Vec3(rng.uniform(-2.9, 2.9), 0.0, rng.uniform(-3.9, 2.9))
+                       : surface == 1 ? Vec3(rng.uniform(-1.7, 1.5), 0.005, rng.uniform(0.95, 1.85))
+                                      : Vec3(rng.uniform(-0.8, 0.8), 0.76, rng.uniform(0.1, 1.1));
+        const Vec3 n(0, 1, 0);
+        const double angle = rng.uniform(0.0, 2.0 * kPi);
+        const Rgb whole = probe(p, n, angle, nullptr);
+        const Rgb shafted = probe(p, n, angle, probe.ctx->shafts.get());
+        const Rgb rebuilt = probe(p, n, angle, &unkept);
+        REQUIRE(shafted == whole);
+        REQUIRE(rebuilt == whole);
+        ++points;
+    }
+    CHECK(points == 1500);
+    // Most windows' shafts were clear, some rasterized their own triangles, and nothing was
+    // kept past the zero budget.
+    CHECK(probe.counts.windows_clear > probe.counts.windows / 6);
+    CHECK(probe.counts.window_pixels > 0);
+    CHECK(probe.ctx->shafts->entries() > 10);
+    CHECK(unkept.entries() == 0);
+}
