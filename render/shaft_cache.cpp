@@ -2,7 +2,9 @@
 
 #include <tbb/concurrent_unordered_map.h>
 
+#include <bit>
 #include <cmath>
+#include <unordered_set>
 
 #include "core/bvh.h"
 
@@ -64,6 +66,21 @@ struct CubeKeyHash {
     }
 };
 
+// A directed edge between two positions, by their bits.
+struct EdgeKey {
+    Vec3 a, b;
+    bool operator==(const EdgeKey&) const = default;
+};
+struct EdgeKeyHash {
+    size_t operator()(const EdgeKey& k) const {
+        uint64_t h = 0;
+        for (double x : {k.a.x, k.a.y, k.a.z, k.b.x, k.b.y, k.b.z})
+            h = mix(h, static_cast<uint32_t>(std::bit_cast<uint64_t>(x) >> 32) ^
+                           static_cast<uint32_t>(std::bit_cast<uint64_t>(x)));
+        return static_cast<size_t>(h);
+    }
+};
+
 }  // namespace
 
 struct ShaftCache::Table {
@@ -87,6 +104,12 @@ ShaftCache::ShaftCache(const Scene& scene, const RasterScene& raster, const Emit
       m_table(std::make_unique<Table>()) {
     const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
     m_cube = diagonal / kShaftGridPerDiagonal;
+    m_object_of_id.assign(scene.polygons.size(), -1);
+    for (size_t p = 0; p < scene.polygons.size(); ++p)
+        m_object_of_id[emitters.raster_id[p]] = scene.polygons[p].object;
+    m_solid_once = std::make_unique<std::once_flag[]>(scene.objects.size());
+    m_solid = std::make_unique<uint8_t[]>(scene.objects.size());
+    m_solid_bounds = std::make_unique<Aabb[]>(scene.objects.size());
     m_origin = scene.bounds.lo;
     // How far a pixel that counts can reach beyond the emitter's outline on its plane: its
     // centre lies within sqrt(2) / 2 of a pixel of it (a pixel of the band touches the
@@ -115,6 +138,35 @@ ShaftCache::ShaftCache(const Scene& scene, const RasterScene& raster, const Emit
 }
 
 ShaftCache::~ShaftCache() = default;
+
+bool ShaftCache::solid_apart(int object, const Vec3& lo, const Vec3& hi) const {
+    std::call_once(m_solid_once[object], [&] {
+        // Closed: every directed edge once, and its reverse too; outward: a positive volume.
+        const Object& o = m_scene.objects[object];
+        std::unordered_set<EdgeKey, EdgeKeyHash> edges;
+        bool closed = true;
+        double volume = 0.0;
+        for (int p = o.first_polygon; p < o.first_polygon + o.polygon_count && closed; ++p) {
+            const Polygon& pg = m_scene.polygons[p];
+            for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+                const auto& v = m_scene.triangles[t].v;
+                const Vec3 &a = m_scene.positions[v[0]], &b = m_scene.positions[v[1]],
+                           &c = m_scene.positions[v[2]];
+                volume += glm::dot(a, glm::cross(b, c));
+                for (const Vec3* q : {&a, &b, &c})
+                    m_solid_bounds[object].extend(*q - m_raster.centre);
+                for (const EdgeKey& e : {EdgeKey{a, b}, EdgeKey{b, c}, EdgeKey{c, a}})
+                    closed = closed && edges.insert(e).second;
+            }
+        }
+        for (const EdgeKey& e : edges)
+            closed = closed && edges.count(EdgeKey{e.b, e.a}) == 1;
+        m_solid[object] = closed && volume > 0.0;
+    });
+    const Aabb& box = m_solid_bounds[object];
+    return m_solid[object] != 0 &&
+           (glm::any(glm::lessThan(box.hi, lo)) || glm::any(glm::greaterThan(box.lo, hi)));
+}
 
 Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) const {
     const double diagonal = std::max(m_scene.bounds.diagonal(), 1e-300);
@@ -231,6 +283,15 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
         }
         return below || above;
     };
+    // A solid's triangle whose plane has the whole cube behind it (see the header).
+    auto faces_away = [&](const Vec3& a, const Vec3& b, const Vec3& c, uint32_t id) {
+        const Vec3 normal = glm::cross(b - a, c - a);
+        const double reach = slack * glm::length(normal);
+        for (int i = 0; i < 8; ++i) {
+            if (!(glm::dot(normal, points[i] - a) < -reach)) return false;
+        }
+        return solid_apart(m_object_of_id[id], lo, hi);
+    };
     Shaft shaft;
     std::vector<uint32_t>& triangles = scratch.triangles;
     std::vector<Vec3>& corners = scratch.corners;
@@ -249,7 +310,7 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
                     return Vec3(rs.vx[k], rs.vy[k], rs.vz[k]);
                 };
                 const Vec3 a = at(rs.i0[t]), b = at(rs.i1[t]), c = at(rs.i2[t]);
-                if (triangle_outside(a, b, c)) continue;
+                if (triangle_outside(a, b, c) || faces_away(a, b, c, rs.id[t])) continue;
                 if (triangles.size() == kMaxShaftTriangles) {
                     shaft.whole_scene = true;
                     return BvhDescend::halt();

@@ -14,6 +14,12 @@
 // holds nothing above the eye's tangent plane is not rasterized at all: the eye sees the whole
 // emitter, whose light is then its exact form factor, as the sum would have found.
 //
+// A closed solid (every edge of its triangles shared by two of them, in opposite directions,
+// wound outward) hides from an eye outside it only by the triangles that face the eye: a ray
+// enters it through one of those first. So where a cube lies outside a solid's bounding box,
+// the solid's triangles whose planes have the whole cube behind them are left out of the
+// cube's shafts.
+//
 // So the sums are the whole scene's, bit for bit, with one exception: where the eye's tangent
 // plane cuts the emitter, a pixel whose centre lies within rasterization's rounding of that
 // plane may see a triangle just below it in the whole scene (FaceView::keep culls such
@@ -28,6 +34,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "core/scene.h"
@@ -94,7 +101,15 @@ class ShaftCache {
     size_t m_budget;
     double m_cube = 1.0;
     Vec3 m_origin{0.0};
-    std::vector<double> m_margin;  // per emitter, in its plane
+    std::vector<double> m_margin;     // per emitter, in its plane
+    std::vector<int> m_object_of_id;  // per raster ID
+    // Per object, whether it is a closed solid, and its bounds (relative to the raster
+    // scene's centre), found on first need.
+    std::unique_ptr<std::once_flag[]> m_solid_once;
+    std::unique_ptr<uint8_t[]> m_solid;
+    std::unique_ptr<Aabb[]> m_solid_bounds;
+    // Whether `object` is a closed solid that lies wholly outside the box [lo, hi].
+    bool solid_apart(int object, const Vec3& lo, const Vec3& hi) const;
     std::unique_ptr<Table> m_table;
     mutable std::atomic<size_t> m_entries{0}, m_bytes{0};
 };

@@ -140,3 +140,48 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
     CHECK(probe.ctx->shafts->entries() > 10);
     CHECK(unkept.entries() == 0);
 }
+
+TEST_CASE("a shaft keeps a closed solid's faces toward its cube, an open one's all") {
+    // A light above a closed box and a lidless one, side by side.
+    const std::string lamp = polygon_json("lamp", {{-2, 4, -1}, {2, 4, -1}, {2, 4, 1}, {-2, 4, 1}});
+    const std::string closed =
+        R"({"type": "box", "material": "grey", "min": [-1.5, 1, -0.5], "max": [-0.5, 2, 0.5]})";
+    std::string open;
+    const double x0 = 0.5, x1 = 1.5;
+    open += polygon_json("grey", {{x0, 1, -0.5}, {x1, 1, -0.5}, {x1, 1, 0.5}, {x0, 1, 0.5}});
+    open += ", " + polygon_json("grey", {{x0, 1, -0.5}, {x0, 1, 0.5}, {x0, 2, 0.5}, {x0, 2, -0.5}});
+    open += ", " + polygon_json("grey", {{x1, 1, -0.5}, {x1, 2, -0.5}, {x1, 2, 0.5}, {x1, 1, 0.5}});
+    open +=
+        ", " + polygon_json("grey", {{x0, 1, -0.5}, {x0, 2, -0.5}, {x1, 2, -0.5}, {x1, 1, -0.5}});
+    open += ", " + polygon_json("grey", {{x0, 1, 0.5}, {x1, 1, 0.5}, {x1, 2, 0.5}, {x0, 2, 0.5}});
+    const Scene scene = scene_from_json(scene_json(lamp + ", " + closed + ", " + open));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const ShaftCache& cache = *ctx->shafts;
+    ShaftLookup scratch;
+    const Vec3 centre = ctx->raster.centre;
+    // Triangles of the shaft whose vertices all lie at x < 0 (the closed box) or x > 0.
+    auto count = [&](const Shaft& s, bool left) {
+        size_t k = 0;
+        for (size_t i = 0; i < s.corners.size(); i += 3) {
+            const double x = s.corners[i].x + centre.x;
+            k += left ? x < 0.0 : x > 0.0;
+        }
+        return k;
+    };
+    // Below both boxes, between them: of the closed box only its bottom (two triangles) and
+    // the side that faces the cube (two); of the open box every face that meets the shaft.
+    const double h = cache.cube_size();
+    const Shaft below = cache.build(0, Vec3(-0.5 * h, 0.0, -0.5 * h), scratch);
+    CHECK(count(below, true) == 4);
+    CHECK(count(below, false) == 8);
+    // Inside the closed box's bounds its faces stay, the top (which the cube lies behind) too.
+    const Shaft inside = cache.build(0, Vec3(-1.0, 1.5, 0.0), scratch);
+    size_t top = 0;
+    for (size_t i = 0; i < inside.corners.size(); i += 3) {
+        bool on_top = inside.corners[i].x + centre.x < 0.0;
+        for (int j = 0; j < 3; ++j)
+            on_top = on_top && std::abs(inside.corners[i + j].y + centre.y - 2.0) < 1e-6;
+        top += on_top;
+    }
+    CHECK(top == 2);
+}
