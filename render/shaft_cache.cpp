@@ -142,9 +142,14 @@ ShaftCache::~ShaftCache() = default;
 bool ShaftCache::solid_apart(int object, const Vec3& lo, const Vec3& hi) const {
     std::call_once(m_solid_once[object], [&] {
         // Closed: every directed edge once, and its reverse too; outward: a positive volume.
+        // (Objects of more triangles than kMaxSolidTriangles count as open: their shafts are
+        // mostly too full to keep, and the test would cost more than it saves.)
         const Object& o = m_scene.objects[object];
         std::unordered_set<EdgeKey, EdgeKeyHash> edges;
-        bool closed = true;
+        int triangles = 0;
+        for (int p = o.first_polygon; p < o.first_polygon + o.polygon_count; ++p)
+            triangles += m_scene.polygons[p].triangle_count;
+        bool closed = triangles <= kMaxSolidTriangles;
         double volume = 0.0;
         for (int p = o.first_polygon; p < o.first_polygon + o.polygon_count && closed; ++p) {
             const Polygon& pg = m_scene.polygons[p];

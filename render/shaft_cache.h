@@ -47,6 +47,8 @@ namespace hcrt {
 // Shafts holding more triangles than this rasterize the whole scene instead (its hierarchy
 // culls as well, with no copy to build and keep).
 inline constexpr size_t kMaxShaftTriangles = 512;
+// Objects of at most this many triangles are tested for being closed solids.
+inline constexpr int kMaxSolidTriangles = 4096;
 // Grid cubes per scene bounding-box diagonal.
 inline constexpr double kShaftGridPerDiagonal = 64.0;
 // Bytes kept at most (the shipped scenes keep 2 to 12 MB).
