@@ -437,13 +437,29 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
             state.crossings.push_back({r, x_at(r + 0.5)});
         }
     }
-    std::sort(state.crossings.begin(), state.crossings.end(),
-              [](const LightDirectedState::Crossing& p, const LightDirectedState::Crossing& q) {
-                  return p.row != q.row ? p.row < q.row : p.x < q.x;
-              });
-    for (size_t i = 0; i + 1 < state.crossings.size(); i += 2) {
-        const LightDirectedState::Crossing& c0 = state.crossings[i];
-        const LightDirectedState::Crossing& c1 = state.crossings[i + 1];
+    // Sorted by row (counting), then along each row (a few each: insertion).
+    {
+        std::vector<int>& first = state.row_first;
+        first.assign(height + 1, 0);
+        for (const LightDirectedState::Crossing& c : state.crossings)
+            ++first[c.row + 1];
+        for (int r = 0; r < height; ++r)
+            first[r + 1] += first[r];
+        state.sorted.resize(state.crossings.size());
+        for (const LightDirectedState::Crossing& c : state.crossings)
+            state.sorted[first[c.row]++] = c;
+        for (size_t i = 1; i < state.sorted.size(); ++i) {
+            const LightDirectedState::Crossing c = state.sorted[i];
+            size_t j = i;
+            for (; j > 0 && state.sorted[j - 1].row == c.row && state.sorted[j - 1].x > c.x; --j)
+                state.sorted[j] = state.sorted[j - 1];
+            state.sorted[j] = c;
+        }
+    }
+    const std::vector<LightDirectedState::Crossing>& crossings = state.sorted;
+    for (size_t i = 0; i + 1 < crossings.size(); i += 2) {
+        const LightDirectedState::Crossing& c0 = crossings[i];
+        const LightDirectedState::Crossing& c1 = crossings[i + 1];
         if (c0.row != c1.row) {  // (rounding at a vertex: resynchronize)
             --i;
             continue;
@@ -513,7 +529,26 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         for (int k = 0; k < words; ++k) {
             const size_t i = static_cast<size_t>(y) * words + k;
             uint64_t h = occluded[i] & inside[i];
-            const uint64_t straddling = ~inside[i] & band[i] & (w.cut ? ~uint64_t{0} : occluded[i]);
+            uint64_t straddling = ~inside[i] & band[i] & (w.cut ? ~uint64_t{0} : occluded[i]);
+            if (straddling != 0 && !w.cut) {
+                // Those with a 4-neighbour inside, a word at a time: hidden where one of those
+                // is occluded (what vote() finds first).
+                auto bits = [&](int yy, int kk, bool only_occluded) {
+                    if (yy < 0 || yy >= height || kk < 0 || kk >= words) return uint64_t{0};
+                    const size_t j = static_cast<size_t>(yy) * words + kk;
+                    return only_occluded ? inside[j] & occluded[j] : inside[j];
+                };
+                auto neighbours = [&](bool only_occluded) {
+                    return (bits(y, k, only_occluded) << 1) |
+                           (bits(y, k - 1, only_occluded) >> 63) |
+                           (bits(y, k, only_occluded) >> 1) |
+                           (bits(y, k + 1, only_occluded) << 63) | bits(y - 1, k, only_occluded) |
+                           bits(y + 1, k, only_occluded);
+                };
+                const uint64_t voted = straddling & neighbours(false);
+                h |= voted & neighbours(true);
+                straddling &= ~voted;
+            }
             for (uint64_t m = straddling; m != 0; m &= m - 1)
                 [[unlikely]] {
                     const int x = k * 64 + std::countr_zero(m);

@@ -108,7 +108,8 @@ struct LightDirectedState {
         int row;
         double x;
     };
-    std::vector<Crossing> crossings;
+    std::vector<Crossing> crossings, sorted;
+    std::vector<int> row_first;
     std::vector<int> band_lo, band_hi;
     std::vector<OccludedBlock> blocks, next_blocks;
     std::vector<double> line_a, line_qa, line_b, line_qb;
