@@ -42,6 +42,7 @@ void add_if_supporting(const Vec3& normal, const Vec3& through, std::span<const 
         const double d = glm::dot(n, p - through);
         below = below && d <= tolerance;
         above = above && d >= -tolerance;
+        if (!below && !above) return;
     }
     if (below) out.push_back({n, glm::dot(n, through)});
     if (above && !below) out.push_back({-n, -glm::dot(n, through)});
