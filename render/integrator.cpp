@@ -169,15 +169,21 @@ class BoxRenderer {
         return m_ts.lattice[index];
     }
 
-    // The largest difference between a cell's corners, channel by channel, in the units of
-    // render.adaptive_measure: on a display, a difference of 0.03 is about 8 of 255 steps at
-    // any brightness, so a dim scene subdivides where a bright one would.
-    double corner_difference(const Rgb& lo, const Rgb& hi) const {
-        if (m_s.adaptive_measure == AdaptiveMeasure::linear) return max_component(hi - lo);
-        double d = 0.0;
-        for (int c = 0; c < 3; ++c)
-            d = std::max(d, display_value(hi[c]) - display_value(lo[c]));
-        return d;
+    // Whether the largest difference between a cell's corners, channel by channel, exceeds
+    // render.adaptive_threshold in the units of render.adaptive_measure: on a display, a
+    // difference of 0.03 is about 8 of 255 steps at any brightness, so a dim scene subdivides
+    // where a bright one would. (The sRGB curve rises at most 12.92 times as fast as its
+    // argument, so a channel whose linear difference is that far below the threshold needs no
+    // curve.)
+    bool corners_differ(const Rgb& lo, const Rgb& hi) const {
+        const double threshold = m_s.adaptive_threshold;
+        if (m_s.adaptive_measure == AdaptiveMeasure::linear)
+            return max_component(hi - lo) > threshold;
+        for (int c = 0; c < 3; ++c) {
+            if (12.93 * (hi[c] - lo[c]) <= threshold) continue;
+            if (display_value(hi[c]) - display_value(lo[c]) > threshold) return true;
+        }
+        return false;
     }
 
     // Adaptive supersampling of the cell with corner (gi, gj) and side `size` lattice steps.
@@ -187,7 +193,7 @@ class BoxRenderer {
         if (level < m_depth) {
             const Rgb lo = glm::min(glm::min(c[0], c[1]), glm::min(c[2], c[3]));
             const Rgb hi = glm::max(glm::max(c[0], c[1]), glm::max(c[2], c[3]));
-            if (corner_difference(lo, hi) > m_s.adaptive_threshold) {
+            if (corners_differ(lo, hi)) {
                 ++m_ts.stats.subdivisions;
                 const int64_t half = size / 2;
                 return 0.25 * (cell_value(level + 1, gi, gj, half) +
