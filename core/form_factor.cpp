@@ -2,6 +2,40 @@
 
 namespace hcrt {
 
+// The argument is reduced to t in [0, 1] (atan2 of the octant), then to u = tan(atan(t) - a)
+// with a the angle of the nearest of five points tan(j pi / 16) (each point a double, its
+// angle atan of that double in two parts), |u| <= tan(pi / 32), where atan's series
+// u - u^3 / 3 + ... to u^15 is exact to rounding.
+double angle_from(double y, double x) {
+    static constexpr double kTan[5] = {0.0, 0x1.975f5e0553158p-3, 0x1.a827999fcef32p-2,
+                                       0x1.561b82ab7f99p-1, 1.0};
+    static constexpr double kAtanHi[5] = {0.0, 0x1.921fb54442d18p-3, 0x1.921fb54442d18p-2,
+                                          0x1.2d97c7f3321d2p-1, 0x1.921fb54442d18p-1};
+    static constexpr double kAtanLo[5] = {0.0, 0x1.f9p-58, 0x1.c4p-59, -0x1.9p-58, 0x1.1a8p-55};
+    static constexpr double kHalfPi = 0x1.921fb54442d18p+0, kHalfPiLo = 0x1.1a8p-54;
+    static constexpr double kPiHi = 0x1.921fb54442d18p+1, kPiLo = 0x1.1a8p-53;
+    const double ax = x < 0.0 ? -x : x;
+    const bool steep = y > ax;
+    const double t = steep ? ax / y : y / ax;
+    const int j = (t > 0x1.936bb8c5b2da2p-4) + (t > 0x1.36a08355c63dcp-2) +
+                  (t > 0x1.11ab7190834ecp-1) + (t > 0x1.a43002ae4285p-1);
+    const double c = kTan[j];
+    const double u = (t - c) / (1.0 + t * c);
+    const double z = u * u;
+    double p = 1.0 / 15.0;
+    p = 1.0 / 13.0 - z * p;
+    p = 1.0 / 11.0 - z * p;
+    p = 1.0 / 9.0 - z * p;
+    p = 1.0 / 7.0 - z * p;
+    p = 1.0 / 5.0 - z * p;
+    p = 1.0 / 3.0 - z * p;
+    p = 1.0 - z * p;
+    double a = kAtanHi[j] + (u * p + kAtanLo[j]);
+    if (steep) a = kHalfPi - (a - kHalfPiLo);
+    if (x < 0.0) a = kPiHi - (a - kPiLo);
+    return a;
+}
+
 double polygon_form_factor(const Vec3& p, const Vec3& n, std::span<const Vec3> polygon) {
     const size_t count = polygon.size();
     double sum = 0.0;
@@ -12,7 +46,7 @@ double polygon_form_factor(const Vec3& p, const Vec3& n, std::span<const Vec3> p
         const double len = glm::length(c);
         if (!(len > 0.0)) continue;  // an edge through p, or of zero length: contributes nothing
         // The angle from atan2 stays accurate for tiny and for nearly opposite vectors.
-        const double gamma = std::atan2(len, glm::dot(a, b));
+        const double gamma = angle_from(len, glm::dot(a, b));
         sum += gamma * glm::dot(n, c) / len;
     }
     return sum / (2.0 * kPi);

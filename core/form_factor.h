@@ -18,6 +18,11 @@ namespace hcrt {
 // The signed contour sum; |result| is the form factor of a polygon above the tangent plane.
 double polygon_form_factor(const Vec3& p, const Vec3& n, std::span<const Vec3> polygon);
 
+// atan2(y, x) for y > 0: the angle in (0, pi), within 3 ulp of the correctly rounded one (2
+// where multiplies and adds are fused), in about half std::atan2's time. polygon_form_factor()
+// takes each edge's angle from it.
+double angle_from(double y, double x);
+
 // The part of a convex planar polygon where dot(normal, x) >= offset (Sutherland-Hodgman);
 // empty when less than a triangle is left.
 std::vector<Vec3> clip_polygon_to_plane(std::span<const Vec3> polygon, const Vec3& normal,

@@ -7,6 +7,7 @@
 #include "core/form_factor.h"
 #include "core/random.h"
 #include "core/ray_caster.h"
+#include "render/delta_form_factors.h"
 #include "render/exact_direct_light.h"
 #include "render_test_util.h"
 
@@ -28,6 +29,50 @@ double rect_ff(double x0, double x1, double z0, double z1, double h) {
     const std::vector<Vec3> r = {{x0, h, z0}, {x1, h, z0}, {x1, h, z1}, {x0, h, z1}};
     return std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 1, 0), r));
 }
+
+}  // namespace
+
+TEST_CASE("Lambert's contour integral agrees with the closed form of a rectangle") {
+    // polygon_form_factor() takes each edge's angle from its own arc tangent; the hemi-cube's
+    // rectangle_form_factor() is a closed form in std::atan. Rectangles on the plane z = 1 over
+    // a receiver at the origin facing +z: tiny, ordinary, and reaching towards the horizon.
+    Rng rng(41);
+    double worst = 0.0;
+    for (int i = 0; i < 3000; ++i) {
+        const double scale = std::pow(10.0, rng.uniform(-2.0, 3.0));
+        const double ac = rng.uniform(-1.0, 0.5) * scale;
+        const double bc = rng.uniform(-1.0, 0.5) * scale;
+        const double a0 = ac, a1 = ac + scale * rng.uniform(0.1, 1.0);
+        const double b0 = bc, b1 = bc + scale * rng.uniform(0.1, 1.0);
+        const std::vector<Vec3> r = {{a0, b0, 1}, {a1, b0, 1}, {a1, b1, 1}, {a0, b1, 1}};
+        const double contour = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), r));
+        const double closed = rectangle_form_factor(true, a0, a1, b0, b1);
+        worst = std::max(worst, std::abs(contour - closed) / closed);
+    }
+    // (Both lose digits on small or far rectangles: 8.5e-10 at worst here, whichever arc
+    // tangent the contour takes.)
+    CHECK(worst < 1e-8);
+}
+
+TEST_CASE("angle_from() is atan2 for y > 0, to a few ulp") {
+    Rng rng(43);
+    double worst = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+        const double y = std::abs(rng.uniform(-1.0, 1.0)) * std::pow(10.0, rng.uniform(-12.0, 3.0));
+        const double x = rng.uniform(-1.0, 1.0) * std::pow(10.0, rng.uniform(-12.0, 3.0));
+        if (!(y > 0.0)) continue;
+        const double want = std::atan2(y, x);
+        const double ulp = std::nextafter(want, INFINITY) - want;
+        worst = std::max(worst, std::abs(angle_from(y, x) - want) / ulp);
+    }
+    CHECK(worst <= 3.0);
+    CHECK(angle_from(1.0, 1.0) == doctest::Approx(kPi / 4).epsilon(1e-16));
+    CHECK(angle_from(1.0, 0.0) == doctest::Approx(kPi / 2).epsilon(1e-16));
+    CHECK(angle_from(1e-300, -1.0) == doctest::Approx(kPi).epsilon(1e-16));
+    CHECK(angle_from(1e-300, 1.0) == 1e-300);
+}
+
+namespace {
 
 struct Exact {
     explicit Exact(const std::string& objects)
