@@ -11,7 +11,8 @@
 // plane, over its part above p's tangent plane: K x K pixels over its area (K =
 // render.emitter_resolution), at most kMaxWindowPixels over its box, along its longest edge
 // turned at random by up to kMaxGridTurn and offset by a random fraction of a pixel. Only what
-// lies between p's tangent plane and the emitter's plane is drawn. The emitter's light is its
+// lies between p's tangent plane and the emitter's plane is drawn (and, given a shaft cache,
+// only the triangles of the window's shaft: render/shaft_cache.h). The emitter's light is its
 // exact form factor less that of its part under the hidden pixels (those whose centre sees a
 // surface nearer than its plane), so an unoccluded emitter is exact, umbra exactly dark, and
 // only occluders' outlines are sampled.
