@@ -7,6 +7,8 @@
 #include <unordered_set>
 
 #include "core/bvh.h"
+#include "core/check.h"
+#include "core/polygon.h"
 
 namespace hcrt {
 namespace {
@@ -120,20 +122,14 @@ ShaftCache::ShaftCache(const Scene& scene, const RasterScene& raster, const Emit
     const double k = std::max(params.k, 1);
     for (uint32_t e = 0; e < emitters.count(); ++e) {
         const int poly = static_cast<int>(emitters.polygon_of[e]);
-        const Polygon& pg = scene.polygons[poly];
-        double area = 0.0, diameter = 0.0;
-        const Vec3 v0 = scene.polygon_vertex(poly, 0);
-        for (int i = 0; i < pg.vertex_count; ++i) {
-            const Vec3 a = scene.polygon_vertex(poly, i);
-            const Vec3 b = scene.polygon_vertex(poly, (i + 1) % pg.vertex_count);
-            area += 0.5 * glm::dot(pg.normal, glm::cross(a - v0, b - v0));
-            for (int j = 0; j < i; ++j)
-                diameter = std::max(diameter, glm::length(a - scene.polygon_vertex(poly, j)));
-        }
+        std::vector<Vec3> vertices;
+        for (int i = 0; i < scene.polygons[poly].vertex_count; ++i)
+            vertices.push_back(scene.polygon_vertex(poly, i));
+        const PlaneFit fit = fit_plane(vertices);
         const double cell =
-            std::max({std::sqrt(std::abs(area)) / k,
-                      diameter / std::sqrt(static_cast<double>(params.max_window_pixels)),
-                      diameter / kMaxWindowResolution});
+            std::max({std::sqrt(std::abs(fit.area)) / k,
+                      fit.diameter / std::sqrt(static_cast<double>(params.max_window_pixels)),
+                      fit.diameter / kMaxWindowResolution});
         m_margin.push_back(0.75 * 1.01 * cell + 1e-6 * diagonal);
     }
 }
@@ -335,10 +331,10 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
 
 const Shaft& ShaftCache::find(uint32_t e, const Vec3& eye, ShaftLookup& lookup) const {
     const Vec3 g = glm::floor((eye - m_origin) / m_cube);
-    // 20 bits per axis (the grid spans about kShaftGridPerDiagonal cubes; eyes lie near it).
-    auto bits = [](double x) {
-        return static_cast<uint64_t>(std::clamp(x, -524288.0, 524287.0) + 524288.0);
-    };
+    // 20 bits per axis: the grid spans about kShaftGridPerDiagonal cubes, and eyes lie on the
+    // scene's surfaces.
+    HCRT_CHECK(glm::all(glm::lessThan(glm::abs(g), Vec3(524287.0))));
+    auto bits = [](double x) { return static_cast<uint64_t>(x + 524288.0); };
     const uint64_t cube = bits(g.x) | bits(g.y) << 20 | bits(g.z) << 40;
     ShaftLookup::Slot& slot = lookup.recent[mix(cube, e) % lookup.recent.size()];
     if (slot.cube == cube && slot.emitter == e) return *slot.shaft;

@@ -61,7 +61,7 @@ struct Shaft {
     size_t bytes() const;
 };
 
-// Per-thread memory: recent lookups, and an entry built past the budget.
+// Per-thread memory of one cache: recent lookups, and an entry built past the budget.
 struct ShaftLookup {
     struct Slot {
         uint64_t cube = ~uint64_t{0};

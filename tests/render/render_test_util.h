@@ -49,4 +49,35 @@ struct HemicubeProbe {
     ThreadState ts;
 };
 
+// The light-directed sum at p with normal n, with emitter resolution k, through `shafts` if
+// given (render/shaft_cache.h), else the whole scene; counted over all calls.
+struct WindowProbe {
+    explicit WindowProbe(const Scene& s, int k, bool exact_outline = true)
+        : scene(s), ctx(make_render_context(s, VspKind::raster)) {
+        params = ctx->light_directed;
+        params.k = k;
+        params.exact_outline = exact_outline;
+    }
+    // (`own` is the per-thread memory for `shafts`: a ShaftLookup serves one cache.)
+    Rgb operator()(const Vec3& p, const Vec3& n, double angle, const ShaftCache* shafts = nullptr,
+                   ShaftLookup* own = nullptr) {
+        LightDirectedCounts c;
+        const Rgb e =
+            light_directed_gather(scene, *ctx->vsp, ctx->emitters, params, p, n, angle, state,
+                                  scratch, stats, c, shafts, own != nullptr ? own : &lookup);
+        counts.windows += c.windows;
+        counts.window_pixels += c.window_pixels;
+        counts.windows_clear += c.windows_clear;
+        return e;
+    }
+    const Scene& scene;
+    std::unique_ptr<RenderContext> ctx;
+    LightDirectedParams params;
+    LightDirectedState state;
+    RasterScratch scratch;
+    RasterStats stats;
+    LightDirectedCounts counts;
+    ShaftLookup lookup;
+};
+
 }  // namespace hcrt::test

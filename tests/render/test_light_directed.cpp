@@ -18,31 +18,6 @@ namespace {
 
 const std::filesystem::path kScenes = std::filesystem::path(HCRT_SOURCE_DIR) / "scenes";
 
-// The light-directed sum at p with normal n, with emitter resolution k.
-struct WindowProbe {
-    explicit WindowProbe(const Scene& s, int k, bool exact_outline = true)
-        : scene(s), ctx(make_render_context(s, VspKind::raster)) {
-        params = ctx->light_directed;
-        params.k = k;
-        params.exact_outline = exact_outline;
-    }
-    Rgb operator()(const Vec3& p, const Vec3& n, double angle) {
-        LightDirectedCounts c;
-        const Rgb e = light_directed_gather(scene, *ctx->vsp, ctx->emitters, params, p, n, angle,
-                                            state, scratch, stats, c);
-        counts.windows += c.windows;
-        counts.window_pixels += c.window_pixels;
-        return e;
-    }
-    const Scene& scene;
-    std::unique_ptr<RenderContext> ctx;
-    LightDirectedParams params;
-    LightDirectedState state;
-    RasterScratch scratch;
-    RasterStats stats;
-    LightDirectedCounts counts;
-};
-
 // A floor with a 2 x 0.1 light at height 2 and a square occluder at height 1 whose shadow's
 // edges cross every window.
 std::string thin_light_scene() {

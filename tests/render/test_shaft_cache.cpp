@@ -31,22 +31,6 @@ bool segment_meets(const Vec3& a, const Vec3& b, const Vec3& p, const Vec3& q, c
     return u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t >= 0.0 && t <= 1.0;
 }
 
-// Light-directed sums at points, through a context's shafts or the whole scene.
-struct ShaftProbe {
-    explicit ShaftProbe(const Scene& s) : scene(s), ctx(make_render_context(s, VspKind::raster)) {}
-    Rgb operator()(const Vec3& p, const Vec3& n, double angle, const ShaftCache* shafts) {
-        return light_directed_gather(scene, *ctx->vsp, ctx->emitters, ctx->light_directed, p, n,
-                                     angle, state, scratch, stats, counts, shafts, &lookup);
-    }
-    const Scene& scene;
-    std::unique_ptr<RenderContext> ctx;
-    LightDirectedState state;
-    RasterScratch scratch;
-    RasterStats stats;
-    LightDirectedCounts counts;
-    ShaftLookup lookup;
-};
-
 }  // namespace
 
 TEST_CASE("a shaft holds every triangle that a segment from its cube to its emitter meets") {
@@ -111,10 +95,11 @@ TEST_CASE("a shaft holds every triangle that a segment from its cube to its emit
 
 TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
     const Scene scene = load_scene((kScenes / "room.json").string());
-    ShaftProbe probe(scene);
+    WindowProbe probe(scene, scene.render.emitter_resolution);
     REQUIRE(probe.ctx->shafts != nullptr);
     // The same again with a cache that keeps nothing (each shaft built per use).
     ShaftCache unkept(scene, probe.ctx->raster, probe.ctx->emitters, probe.ctx->light_directed, 0);
+    ShaftLookup unkept_lookup;
     Rng rng(11);
     size_t points = 0;
     for (int i = 0; i < 1500; ++i) {
@@ -127,7 +112,7 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
         const double angle = rng.uniform(0.0, 2.0 * kPi);
         const Rgb whole = probe(p, n, angle, nullptr);
         const Rgb shafted = probe(p, n, angle, probe.ctx->shafts.get());
-        const Rgb rebuilt = probe(p, n, angle, &unkept);
+        const Rgb rebuilt = probe(p, n, angle, &unkept, &unkept_lookup);
         REQUIRE(shafted == whole);
         REQUIRE(rebuilt == whole);
         ++points;
