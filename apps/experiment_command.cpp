@@ -109,7 +109,6 @@ int run_plate2(const Plate2Args& args) {
     fs::create_directories(out, ec);
     if (!fs::is_directory(out))
         throw InputError(args.output, "", "cannot create the output folder");
-    start_loading_image_io();
     auto say = [&](const std::string& s) {
         if (!args.quiet) std::fprintf(stderr, "%s\n", s.c_str());
     };

@@ -20,12 +20,13 @@ if(assimp_FOUND)
   target_compile_definitions(bench_mesh_load PRIVATE HCRT_HAVE_ASSIMP)
 endif()
 
-# The image library's load alone, for bench/startup.py.
+# The image libraries' loads alone, for bench/startup.py.
 add_executable(load_image_io load_image_io.cpp)
 target_link_libraries(load_image_io PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(load_image_io PRIVATE
-  HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>")
-add_dependencies(load_image_io hcrt_image_io)
+  HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>"
+  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>")
+add_dependencies(load_image_io hcrt_image_io hcrt_exr)
 
 # Light-directed hemi-cubes: error and cost against the full hemi-cube and the exact integrator.
 add_executable(bench_light_directed bench_light_directed.cpp)

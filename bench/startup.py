@@ -5,9 +5,11 @@ Runs each command ROUNDS times, the commands interleaved round by round so that 
 machine's drift hits all of them alike, and prints the median and the minimum of each in
 milliseconds, then the verdicts against issue 14's targets:
 - hcrt --version, hcrt info and a bad-input exit under 50 ms;
-- a render's wall time at most 50 ms over the larger of the image library's load alone
-  (bench/load_image_io) and the render's own work (the same render to .pfm, which needs no
-  image library).
+- a render's wall time at most 50 ms over the larger of its image library's load alone and
+  its own work (the same render to .pfm, which needs no image library). A .png render's
+  library is libpng, linked into hcrt, so the .pfm run pays for it too; an .exr render's is
+  the OpenEXR module (bench/load_image_io exr), a .tif render's OpenImageIO
+  (bench/load_image_io).
 
 Usage: bench/startup.py [--build build/release] [--rounds 15]
 """
@@ -40,10 +42,14 @@ def main():
         ("bad input (missing scene)", [hcrt, "render", "/nonexistent.json", "-o",
                                        os.path.join(out, "x.png")]),
         ("image library load alone", [load]),
+        ("OpenEXR module load alone", [load, "exr"]),
         ("render 32x32 to .pfm (own work)", small + ["-o", os.path.join(out, "s.pfm")]),
         ("render 32x32 to .png", small + ["-o", os.path.join(out, "s.png")]),
+        ("render 32x32 to .exr", small + ["-o", os.path.join(out, "s.exr")]),
         ("render room 128x96 to .pfm (own work)", room + ["-o", os.path.join(out, "r.pfm")]),
         ("render room 128x96 to .png", room + ["-o", os.path.join(out, "r.png")]),
+        ("render room 128x96 to .exr", room + ["-o", os.path.join(out, "r.exr")]),
+        ("render room 128x96 to .tif", room + ["-o", os.path.join(out, "r.tif")]),
     ]
     times = {name: [] for name, _ in commands}
     for _ in range(args.rounds):
@@ -59,12 +65,20 @@ def main():
     print()
     for name in ("hcrt --version", "hcrt info scenes/room.json", "bad input (missing scene)"):
         print("%-40s %6.1f ms  %s" % (name, med[name], "meets < 50 ms" if med[name] < 50 else "MISSES < 50 ms"))
-    lib = med["image library load alone"]
+    # PNG goes through libpng, linked into hcrt: the .pfm run pays its load too, so a PNG
+    # render's library load is 0 here. EXR goes through the OpenEXR module, TIFF through
+    # OpenImageIO.
+    lib = {".png": 0.0, ".exr": med["OpenEXR module load alone"],
+           ".tif": med["image library load alone"]}
     for render, own in (("render 32x32 to .png", "render 32x32 to .pfm (own work)"),
-                        ("render room 128x96 to .png", "render room 128x96 to .pfm (own work)")):
-        excess = med[render] - max(lib, med[own])
+                        ("render 32x32 to .exr", "render 32x32 to .pfm (own work)"),
+                        ("render room 128x96 to .png", "render room 128x96 to .pfm (own work)"),
+                        ("render room 128x96 to .exr", "render room 128x96 to .pfm (own work)"),
+                        ("render room 128x96 to .tif", "render room 128x96 to .pfm (own work)")):
+        load = lib[render[-4:]]
+        excess = med[render] - max(load, med[own])
         print("%-40s %+6.1f ms over max(load %.0f, work %.0f)  %s" % (
-            render, excess, lib, med[own], "meets <= 50 ms" if excess <= 50 else "MISSES <= 50 ms"))
+            render, excess, load, med[own], "meets <= 50 ms" if excess <= 50 else "MISSES <= 50 ms"))
 
 
 if __name__ == "__main__":

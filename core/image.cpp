@@ -25,6 +25,7 @@
 #include "core/error.h"
 #include "core/file_read.h"
 #include "core/image_io_plugin.h"
+#include "core/image_png.h"
 
 namespace hcrt {
 namespace {
@@ -52,18 +53,36 @@ std::string one_line(std::string s) {
     return out;
 }
 
-// Where libhcrt_image_io.so may be: beside the executable or in ../lib from it (an installed
-// or copied build), else where this build put it.
-std::vector<std::string> image_io_candidates() {
+// The libraries that image.cpp loads on first use, each a module built from this tree that
+// exports one ImageIoPlugin (core/image_io_plugin.h).
+enum class Library { openimageio, openexr };
+
+struct LibraryFile {
+    const char* name;        // the module's file name
+    const char* built_path;  // where this build put it
+    const char* what;        // what it wraps, for errors
+};
+
+const LibraryFile& library_file(Library library) {
+    static const LibraryFile kFiles[] = {
+        {"libhcrt_image_io.so", HCRT_IMAGE_IO_LIBRARY, "OpenImageIO"},
+        {"libhcrt_exr.so", HCRT_EXR_LIBRARY, "OpenEXR"},
+    };
+    return kFiles[static_cast<int>(library)];
+}
+
+// Where a module may be: beside the executable or in ../lib from it (an installed or copied
+// build), else where this build put it.
+std::vector<std::string> library_candidates(const LibraryFile& file) {
     std::vector<std::string> paths;
     std::error_code ec;
     const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
     if (!ec) {
         const std::filesystem::path dir = exe.parent_path();
-        paths.push_back((dir / "libhcrt_image_io.so").string());
-        paths.push_back((dir / ".." / "lib" / "libhcrt_image_io.so").string());
+        paths.push_back((dir / file.name).string());
+        paths.push_back((dir / ".." / "lib" / file.name).string());
     }
-    paths.push_back(HCRT_IMAGE_IO_LIBRARY);
+    paths.push_back(file.built_path);
     return paths;
 }
 
@@ -78,15 +97,16 @@ struct ImageIoLoad {
     }
 };
 
-ImageIoLoad& image_io_load() {
-    static ImageIoLoad load;
-    return load;
+ImageIoLoad& library_load(Library library) {
+    static ImageIoLoad loads[2];
+    return loads[static_cast<int>(library)];
 }
 
-const detail::ImageIoPlugin& image_io() {
-    ImageIoLoad& load = image_io_load();
-    std::call_once(load.once, [&load] {
-        for (const std::string& path : image_io_candidates()) {
+const detail::ImageIoPlugin& plugin(Library library) {
+    ImageIoLoad& load = library_load(library);
+    const LibraryFile& file = library_file(library);
+    std::call_once(load.once, [&load, &file] {
+        for (const std::string& path : library_candidates(file)) {
             std::error_code ec;
             if (!std::filesystem::exists(path, ec)) continue;
             void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -104,24 +124,30 @@ const detail::ImageIoPlugin& image_io() {
             load.plugin = plugin;
             return;
         }
-        if (load.error.empty()) load.error = "libhcrt_image_io.so was not found";
+        if (load.error.empty()) load.error = std::string(file.name) + " was not found";
     });
     if (!load.plugin) {
-        throw std::runtime_error("cannot load the image library (OpenImageIO): " + load.error);
+        throw std::runtime_error(std::string("cannot load the image library (") + file.what +
+                                 "): " + load.error);
     }
     return *load.plugin;
+}
+
+// The library for files of `format` other than PFM and PNG, which core reads and writes.
+Library library_for(ImageFormat format) {
+    return format == ImageFormat::exr ? Library::openexr : Library::openimageio;
 }
 
 }  // namespace
 
 void start_loading_image_io() {
-    ImageIoLoad& load = image_io_load();
+    ImageIoLoad& load = library_load(Library::openimageio);
     if (load.background.joinable()) return;
     auto done = std::make_shared<std::promise<void>>();
     load.background_done = done->get_future().share();
     load.background = std::thread([done] {
         try {
-            image_io();
+            plugin(Library::openimageio);
         } catch (const std::exception&) {
             // Reported where an image is first read or written.
         }
@@ -130,13 +156,13 @@ void start_loading_image_io() {
 }
 
 bool image_io_ready() {
-    const ImageIoLoad& load = image_io_load();
+    const ImageIoLoad& load = library_load(Library::openimageio);
     if (!load.background_done.valid()) return true;
     return load.background_done.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
 }
 
 void wait_for_image_io_load() {
-    const ImageIoLoad& load = image_io_load();
+    const ImageIoLoad& load = library_load(Library::openimageio);
     if (load.background_done.valid()) load.background_done.wait();
 }
 
@@ -229,7 +255,9 @@ struct ImageFileStream::State {
     std::filesystem::path path, tmp;
     std::optional<WritingOutput> writing;
     std::optional<PfmStream> pfm;
-    void* oiio = nullptr;
+    std::optional<detail::PngStream> png;
+    const detail::ImageIoPlugin* library = nullptr;  // for formats core does not write itself
+    void* stream = nullptr;                          // the library's stream
     bool finished = false;
 
     std::string error;  // once writing has failed: why; every later write says it again
@@ -240,12 +268,13 @@ struct ImageFileStream::State {
         throw std::runtime_error(error);
     }
     void abandon() {
-        if (oiio) {
+        if (stream) {
             std::string ignored;
-            image_io().close(oiio, false, ignored);
-            oiio = nullptr;
+            library->close(stream, false, ignored);
+            stream = nullptr;
         }
         pfm.reset();
+        png.reset();
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
         writing.reset();
@@ -266,9 +295,15 @@ ImageFileStream::ImageFileStream(const std::filesystem::path& path, const Image&
         if (!s.pfm->opened()) s.fail("");
         return;
     }
+    if (format == ImageFormat::png) {
+        s.png.emplace(s.tmp, layout);
+        if (!s.png->opened()) s.fail(s.png->error());
+        return;
+    }
     std::string error;
-    s.oiio = image_io().open(s.tmp.string(), layout, format, tile, error);
-    if (!s.oiio) s.fail(error);
+    s.library = &plugin(library_for(format));
+    s.stream = s.library->open(s.tmp.string(), layout, format, tile, error);
+    if (!s.stream) s.fail(error);
 }
 
 ImageFileStream::~ImageFileStream() {
@@ -282,8 +317,12 @@ void ImageFileStream::write(const Image& part) {
         if (!s.pfm->write(part)) s.fail(std::strerror(errno));
         return;
     }
+    if (s.png) {
+        if (!s.png->write(part)) s.fail(s.png->error());
+        return;
+    }
     std::string error;
-    if (!image_io().write_part(s.oiio, part, error)) s.fail(error);
+    if (!s.library->write_part(s.stream, part, error)) s.fail(error);
 }
 
 void ImageFileStream::finish() {
@@ -294,9 +333,12 @@ void ImageFileStream::finish() {
     if (s.pfm) {
         ok = s.pfm->close();
         if (!ok) error = std::strerror(errno);
+    } else if (s.png) {
+        ok = s.png->close();
+        if (!ok) error = s.png->error();
     } else {
-        void* oiio = std::exchange(s.oiio, nullptr);
-        ok = image_io().close(oiio, true, error);
+        void* stream = std::exchange(s.stream, nullptr);
+        ok = s.library->close(stream, true, error);
     }
     if (!ok) s.fail(error);
     move_into_place(s.tmp, s.path);
@@ -377,13 +419,16 @@ Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
 
 Image read_image(const std::filesystem::path& path) {
     check_input_file(path, "image", kMaxImageFileBytes);
-    // Any format OpenImageIO reads is read; PFM by hand.
-    if (lowercase_extension(path) == ".pfm") {
-        return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes));
+    // PFM by hand, PNG through libpng, EXR through OpenEXR, and any format OpenImageIO reads.
+    const std::string ext = lowercase_extension(path);
+    if (ext == ".pfm") return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes));
+    if (ext == ".png") {
+        return detail::read_png(path.string(), read_input_file(path, "image", kMaxImageFileBytes));
     }
     Image image;
     std::string error;
-    if (!image_io().read(path.string(), image, error)) {
+    const Library library = ext == ".exr" ? Library::openexr : Library::openimageio;
+    if (!plugin(library).read(path.string(), image, error)) {
         throw InputError(path.string(), "", "cannot read the image: " + one_line(error));
     }
     return image;

@@ -1,6 +1,7 @@
 #pragma once
-// Float images with named channels, and image files through OpenImageIO (loaded on first use,
-// see core/image_io_plugin.h).
+// Float images with named channels, and image files: PFM by hand, PNG through libpng, EXR
+// through OpenEXR and the other formats through OpenImageIO (both loaded on first use, see
+// core/image_io_plugin.h).
 //
 // Pixels are stored interleaved, row by row from the top. The first three channels of a
 // rendered image are linear R, G, B; further channels are AOVs (see docs/outputs.md).
@@ -96,6 +97,18 @@ Image read_image(const std::filesystem::path& path);
 inline float srgb_encode(float linear) {
     const float v = std::clamp(linear, 0.0f, 1.0f);
     return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+// A linear value as the 8-bit sRGB code that PNG and JPEG files store.
+inline unsigned char srgb_byte(float linear) {
+    return static_cast<unsigned char>(std::lround(255.0f * srgb_encode(linear)));
+}
+
+// Whether files of this format go through the image library, OpenImageIO (0.4 s to load):
+// HDR, JPEG and TIFF. PFM is written by core itself, PNG through libpng (linked in) and EXR
+// through OpenEXR (a module of its own, about 5 ms to load).
+inline bool needs_image_library(ImageFormat format) {
+    return format == ImageFormat::hdr || format == ImageFormat::jpg || format == ImageFormat::tif;
 }
 
 // Image files larger than this are refused before they are opened.

@@ -21,10 +21,6 @@ namespace {
 // At most 2^32 float values (16 GiB) per image: the largest render hcrt makes with every AOV.
 constexpr uint64_t kMaxImageValues = uint64_t{1} << 32;
 
-bool is_id_channel(const std::string& name) {
-    return name == "objectID" || name == "polygonID";
-}
-
 // The format libraries under OpenImageIO (libpng, libtiff, ...) print their complaints to
 // stderr themselves; while one is at work stderr goes nowhere, and what went wrong reaches
 // the user once, in the error line hcrt prints (OpenImageIO's geterror() holds it).
@@ -53,63 +49,31 @@ class QuietStderr {
     int m_saved = -1;
 };
 
-// An image file being written, part by part.
+// An image file being written, part by part: HDR, JPEG or TIFF (EXR and PNG have libraries of
+// their own, PFM is written by core).
 struct OutputStream {
     std::unique_ptr<OIIO::ImageOutput> out;
     ImageFormat format;
-    bool tiled = false;
-    bool ids = false;                // EXR with uint32 ID channels
+    bool tiled = false;              // TIFF tiles
     int origin_x = 0, origin_y = 0;  // where the image's first pixel lies in the frame
 };
 
-// The file's spec for an image laid out as `layout` (its pixels unused).
-OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile, bool& ids) {
-    OIIO::ImageSpec spec;
-    ids = false;
-    if (format == ImageFormat::exr) {
-        spec = OIIO::ImageSpec(layout.width, layout.height, layout.channel_count(),
-                               OIIO::TypeDesc::FLOAT);
-        spec.channelnames = layout.channels;
-        for (const auto& c : layout.channels)
-            ids |= is_id_channel(c);
-        if (ids) {
-            // Integer IDs are written exactly, as uint32 channels: the buffer is handed over in
-            // the file's own per-channel formats (OpenImageIO would normalize float to uint).
-            spec.channelformats.clear();
-            for (const auto& c : layout.channels) {
-                spec.channelformats.push_back(is_id_channel(c) ? OIIO::TypeDesc::UINT
-                                                               : OIIO::TypeDesc::FLOAT);
-            }
-        }
-        for (int c = 0; c < layout.channel_count(); ++c) {
-            if (layout.channels[c] == "A") spec.alpha_channel = c;
-            if (layout.channels[c] == "Z") spec.z_channel = c;
-        }
-        spec.attribute("compression", "zip");
-        // A crop is its data window inside the whole frame, the display window.
-        spec.x = layout.x;
-        spec.y = layout.y;
-        spec.full_x = 0;
-        spec.full_y = 0;
-        spec.full_width = layout.full_width > 0 ? layout.full_width : layout.x + layout.width;
-        spec.full_height = layout.full_height > 0 ? layout.full_height : layout.y + layout.height;
-    } else {
-        spec = OIIO::ImageSpec(layout.width, layout.height, 3,
-                               format == ImageFormat::png || format == ImageFormat::jpg
-                                   ? OIIO::TypeDesc::UINT8
-                               : format == ImageFormat::tif ? OIIO::TypeDesc::UINT16
-                                                            : OIIO::TypeDesc::FLOAT);
-        // A part's rows are written at their place in the crop, which starts at row 0 here.
-        if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
-        if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
-    }
+// The file's spec for an image laid out as `layout` (its pixels unused): RGB, its pixels
+// alone (a crop's place in the frame is kept by EXR only).
+OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile) {
+    OIIO::ImageSpec spec(layout.width, layout.height, 3,
+                         format == ImageFormat::jpg   ? OIIO::TypeDesc::UINT8
+                         : format == ImageFormat::tif ? OIIO::TypeDesc::UINT16
+                                                      : OIIO::TypeDesc::FLOAT);
+    if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
+    if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
     if (tile > 0) {
         spec.tile_width = tile;
         spec.tile_height = tile;
     }
     spec.attribute("Software", "hcrt");
-    // Same scene and seed, same bytes: OpenImageIO would stamp EXR and TIFF files with the
-    // time of writing.
+    // Same scene and seed, same bytes: OpenImageIO would stamp TIFF files with the time of
+    // writing.
     spec.attribute("DateTime", "");
     return spec;
 }
@@ -117,6 +81,10 @@ OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile, bool
 void* open_with_oiio(const std::string& path, const Image& layout, ImageFormat format, int tile,
                      std::string& error) {
     const QuietStderr quiet;
+    if (format == ImageFormat::exr || format == ImageFormat::png || format == ImageFormat::pfm) {
+        error = "libhcrt_image_io.so writes HDR, JPEG and TIFF only";
+        return nullptr;
+    }
     auto stream = std::make_unique<OutputStream>();
     stream->format = format;
     stream->origin_x = layout.x;
@@ -127,7 +95,7 @@ void* open_with_oiio(const std::string& path, const Image& layout, ImageFormat f
         return nullptr;
     }
     stream->tiled = tile > 0;
-    const OIIO::ImageSpec spec = spec_for(layout, format, stream->tiled ? tile : 0, stream->ids);
+    const OIIO::ImageSpec spec = spec_for(layout, format, stream->tiled ? tile : 0);
     if (!stream->out->open(path, spec)) {
         error = stream->out->geterror();
         return nullptr;
@@ -142,33 +110,16 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
     const OIIO::ImageSpec& spec = stream->out->spec();
     const size_t count = static_cast<size_t>(part.width) * part.height;
     const size_t nch = part.channels.size();
-    std::vector<float> native;
     std::vector<unsigned char> bytes;
     std::vector<uint16_t> shorts;
     std::vector<float> rgb;
     const void* data = part.pixels.data();
     OIIO::TypeDesc type = OIIO::TypeDesc::FLOAT;
-    if (stream->format == ImageFormat::exr) {
-        if (stream->ids) {
-            native.resize(part.pixels.size());
-            for (size_t i = 0; i < part.pixels.size(); ++i) {
-                if (is_id_channel(part.channels[i % nch])) {
-                    const uint32_t id = static_cast<uint32_t>(part.pixels[i]);
-                    std::memcpy(&native[i], &id, 4);
-                } else {
-                    native[i] = part.pixels[i];
-                }
-            }
-            data = native.data();
-            type = OIIO::TypeDesc::UNKNOWN;
-        }
-    } else if (stream->format == ImageFormat::png || stream->format == ImageFormat::jpg) {
+    if (stream->format == ImageFormat::jpg) {
         bytes.resize(count * 3);
         for (size_t i = 0; i < count; ++i) {
-            for (int c = 0; c < 3; ++c) {
-                bytes[i * 3 + c] = static_cast<unsigned char>(
-                    std::lround(255.0f * srgb_encode(part.pixels[i * nch + c])));
-            }
+            for (int c = 0; c < 3; ++c)
+                bytes[i * 3 + c] = srgb_byte(part.pixels[i * nch + c]);
         }
         data = bytes.data();
         type = OIIO::TypeDesc::UINT8;
@@ -190,13 +141,13 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
         }
         data = rgb.data();
     }
-    // Parts are placed in the frame; the file's pixel (0, 0) is the image's first pixel, at
-    // spec.x, spec.y (the crop's corner in EXR, 0 elsewhere).
-    const int x = part.x - stream->origin_x + spec.x, y = part.y - stream->origin_y + spec.y;
+    // The file's pixel (0, 0) is the image's first pixel: parts are placed by their offset
+    // from the image's corner in the frame.
+    const int x = part.x - stream->origin_x, y = part.y - stream->origin_y;
     bool ok;
-    if (stream->tiled && stream->format == ImageFormat::tif) {
-        // A whole tile, zero past the image's edge: OpenImageIO would pad an edge tile with
-        // whatever its buffer held, and TIFF stores the padding. (TIFF here is RGB of one
+    if (stream->tiled) {
+        // TIFF: a whole tile, zero past the image's edge. OpenImageIO would pad an edge tile
+        // with whatever its buffer held, and TIFF stores the padding. (TIFF here is RGB of one
         // format, the case write_tile takes.)
         const size_t pixel_bytes = type.size() * spec.nchannels;
         const size_t row_bytes = static_cast<size_t>(part.width) * pixel_bytes;
@@ -207,9 +158,6 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
                         static_cast<const unsigned char*>(data) + r * row_bytes, row_bytes);
         }
         ok = stream->out->write_tile(x, y, 0, type, tile.data());
-    } else if (stream->tiled) {
-        // EXR keeps edge tiles to the image's edge: the part as it is.
-        ok = stream->out->write_tiles(x, x + part.width, y, y + part.height, 0, 1, type, data);
     } else {
         ok = stream->out->write_scanlines(y, y + part.height, 0, type, data);
     }

@@ -1,11 +1,14 @@
 #pragma once
-// The boundary between core/image.cpp and the OpenImageIO code in core/image_io_oiio.cpp.
+// The boundary between core/image.cpp and the image modules it loads on first use: the
+// OpenImageIO code in core/image_io_oiio.cpp (libhcrt_image_io.so: HDR, JPEG, TIFF and any
+// format read) and the OpenEXR code in core/image_io_exr.cpp (libhcrt_exr.so).
 //
 // Debian's OpenImageIO pulls in about 260 shared libraries (OpenCV, ffmpeg, GDAL, ...), and
 // loading them takes about 0.4 s. So only libhcrt_image_io.so links OpenImageIO, and image.cpp
-// loads it with dlopen the first time an image is read or written (a render starts that load
-// in the background once its input has been checked). Everything else, and every program
-// that does no image I/O, starts without it.
+// loads it with dlopen the first time it is needed (a render starts that load in the
+// background once its input has been checked). OpenEXR loads in about 10 ms, but programs
+// that write no EXR need not pay even that. Everything else, and every program that does no
+// such I/O, starts without them.
 //
 // Both sides are built from this tree with the same compiler, so C++ types cross the boundary;
 // kImageIoPluginVersion guards against a stale library from another build. Errors come back
@@ -22,7 +25,7 @@ inline constexpr int kImageIoPluginVersion = 2;
 struct ImageIoPlugin {
     int version = kImageIoPluginVersion;
     // Opens `path` for an image of `layout`'s size, place and channels (its pixels unused) in
-    // `format` (not PFM, which core writes itself), tiled with `tile` x `tile` tiles where
+    // `format` (not PFM or PNG, which core writes itself), tiled with `tile` x `tile` tiles where
     // tile > 0 and the format has tiles. Returns the stream, or null and sets `error`.
     void* (*open)(const std::string& path, const Image& layout, ImageFormat format, int tile,
                   std::string& error) = nullptr;

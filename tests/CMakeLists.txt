@@ -26,7 +26,7 @@ hcrt_add_test_program(test_core
     core/test_random.cpp
     core/test_scene_loader.cpp
     core/test_surface.cpp
-  LIBS hcrt_core)
+  LIBS hcrt_core ZLIB::ZLIB)
 
 hcrt_add_test_program(test_raster
   SOURCES

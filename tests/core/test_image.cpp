@@ -2,7 +2,13 @@
 
 #include <unistd.h>
 
+#include <zlib.h>
+
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/file_read.h"
@@ -63,6 +69,20 @@ TEST_CASE("EXR keeps every channel exactly, IDs included") {
     }
 }
 
+TEST_CASE("a cut EXR is refused with the file's name") {
+    const fs::path path = temp_folder() / "whole.exr";
+    write_image(path, gradient());
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const fs::path cut = temp_folder() / "cut.exr";
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    CHECK_THROWS_WITH_AS(read_image(cut), doctest::Contains("cut.exr: cannot read the image"),
+                         InputError);
+    std::ofstream(cut, std::ios::binary) << "not an EXR";
+    CHECK_THROWS_WITH_AS(read_image(cut), doctest::Contains("cut.exr: cannot read the image"),
+                         InputError);
+}
+
 TEST_CASE("PNG is clipped and sRGB encoded") {
     const fs::path path = temp_folder() / "roundtrip.png";
     write_image(path, gradient());
@@ -73,6 +93,149 @@ TEST_CASE("PNG is clipped and sRGB encoded") {
     // 0.5 linear encodes to about 0.735 in sRGB.
     CHECK(srgb_encode(0.5f) == doctest::Approx(0.7354).epsilon(1e-3));
     CHECK(srgb_encode(-1.0f) == 0.0f);
+}
+
+namespace {
+
+// A PNG file assembled here, independently of libpng: the signature, then chunks (length,
+// type, data, CRC-32 of type and data), the rows (each led by its filter byte) deflated by zlib
+// into one IDAT.
+struct PngChunk {
+    std::string type, data;
+};
+
+std::string be32(uint32_t v) {
+    return {char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+}
+
+std::string png_file(const std::vector<PngChunk>& chunks) {
+    std::string out = "\x89PNG\r\n\x1a\n";
+    for (const PngChunk& c : chunks) {
+        const std::string body = c.type + c.data;
+        out += be32(static_cast<uint32_t>(c.data.size())) + body;
+        out += be32(static_cast<uint32_t>(
+            crc32(0, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))));
+    }
+    return out;
+}
+
+std::string deflated(const std::string& raw) {
+    uLongf size = compressBound(raw.size());
+    std::string out(size, '\0');
+    REQUIRE(compress(reinterpret_cast<Bytef*>(out.data()), &size,
+                     reinterpret_cast<const Bytef*>(raw.data()), raw.size()) == Z_OK);
+    out.resize(size);
+    return out;
+}
+
+// IHDR for `width` x `height`, `depth` bits, colour type `type`, interlaced or not.
+PngChunk png_header(uint32_t width, uint32_t height, int depth, int type, bool adam7 = false) {
+    return {"IHDR", be32(width) + be32(height) + char(depth) + char(type) + '\0' + '\0' +
+                        char(adam7 ? 1 : 0)};
+}
+
+std::string png_with_rows(const PngChunk& header, const std::string& rows) {
+    return png_file({header, {"IDAT", deflated(rows)}, {"IEND", ""}});
+}
+
+fs::path write_bytes(const std::string& name, const std::string& bytes) {
+    const fs::path path = temp_folder() / name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+}
+
+}  // namespace
+
+TEST_CASE("PNG files of every colour type and depth read as their stored values") {
+    SUBCASE("grey, 8 bits") {
+        const Image g = read_image(write_bytes(
+            "grey.png", png_with_rows(png_header(2, 2, 8, 0),
+                                      std::string("\0\0\x33", 3) + std::string("\0\x66\xff", 3))));
+        REQUIRE(g.channels == std::vector<std::string>{"Y"});
+        CHECK(g.at(0, 0)[0] == 0.0f);
+        CHECK(g.at(1, 0)[0] == 51.0f / 255.0f);
+        CHECK(g.at(0, 1)[0] == 102.0f / 255.0f);
+        CHECK(g.at(1, 1)[0] == 1.0f);
+    }
+    SUBCASE("RGB, 16 bits, big-endian") {
+        const Image c = read_image(write_bytes(
+            "deep.png",
+            png_with_rows(png_header(1, 1, 16, 2), std::string("\0\xff\xff\x80\x00\x00\x01", 7))));
+        REQUIRE(c.channel_count() == 3);
+        CHECK(c.at(0, 0)[0] == 1.0f);
+        CHECK(c.at(0, 0)[1] == 32768.0f / 65535.0f);
+        CHECK(c.at(0, 0)[2] == 1.0f / 65535.0f);
+    }
+    SUBCASE("a 1-bit palette with transparency expands to RGBA") {
+        const std::string bytes =
+            png_file({png_header(2, 1, 1, 3),
+                      {"PLTE", std::string("\xff\0\0\0\0\xff", 6)},
+                      {"tRNS", std::string("\x80", 1)},
+                      {"IDAT", deflated(std::string("\0\x40", 2))},  // indices 0, 1
+                      {"IEND", ""}});
+        const Image p = read_image(write_bytes("palette.png", bytes));
+        REQUIRE(p.channels == std::vector<std::string>{"R", "G", "B", "A"});
+        CHECK(p.at(0, 0)[0] == 1.0f);
+        CHECK(p.at(0, 0)[3] == 128.0f / 255.0f);
+        CHECK(p.at(1, 0)[2] == 1.0f);
+        CHECK(p.at(1, 0)[3] == 1.0f);
+    }
+    SUBCASE("Adam7 interlacing") {
+        // 2 x 2 grey: pass 1 holds (0, 0), pass 6 holds (1, 0), pass 7 the second row.
+        const std::string passes =
+            std::string("\0\x0a", 2) + std::string("\0\x14", 2) + std::string("\0\x1e\x28", 3);
+        const Image i = read_image(
+            write_bytes("adam7.png", png_with_rows(png_header(2, 2, 8, 0, true), passes)));
+        CHECK(i.at(0, 0)[0] == 10.0f / 255.0f);
+        CHECK(i.at(1, 0)[0] == 20.0f / 255.0f);
+        CHECK(i.at(0, 1)[0] == 30.0f / 255.0f);
+        CHECK(i.at(1, 1)[0] == 40.0f / 255.0f);
+    }
+}
+
+TEST_CASE("bad PNG files are refused with the file's name") {
+    const std::string good =
+        png_with_rows(png_header(2, 1, 8, 2), std::string("\0\1\2\3\4\5\6", 7));
+    CHECK(read_image(write_bytes("good.png", good)).at(1, 0)[2] == 6.0f / 255.0f);
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("text.png", "PF\n1 1\n-1\n")),
+                         doctest::Contains("text.png: not a PNG image"), InputError);
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("cut.png", good.substr(0, good.size() - 20))),
+                         doctest::Contains("cut.png: cannot read the image"), InputError);
+    std::string bad_crc = good;
+    bad_crc[29] ^= 1;  // the IHDR chunk's CRC
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("crc.png", bad_crc)),
+                         doctest::Contains("crc.png: cannot read the image"), InputError);
+    // 20000 x 20000 RGB would take 1.2 GB of rows: not from a file of a few dozen bytes.
+    const std::string bomb = png_file(
+        {png_header(20000, 20000, 8, 2), {"IDAT", deflated(std::string(5, '\0'))}, {"IEND", ""}});
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("bomb.png", bomb)),
+                         doctest::Contains("bomb.png: its header claims 20000 x 20000 pixels, "
+                                           "more than its"),
+                         InputError);
+    // 100000 x 100000 RGBA is 4e10 values, refused before anything is allocated for them.
+    const std::string huge = png_file(
+        {png_header(100000, 100000, 8, 6), {"IDAT", deflated(std::string(5, '\0'))}, {"IEND", ""}});
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("huge.png", huge)),
+                         doctest::Contains("huge.png: its header claims 100000 x 100000 pixels"),
+                         InputError);
+}
+
+TEST_CASE("PNG stores srgb_byte() of every value, and says it is sRGB") {
+    const fs::path path = temp_folder() / "bytes.png";
+    const Image img = gradient();
+    write_image(path, img);
+    const Image back = read_image(path);
+    REQUIRE(back.channel_count() == 3);
+    for (int y = 0; y < img.height; ++y) {
+        for (int x = 0; x < img.width; ++x) {
+            for (int c = 0; c < 3; ++c)
+                CHECK(back.at(x, y)[c] == float(srgb_byte(img.at(x, y)[c])) / 255.0f);
+        }
+    }
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK(bytes.find("sRGB") != std::string::npos);
+    CHECK(bytes.find("Software") != std::string::npos);
 }
 
 TEST_CASE("other formats write and leave no temporary files") {

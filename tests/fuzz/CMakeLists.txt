@@ -1,6 +1,7 @@
-# libFuzzer targets (HCRT_FUZZ=ON, clang): the scene loader and each mesh reader, with ASan and
-# UBSan. Seed corpora come from the shipped scenes and the test files (make_corpus.sh).
-set(_targets scene obj ply stl gltf)
+# libFuzzer targets (HCRT_FUZZ=ON, clang): the scene loader, each mesh reader and the PNG
+# reader, with ASan and UBSan. Seed corpora come from the shipped scenes, the test files and
+# the docs' images (run_fuzzers.sh).
+set(_targets scene obj ply stl gltf png)
 list(LENGTH _targets _count)
 math(EXPR _last "${_count} - 1")
 foreach(i RANGE ${_last})

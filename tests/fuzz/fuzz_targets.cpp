@@ -1,4 +1,5 @@
-// libFuzzer targets for every loader of user files: the scene loader and each mesh reader.
+// libFuzzer targets for every loader of user files: the scene loader, each mesh reader and the
+// PNG reader.
 // One source, one target per HCRT_FUZZ_TARGET value (see CMakeLists.txt). Bad input must end
 // in an InputError and nothing else: any other exception, a crash, a sanitizer report or a
 // hang is a bug the fuzzer reports. docs/testing.md says how to run them.
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/image_png.h"
 #include "core/mesh.h"
 #include "core/scene_loader.h"
 
@@ -26,8 +28,10 @@ void load(const std::string& bytes) {
     read_stl(bytes, "fuzz.stl");
 #elif HCRT_FUZZ_TARGET == 4
     read_gltf(bytes, "/nonexistent-hcrt-fuzz/fuzz.gltf");
+#elif HCRT_FUZZ_TARGET == 5
+    detail::read_png("fuzz.png", bytes);
 #else
-#error "HCRT_FUZZ_TARGET must be 0 to 4"
+#error "HCRT_FUZZ_TARGET must be 0 to 5"
 #endif
 }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets with clang (build/fuzz) and runs each for SECONDS seconds (default
-# 12: about a minute for all five) on a seed corpus of the shipped scenes and test files.
+# 12: about a minute for all six) on a seed corpus of the shipped scenes, test files and images.
 # A finding (crash, sanitizer report, leak, timeout) fails the script and leaves the input in
 # build/fuzz/findings/.
 #   tests/fuzz/run_fuzzers.sh [SECONDS]
@@ -12,13 +12,14 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHCRT_FUZZ=
 cmake --build build/fuzz -j2
 corpus=build/fuzz/corpus
 rm -rf "$corpus"
-mkdir -p "$corpus"/{scene,obj,ply,stl,gltf} build/fuzz/findings
+mkdir -p "$corpus"/{scene,obj,ply,stl,gltf,png} build/fuzz/findings
 cp scenes/*.json "$corpus/scene/"
 cp tests/data/*.obj tests/data/mesh/*.obj "$corpus/obj/"
 cp tests/data/mesh/*.ply "$corpus/ply/"
 cp tests/data/mesh/*.stl "$corpus/stl/"
 cp tests/data/mesh/*.gltf tests/data/mesh/*.glb "$corpus/gltf/"
-for t in scene obj ply stl gltf; do
+cp docs/images/plate2/*.png "$corpus/png/"
+for t in scene obj ply stl gltf png; do
   echo "fuzz_$t: ${seconds} s"
   build/fuzz/tests/fuzz/fuzz_$t "$corpus/$t" -max_total_time="$seconds" -timeout=10 \
     -rss_limit_mb=2048 -max_len=65536 -artifact_prefix=build/fuzz/findings/ -print_final_stats=1 \
