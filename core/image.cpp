@@ -362,7 +362,7 @@ void write_image(const std::filesystem::path& path, const Image& image) {
 // Portable float maps, written by hand for the same reason they are written by hand: a
 // header ("PF" colour or "Pf" grey, width and height, scale whose sign gives the byte order)
 // and rows bottom to top. The header's size must be exactly what the file holds.
-Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
+Image read_pfm(const std::filesystem::path& path, const std::string& bytes, uint64_t max_values) {
     const std::string file = path.string();
     size_t pos = 0;
     auto word = [&]() {
@@ -399,6 +399,9 @@ Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
                          "a " + w + " x " + h + " PFM holds " + std::to_string(expected) +
                              " bytes of pixels, but the file has " + std::to_string(have));
     }
+    if (uint64_t(width) * uint64_t(height) * 3 > max_values) {
+        throw InputError(file, "the header", detail::too_many_values(width, height, 3, max_values));
+    }
     Image image = make_image(static_cast<int>(width), static_cast<int>(height), {"R", "G", "B"});
     const bool swap = (scale > 0.0) != (std::endian::native == std::endian::big);
     const char* p = bytes.data() + pos;
@@ -417,21 +420,33 @@ Image read_pfm(const std::filesystem::path& path, const std::string& bytes) {
     return image;
 }
 
-Image read_image(const std::filesystem::path& path) {
+Image read_image(const std::filesystem::path& path, uint64_t max_values) {
     check_input_file(path, "image", kMaxImageFileBytes);
     // PFM by hand, PNG through libpng, EXR through OpenEXR, and any format OpenImageIO reads.
     const std::string ext = lowercase_extension(path);
-    if (ext == ".pfm") return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes));
+    if (ext == ".pfm") {
+        return read_pfm(path, read_input_file(path, "image", kMaxImageFileBytes), max_values);
+    }
     if (ext == ".png") {
-        return detail::read_png(path.string(), read_input_file(path, "image", kMaxImageFileBytes));
+        return detail::read_png(path.string(), read_input_file(path, "image", kMaxImageFileBytes),
+                                max_values);
     }
     Image image;
     std::string error;
     const Library library = ext == ".exr" ? Library::openexr : Library::openimageio;
-    if (!plugin(library).read(path.string(), image, error)) {
+    if (!plugin(library).read(path.string(), max_values, image, error)) {
         throw InputError(path.string(), "", "cannot read the image: " + one_line(error));
     }
     return image;
+}
+
+Image read_image(const std::filesystem::path& path) {
+    // A header may claim any size: what could not fit is refused rather than allocated.
+    const double half_memory = 0.5 * physical_memory_bytes() / sizeof(float);
+    const uint64_t limit = uint64_t{1} << 32;
+    return read_image(path, half_memory > 0 && half_memory < double(limit)
+                                ? static_cast<uint64_t>(half_memory)
+                                : limit);
 }
 
 }  // namespace hcrt

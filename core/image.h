@@ -90,7 +90,9 @@ class ImageFileStream {
 bool tiled_for(ImageFormat format, const Image& layout, int box);
 
 // Reads every channel as float; throws InputError when the file is missing, not a regular file,
-// or unreadable.
+// or unreadable, or when its header claims more than max_values values (the default: 2^32,
+// 16 GiB of floats, and at most half this machine's memory), before they are allocated.
+Image read_image(const std::filesystem::path& path, std::uint64_t max_values);
 Image read_image(const std::filesystem::path& path);
 
 // The sRGB transfer function of a linear value clipped to [0, 1].

@@ -29,9 +29,6 @@
 namespace hcrt {
 namespace {
 
-// At most 2^32 float values (16 GiB) per image: the largest render hcrt makes with every AOV.
-constexpr uint64_t kMaxImageValues = uint64_t{1} << 32;
-
 bool is_id_channel(const std::string& name) {
     return name == "objectID" || name == "polygonID";
 }
@@ -180,7 +177,7 @@ bool close_exr(void* handle, bool keep, std::string& error) {
     return !keep || error.empty();
 }
 
-bool read_exr(const std::string& path, Image& image, std::string& error) {
+bool read_exr(const std::string& path, uint64_t max_values, Image& image, std::string& error) {
     try {
         Imf::InputFile file(path.c_str());
         const Imf::Header& header = file.header();
@@ -195,10 +192,8 @@ bool read_exr(const std::string& path, Image& image, std::string& error) {
         }
         // Sizes come from the header: checked before anything is allocated for them.
         const uint64_t values = w > 0 && h > 0 ? uint64_t(w) * uint64_t(h) * names.size() : 0;
-        if (w <= 0 || h <= 0 || names.empty() || values > kMaxImageValues) {
-            error = "its header claims " + std::to_string(w) + " x " + std::to_string(h) +
-                    " pixels of " + std::to_string(names.size()) +
-                    " channels, beyond what hcrt reads";
+        if (w <= 0 || h <= 0 || names.empty() || values > max_values) {
+            error = detail::too_many_values(w, h, static_cast<long long>(names.size()), max_values);
             return false;
         }
         // R, G, B and A first, then the others in the file's (alphabetical) order.

@@ -18,9 +18,6 @@
 namespace hcrt {
 namespace {
 
-// At most 2^32 float values (16 GiB) per image: the largest render hcrt makes with every AOV.
-constexpr uint64_t kMaxImageValues = uint64_t{1} << 32;
-
 // The format libraries under OpenImageIO (libpng, libtiff, ...) print their complaints to
 // stderr themselves; while one is at work stderr goes nowhere, and what went wrong reaches
 // the user once, in the error line hcrt prints (OpenImageIO's geterror() holds it).
@@ -175,7 +172,8 @@ bool close_with_oiio(void* handle, bool keep, std::string& error) {
     return ok;
 }
 
-bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
+bool read_with_oiio(const std::string& path, uint64_t max_values, Image& image,
+                    std::string& error) {
     const QuietStderr quiet;
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
@@ -186,10 +184,8 @@ bool read_with_oiio(const std::string& path, Image& image, std::string& error) {
     // Sizes come from the file's header: checked before anything is allocated for them.
     const uint64_t values = uint64_t(std::max(spec.width, 0)) * uint64_t(std::max(spec.height, 0)) *
                             uint64_t(std::max(spec.nchannels, 0));
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || values > kMaxImageValues) {
-        error = "its header claims " + std::to_string(spec.width) + " x " +
-                std::to_string(spec.height) + " pixels of " + std::to_string(spec.nchannels) +
-                " channels, beyond what hcrt reads";
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || values > max_values) {
+        error = detail::too_many_values(spec.width, spec.height, spec.nchannels, max_values);
         return false;
     }
     image.width = spec.width;

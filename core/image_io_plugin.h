@@ -14,13 +14,23 @@
 // kImageIoPluginVersion guards against a stale library from another build. Errors come back
 // as text, never as exceptions, so the library needs none of core's code.
 
+#include <cstdint>
 #include <string>
 
 #include "core/image.h"
 
 namespace hcrt::detail {
 
-inline constexpr int kImageIoPluginVersion = 2;
+inline constexpr int kImageIoPluginVersion = 3;
+
+// Why an image whose header claims width x height pixels of `channels` channels is not read,
+// when that is more than `max_values` values (see read_image()).
+inline std::string too_many_values(long long width, long long height, long long channels,
+                                   unsigned long long max_values) {
+    return "its header claims " + std::to_string(width) + " x " + std::to_string(height) +
+           " pixels of " + std::to_string(channels) + " channels, more than the " +
+           std::to_string(max_values) + " values hcrt reads at once";
+}
 
 struct ImageIoPlugin {
     int version = kImageIoPluginVersion;
@@ -34,9 +44,10 @@ struct ImageIoPlugin {
     bool (*write_part)(void* stream, const Image& part, std::string& error) = nullptr;
     // Closes the file (`keep`) or abandons it, and frees the stream.
     bool (*close)(void* stream, bool keep, std::string& error) = nullptr;
-    // Reads every channel as float (uint32 ID channels converted exactly). Returns false and
-    // sets `error`.
-    bool (*read)(const std::string& path, Image& image, std::string& error) = nullptr;
+    // Reads every channel as float (uint32 ID channels converted exactly), if the header
+    // claims at most `max_values` values. Returns false and sets `error`.
+    bool (*read)(const std::string& path, uint64_t max_values, Image& image,
+                 std::string& error) = nullptr;
 };
 
 }  // namespace hcrt::detail

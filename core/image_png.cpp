@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/image_io_plugin.h"
 
 namespace hcrt::detail {
 namespace {
@@ -190,13 +191,11 @@ bool read_rows(png_structp png, png_bytepp rows) {
     return true;
 }
 
-// At most 2^32 float values (16 GiB) per image, as for every other format.
-constexpr uint64_t kMaxPngValues = uint64_t{1} << 32;
 constexpr uint64_t kMaxDeflateRatio = 1032;
 
 }  // namespace
 
-Image read_png(const std::string& file, const std::string& bytes) {
+Image read_png(const std::string& file, const std::string& bytes, uint64_t max_values) {
     const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
     if (bytes.size() < 8 || png_sig_cmp(data, 0, 8) != 0) {
         throw InputError(file, "", "not a PNG image: it does not begin with PNG's signature");
@@ -221,12 +220,13 @@ Image read_png(const std::string& file, const std::string& bytes) {
     PngHeader header;
     if (!read_header(png, info, source, header)) fail();
     const uint64_t values = uint64_t(header.width) * header.height * header.channels;
-    if (header.channels < 1 || header.channels > 4 || values > kMaxPngValues ||
-        header.row_bytes != size_t(header.width) * header.channels * (header.bit_depth / 8)) {
+    if (values > max_values) {
         throw InputError(file, "",
-                         "its header claims " + std::to_string(header.width) + " x " +
-                             std::to_string(header.height) + " pixels of " +
-                             std::to_string(header.channels) + " channels, beyond what hcrt reads");
+                         too_many_values(header.width, header.height, header.channels, max_values));
+    }
+    if (header.channels < 1 || header.channels > 4 ||
+        header.row_bytes != size_t(header.width) * header.channels * (header.bit_depth / 8)) {
+        throw InputError(file, "", "cannot read the image: an unexpected pixel layout");
     }
     // Deflate packs at most 1032 bytes into one, so a file whose header claims more pixels
     // than that could hold is refused before its pixels are allocated.

@@ -3,6 +3,7 @@
 // and libpng loads in about a millisecond where OpenImageIO takes 0.4 s (core/image_io_plugin.h).
 // Used by core/image.cpp only.
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -35,7 +36,8 @@ class PngStream {
 
 // Decodes a whole PNG file held in `bytes`: grey, grey and alpha, RGB or RGBA (palettes and
 // transparency expanded), 1 to 16 bits, interlaced or not. Values are the stored ones scaled to
-// [0, 1] (not linearized). Throws InputError naming `file`.
-Image read_png(const std::string& file, const std::string& bytes);
+// [0, 1] (not linearized). Throws InputError naming `file`, also where the header claims more
+// than `max_values` values.
+Image read_png(const std::string& file, const std::string& bytes, uint64_t max_values);
 
 }  // namespace hcrt::detail

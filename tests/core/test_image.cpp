@@ -69,6 +69,22 @@ TEST_CASE("EXR keeps every channel exactly, IDs included") {
     }
 }
 
+TEST_CASE("an image larger than the read limit is refused before it is read") {
+    // gradient() is 8 x 4 pixels: 160 values with its 5 channels in EXR, 96 in PNG and PFM.
+    for (const auto& [name, values] :
+         {std::pair{"limit.exr", 160}, std::pair{"limit.png", 96}, std::pair{"limit.pfm", 96}}) {
+        CAPTURE(name);
+        const fs::path path = temp_folder() / name;
+        write_image(path, gradient());
+        CHECK(read_image(path, values).width == 8);
+        CHECK_THROWS_WITH_AS(read_image(path, values - 1),
+                             doctest::Contains("claims 8 x 4 pixels of"), InputError);
+        CHECK_THROWS_WITH_AS(read_image(path, values - 1),
+                             doctest::Contains((std::to_string(values - 1) + " values").c_str()),
+                             InputError);
+    }
+}
+
 TEST_CASE("a cut EXR is refused with the file's name") {
     const fs::path path = temp_folder() / "whole.exr";
     write_image(path, gradient());

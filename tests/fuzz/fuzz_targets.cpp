@@ -29,7 +29,8 @@ void load(const std::string& bytes) {
 #elif HCRT_FUZZ_TARGET == 4
     read_gltf(bytes, "/nonexistent-hcrt-fuzz/fuzz.gltf");
 #elif HCRT_FUZZ_TARGET == 5
-    detail::read_png("fuzz.png", bytes);
+    // At most 2^26 values (256 MB of floats), within the fuzzer's memory limit.
+    detail::read_png("fuzz.png", bytes, uint64_t{1} << 26);
 #else
 #error "HCRT_FUZZ_TARGET must be 0 to 5"
 #endif
