@@ -10,7 +10,7 @@ set -euo pipefail
 # package that has them, so find_package(OpenImageIO) fails without it.
 packages=(
   g++ cmake ninja-build pkg-config
-  libglm-dev libtbb-dev libopenimageio-dev openimageio-tools libpng-dev zlib1g-dev libopenexr-dev
+  libglm-dev libtbb-dev libopenimageio-dev openimageio-tools libpng-dev libopenexr-dev
   doctest-dev libbenchmark-dev
   nlohmann-json3-dev libtinyobjloader-dev libtinygltf-dev libcli11-dev libembree-dev
   libpolyclipping-dev libopenmpi-dev openmpi-bin
