@@ -25,24 +25,23 @@ target_link_libraries(hcrt_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF PNG::PNG ${CMAKE_DL_LIBS})
 
-# OpenImageIO lives in a library of its own, loaded by image.cpp on first use: linking it
-# into every program would make each one load its ~260 shared libraries at start-up.
-add_library(hcrt_image_io MODULE image_io_oiio.cpp)
-target_include_directories(hcrt_image_io PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hcrt_image_io PRIVATE OpenImageIO::OpenImageIO)
-set_target_properties(hcrt_image_io PROPERTIES
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
-  CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
-# OpenEXR, likewise a module: it loads in about 5 ms, paid only by programs that read or write
-# EXR.
-add_library(hcrt_exr MODULE image_io_exr.cpp)
-target_include_directories(hcrt_exr PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hcrt_exr PRIVATE OpenEXR::OpenEXR)
-set_target_properties(hcrt_exr PROPERTIES
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
-  CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
+# An image module: a library of its own that image.cpp opens on first use
+# (core/image_io_plugin.h), exporting only its plugin table.
+function(hcrt_add_image_module name source library)
+  add_library(${name} MODULE ${source})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${library})
+  set_target_properties(${name} PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+endfunction()
+
+# OpenImageIO: linking it into every program would make each one load its ~260 shared
+# libraries at start-up. OpenEXR loads in about 10 ms, paid only by programs that read or
+# write EXR.
+hcrt_add_image_module(hcrt_image_io image_io_oiio.cpp OpenImageIO::OpenImageIO)
+hcrt_add_image_module(hcrt_exr image_io_exr.cpp OpenEXR::OpenEXR)
 target_compile_definitions(hcrt_core PRIVATE
   HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>"
   HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>")
