@@ -36,8 +36,10 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
         m.per_thread += 3.0 * r.gather_hemicube * r.gather_hemicube * 8;
     }
     if ((r.light_directed || r.integrator == IntegratorKind::automatic) && r.exact_outline &&
-        !scene.emitters.empty())
+        !scene.emitters.empty()) {
         m.shafts = double(kShaftCacheBudget);
+        m.per_thread += double(kUnkeptShafts * kMaxShaftBytes);  // built past the budget
+    }
     if (image_library) {
         m.image_library = kImageLibraryBytes;
         m.image += std::min<double>(double(kEarlyPartBytes),

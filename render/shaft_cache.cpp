@@ -344,11 +344,27 @@ const Shaft& ShaftCache::find(uint32_t e, const Vec3& eye, ShaftLookup& lookup) 
     if (it != m_table->map.end()) {
         shaft = it->second.get();
     } else {
+        for (const ShaftLookup::Unkept& u : lookup.unkept) {
+            if (u.shaft && u.cube == cube && u.emitter == e) {
+                slot = {cube, e, u.shaft.get()};
+                return *u.shaft;
+            }
+        }
         auto built = std::make_unique<Shaft>(build(e, m_origin + g * m_cube, lookup));
+        ++lookup.builds;
         const size_t bytes = built->bytes();
         if (m_bytes.load(std::memory_order_relaxed) + bytes > m_budget) {
-            lookup.unkept = std::move(built);  // (no slot names it)
-            return *lookup.unkept;
+            // Kept by this lookup alone, in place of its oldest such entry (and of the recent
+            // slot that named that one).
+            ShaftLookup::Unkept& u = lookup.unkept[lookup.next_unkept++ % lookup.unkept.size()];
+            if (u.shaft) {
+                ShaftLookup::Slot& old =
+                    lookup.recent[mix(u.cube, u.emitter) % lookup.recent.size()];
+                if (old.shaft == u.shaft.get()) old = ShaftLookup::Slot{};
+            }
+            u = {cube, e, std::move(built)};
+            slot = {cube, e, u.shaft.get()};
+            return *u.shaft;
         }
         const auto [at, inserted] = m_table->map.emplace(key, std::move(built));
         if (inserted) {

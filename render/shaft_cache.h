@@ -53,6 +53,10 @@ inline constexpr int kMaxSolidTriangles = 4096;
 inline constexpr double kShaftGridPerDiagonal = 64.0;
 // Bytes kept at most (the shipped scenes keep 2 to 12 MB).
 inline constexpr size_t kShaftCacheBudget = size_t{64} << 20;
+// Entries built past the budget that each thread keeps, and a bound on one entry's bytes (a
+// shaft of kMaxShaftTriangles: its corners, vertices, indices, IDs, clusters and hierarchy).
+inline constexpr size_t kUnkeptShafts = 8;
+inline constexpr size_t kMaxShaftBytes = kMaxShaftTriangles * 256;
 
 struct Shaft {
     bool whole_scene = false;   // too many triangles: rasterize the whole scene
@@ -61,7 +65,9 @@ struct Shaft {
     size_t bytes() const;
 };
 
-// Per-thread memory of one cache: recent lookups, and an entry built past the budget.
+// Per-thread memory of one cache: recent lookups, and the last entries built past the
+// budget, which only this lookup keeps (so that a thread that keeps meeting the same cubes,
+// as neighbouring pixels do, does not build their shafts again each time).
 struct ShaftLookup {
     struct Slot {
         uint64_t cube = ~uint64_t{0};
@@ -69,7 +75,14 @@ struct ShaftLookup {
         const Shaft* shaft = nullptr;
     };
     std::array<Slot, 64> recent;
-    std::unique_ptr<Shaft> unkept;
+    struct Unkept {
+        uint64_t cube = ~uint64_t{0};
+        uint32_t emitter = 0;
+        std::unique_ptr<Shaft> shaft;
+    };
+    std::array<Unkept, kUnkeptShafts> unkept;  // replaced in turn
+    size_t next_unkept = 0;
+    size_t builds = 0;                // shafts this lookup has built
     std::vector<uint32_t> triangles;  // scratch of build()
     std::vector<Vec3> corners;
 };

@@ -58,6 +58,9 @@ TEST_CASE("a shaft holds every triangle that a segment from its cube to its emit
         const Shaft shaft = cache.build(0, lo, scratch);
         REQUIRE_FALSE(shaft.whole_scene);
         held += shaft.corners.size() / 3;
+        // Within the per-triangle bound that the memory estimate counts for unkept shafts.
+        CHECK(shaft.bytes() <=
+              (shaft.corners.size() / 3 + 32) * (kMaxShaftBytes / kMaxShaftTriangles));
         auto in_shaft = [&](const Vec3& p, const Vec3& q, const Vec3& r) {
             for (size_t k = 0; k < shaft.corners.size(); k += 3) {
                 if (glm::length(shaft.corners[k] + centre - p) < 1e-6 &&
@@ -124,6 +127,36 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
     CHECK(probe.counts.window_pixels > 0);
     CHECK(probe.ctx->shafts->entries() > 10);
     CHECK(unkept.entries() == 0);
+}
+
+TEST_CASE("past the budget a thread keeps its last shafts, and builds each once while it does") {
+    const Scene scene = load_scene((kScenes / "room.json").string());
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    REQUIRE(ctx->emitters.count() >= 2);
+    ShaftCache cache(scene, ctx->raster, ctx->emitters, ctx->light_directed, 0);
+    ShaftLookup lookup;
+    // Eyes in five cubes along the floor, three cubes apart.
+    auto eye = [&](int cube) { return Vec3(-2.0 + cube * 3.0 * cache.cube_size(), 0.0, 0.5); };
+    // Four cubes for both lights, met five times: eight shafts, as many as a lookup keeps.
+    // Its recent slots are cleared each time, as if other cubes had taken them.
+    for (int round = 0; round < 5; ++round) {
+        lookup.recent.fill(ShaftLookup::Slot{});
+        for (int cube = 0; cube < 4; ++cube) {
+            for (uint32_t e = 0; e < 2; ++e)
+                CHECK_FALSE(cache.find(e, eye(cube), lookup).whole_scene);
+        }
+    }
+    CHECK(cache.entries() == 0);
+    CHECK(lookup.builds == 8);
+    // A ninth replaces the oldest (the first cube's, first light's), which is then built
+    // again when met; the last cube's stay.
+    cache.find(0, eye(4), lookup);
+    CHECK(lookup.builds == 9);
+    lookup.recent.fill(ShaftLookup::Slot{});
+    cache.find(0, eye(0), lookup);
+    CHECK(lookup.builds == 10);
+    cache.find(1, eye(3), lookup);
+    CHECK(lookup.builds == 10);
 }
 
 TEST_CASE("a shaft keeps a closed solid's faces toward its cube, an open one's all") {
