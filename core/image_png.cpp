@@ -32,9 +32,25 @@ struct PngMessage {
 // Warnings (an unknown chunk, a bad ancillary CRC) do not stop a read or write.
 void on_png_warning(png_structp, png_const_charp) {}
 
-bool begin_write(png_structp png, png_infop info, std::FILE* file, int width, int height) {
+// The file being written, and why writing to it failed (libpng's own writer says only
+// "Write Error").
+struct PngSink {
+    std::FILE* file = nullptr;
+};
+
+void write_bytes(png_structp png, png_bytep data, size_t count) {
+    auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
+    if (std::fwrite(data, 1, count, sink->file) != count) png_error(png, std::strerror(errno));
+}
+
+void flush_bytes(png_structp png) {
+    auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
+    if (std::fflush(sink->file) != 0) png_error(png, std::strerror(errno));
+}
+
+bool begin_write(png_structp png, png_infop info, PngSink& sink, int width, int height) {
     if (setjmp(png_jmpbuf(png))) return false;
-    png_init_io(png, file);
+    png_set_write_fn(png, &sink, write_bytes, flush_bytes);
     png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                  PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
@@ -65,6 +81,7 @@ bool end_write(png_structp png) {
 
 struct PngStream::State {
     std::FILE* file = nullptr;
+    PngSink sink;
     png_structp png = nullptr;
     png_infop info = nullptr;
     int width = 0, height = 0, rows_written = 0;
@@ -91,7 +108,8 @@ PngStream::PngStream(const std::filesystem::path& path, const Image& layout)
         std::snprintf(s.message.text, sizeof s.message.text, "out of memory");
         return;
     }
-    s.ok = begin_write(s.png, s.info, s.file, s.width, s.height);
+    s.sink.file = s.file;
+    s.ok = begin_write(s.png, s.info, s.sink, s.width, s.height);
 }
 
 PngStream::~PngStream() {
