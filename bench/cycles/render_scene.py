@@ -4,10 +4,12 @@ interreflection (docs/benchmarks.md, "Interreflection").
     blender -b --factory-startup -P bench/cycles/render_scene.py -- SCENE.json OUT.exr \
         [--resolution WxH] [--samples N] [--bounces N] [--seed N]
 
-Reads polygons and polyhedra (vertices, faces) with their materials: diffuse as a Lambertian
-BSDF of that albedo, emission as emitted radiance on the polygon's front (both sides when
-two_sided), so that a pixel's value means what hcrt's does (radiance, linear). Boxes,
-spheres, cylinders, meshes and transforms are not read: scenes that use them are refused.
+Reads polygons and polyhedra (vertices, faces), boxes (min, max) and cylinders (base, top,
+radius, tessellation, caps: the same faceted prism, shaded smooth, as hcrt's exact normals
+are) with their materials: diffuse as a Lambertian BSDF of that albedo, emission as emitted
+radiance on the polygon's front (both sides when two_sided), so that a pixel's value means
+what hcrt's does (radiance, linear), each under its transform. Spheres and meshes are not
+read: scenes that use them are refused.
 The film is linear (view transform Standard), its pixel filter a box of one pixel.
 """
 import json
@@ -73,6 +75,54 @@ def material(name, spec):
     return m
 
 
+def box(obj):
+    """The box's corners and its six faces, wound outward."""
+    (x0, y0, z0), (x1, y1, z1) = obj["min"], obj["max"]
+    vertices = [(x, y, z) for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]
+    # Corner index: 4 * (x is max) + 2 * (y is max) + (z is max).
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    return vertices, faces, False
+
+
+def cylinder(obj):
+    """The inscribed prism of `tessellation` sides, with its caps, wound outward."""
+    base, top = Vector(obj["base"]), Vector(obj["top"])
+    radius, n = obj["radius"], obj.get("tessellation", 24)
+    axis = (top - base).normalized()
+    u = axis.orthogonal().normalized()
+    v = axis.cross(u)
+    ring = [math.cos(2 * math.pi * k / n) * u + math.sin(2 * math.pi * k / n) * v
+            for k in range(n)]
+    vertices = [tuple(base + radius * r) for r in ring] + [tuple(top + radius * r) for r in ring]
+    faces = [(k, (k + 1) % n, n + (k + 1) % n, n + k) for k in range(n)]
+    if obj.get("caps", True):
+        faces += [tuple(reversed(range(n))), tuple(range(n, 2 * n))]
+    return vertices, faces, True
+
+
+def transform(steps):
+    """The matrix of a transform's steps, applied in the order given (docs/scene-format.md)."""
+    if isinstance(steps, dict):
+        steps = [steps]
+    m = Matrix.Identity(4)
+    for step in steps:
+        if "translate" in step:
+            t = Matrix.Translation(Vector(step["translate"]))
+        elif "rotate" in step:
+            r = step["rotate"]
+            t = Matrix.Rotation(math.radians(r["angle"]), 4, Vector(r["axis"]).normalized())
+        elif "scale" in step:
+            f = step["scale"]
+            f = [f, f, f] if isinstance(f, (int, float)) else f
+            t = Matrix.Diagonal((*f, 1.0))
+        elif "matrix" in step:
+            t = Matrix(step["matrix"])
+        else:
+            raise SystemExit(f"render_scene.py: transform step {step} is not exported")
+        m = t @ m
+    return m
+
+
 def main():
     scene_path, out, resolution, samples, bounces, seed = arguments()
     data = json.load(open(scene_path))
@@ -80,17 +130,30 @@ def main():
     scene = bpy.context.scene
     materials = {name: material(name, spec) for name, spec in data["materials"].items()}
     for i, obj in enumerate(data["objects"]):
-        if "transform" in obj:
-            raise SystemExit(f"render_scene.py: object {i}: transforms are not exported")
+        smooth = False
         if obj["type"] == "polygon":
             vertices, faces = obj["vertices"], [list(range(len(obj["vertices"])))]
         elif obj["type"] == "polyhedron":
             vertices, faces = obj["vertices"], obj["faces"]
+        elif obj["type"] == "box":
+            vertices, faces, smooth = box(obj)
+        elif obj["type"] == "cylinder":
+            vertices, faces, smooth = cylinder(obj)
         else:
             raise SystemExit(f"render_scene.py: object {i}: type {obj['type']} is not exported")
+        if "transform" in obj:
+            m = transform(obj["transform"])
+            vertices = [tuple(m @ Vector(v)) for v in vertices]
+            if m.to_3x3().determinant() < 0:  # a mirror: keep the faces wound outward
+                faces = [tuple(reversed(f)) for f in faces]
         mesh = bpy.data.meshes.new(f"object{i}")
         mesh.from_pydata([tuple(v) for v in vertices], [], [tuple(f) for f in faces])
         mesh.materials.append(materials[obj["material"]])
+        if smooth and obj["type"] == "cylinder":
+            # The sides smooth (the caps stay flat: their normals are the axis already).
+            n = obj.get("tessellation", 24)
+            for k, face in enumerate(mesh.polygons):
+                face.use_smooth = k < n
         scene.collection.objects.link(bpy.data.objects.new(f"object{i}", mesh))
     # The camera: eye, look_at, up, vertical field of view.
     cam = data["camera"]
