@@ -372,9 +372,16 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     };
     tbb::enumerable_thread_specific<Local> locals;
     std::vector<std::vector<Radiosity::Entry>> rows(sides);
-    // Progress: the rows are most of the work; the iterations follow.
+    // Progress: the rows are most of the work; the iterations follow. What is reported never
+    // falls: rows finish on any thread, and the residual need not fall every iteration.
     std::mutex progress_mutex;
-    std::atomic<size_t> rows_done{0};
+    size_t rows_done = 0;  // under progress_mutex
+    double reported = 0.0;
+    auto report = [&](double fraction) {
+        if (fraction < reported) return;
+        reported = fraction;
+        params.progress(fraction);
+    };
     auto stopped = [&] { return params.cancel && params.cancel->load(std::memory_order_relaxed); };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
         if (stopped()) return;
@@ -413,10 +420,10 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                 local.sum[col] = 0.0;
             }
         }
-        const size_t done = rows_done.fetch_add(range.size()) + range.size();
         if (params.progress) {
             std::lock_guard<std::mutex> lock(progress_mutex);
-            params.progress(0.9 * double(done) / double(sides));
+            rows_done += range.size();
+            report(0.9 * double(rows_done) / double(sides));
         }
     });
     if (stopped()) throw RenderCancelled();
@@ -454,10 +461,10 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         // (The residual falls about geometrically: report its progress towards the tolerance.)
         if (params.progress && r.m_stats.residual > 0.0) {
             const double to_go = std::log(r.m_stats.residual / params.tolerance);
-            params.progress(0.9 + 0.1 * std::clamp(1.0 - to_go / 10.0, 0.0, 0.99));
+            report(0.9 + 0.1 * std::clamp(1.0 - to_go / 10.0, 0.0, 0.99));
         }
     }
-    if (params.progress) params.progress(1.0);
+    if (params.progress) report(1.0);
 
     // Corners: the area-weighted mean of the reflected radiosity around them.
     std::vector<double> weight(corner_count, 0.0);
