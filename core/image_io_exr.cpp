@@ -192,7 +192,12 @@ bool read_exr(const std::string& path, uint64_t max_values, Image& image, std::s
         }
         // Sizes come from the header: checked before anything is allocated for them.
         const uint64_t values = w > 0 && h > 0 ? uint64_t(w) * uint64_t(h) * names.size() : 0;
-        if (w <= 0 || h <= 0 || names.empty() || values > max_values) {
+        if (w <= 0 || h <= 0 || names.empty()) {
+            error = "its header claims an empty image (" + std::to_string(w) + " x " +
+                    std::to_string(h) + " pixels of " + std::to_string(names.size()) + " channels)";
+            return false;
+        }
+        if (values > max_values) {
             error = detail::too_many_values(w, h, static_cast<long long>(names.size()), max_values);
             return false;
         }
