@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <mutex>
@@ -51,6 +52,15 @@ void send_bytes(const void* data, size_t bytes, MpiTag tag) {
 }
 
 bool init(int& rank, int& size, std::string& error) {
+    // Ranks that all run on this machine ask Open MPI for its ob1 layer (shared memory there),
+    // unless the user has chosen a messaging layer (OMPI_MCA_pml, which `mpirun --mca pml`
+    // sets). Left to choose, Open MPI first starts its UCX layer, which fails without network
+    // hardware, before it settles on ob1: a job on one machine starts about 0.2 s sooner
+    // (docs/benchmarks.md, "Two ranks against two threads"). Every rank decides alike, from
+    // the sizes mpirun gives it.
+    const char* world = std::getenv("OMPI_COMM_WORLD_SIZE");
+    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+    if (world && local && std::strcmp(world, local) == 0) ::setenv("OMPI_MCA_pml", "ob1", 0);
     int provided = 0;
     if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided) != MPI_SUCCESS) {
         error = "MPI_Init_thread failed";
