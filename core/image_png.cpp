@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
@@ -166,6 +167,9 @@ std::string PngStream::error() const {
 
 namespace {
 
+// Deflate packs at most 1032 bytes into one.
+constexpr uint64_t kMaxDeflateRatio = 1032;
+
 // The file in memory, read by libpng through read_bytes().
 struct PngSource {
     PngMessage message;
@@ -190,6 +194,10 @@ struct PngHeader {
 bool read_header(png_structp png, png_infop info, PngSource& source, PngHeader& header) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_set_read_fn(png, &source, read_bytes);
+    // A chunk's buffer is allocated at the size its header claims (and a compressed text or
+    // profile at what it inflates to): at most what the file's bytes could hold, deflated.
+    png_set_chunk_malloc_max(png, static_cast<png_alloc_size_t>(std::min<uint64_t>(
+                                      uint64_t(source.size) * kMaxDeflateRatio + 4096, 64u << 20)));
     png_read_info(png, info);
     png_set_expand(png);  // palettes to RGB, grey below 8 bits to 8, transparency to alpha
     png_set_interlace_handling(png);
@@ -209,14 +217,25 @@ bool read_rows(png_structp png, png_bytepp rows) {
     return true;
 }
 
-constexpr uint64_t kMaxDeflateRatio = 1032;
-
 }  // namespace
 
 Image read_png(const std::string& file, const std::string& bytes, uint64_t max_values) {
     const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
     if (bytes.size() < 8 || png_sig_cmp(data, 0, 8) != 0) {
         throw InputError(file, "", "not a PNG image: it does not begin with PNG's signature");
+    }
+    // libpng allocates a text chunk at the length its header claims before it reads it (and
+    // this libpng does not hold that to its chunk limit): every chunk must fit in the file.
+    for (size_t at = 8; at + 8 <= bytes.size();) {
+        const uint64_t length = (uint64_t(data[at]) << 24) | (uint64_t(data[at + 1]) << 16) |
+                                (uint64_t(data[at + 2]) << 8) | uint64_t(data[at + 3]);
+        if (length + 12 > bytes.size() - at) {
+            throw InputError(file, "byte " + std::to_string(at),
+                             "the file ends inside a chunk that claims " + std::to_string(length) +
+                                 " bytes (" + std::to_string(bytes.size() - at) + " are left)");
+        }
+        if (std::memcmp(data + at + 4, "IEND", 4) == 0) break;
+        at += static_cast<size_t>(length) + 12;
     }
     PngSource source;
     source.data = data;

@@ -410,7 +410,7 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
                                         "\"white\", \"center\": [0, 0, 0], \"radius\": 1e-300},"));
     fs::remove(work_folder() / "loop.json");
     fs::create_symlink(work_folder() / "loop.json", work_folder() / "loop.json");
-    // A PNG, and the same PNG cut short (libpng complains on stderr by itself).
+    // A PNG, and the same PNG cut short inside its sRGB chunk.
     REQUIRE(hcrt("render good.json -o image.png -q --resolution 8x8 --hemicube 8").status == 0);
     write("cut.png", slurp(work_folder() / "image.png").substr(0, 60));
     write("no_mtl.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 1\nusemtl x\nf 1 2 3\n");
@@ -494,7 +494,7 @@ TEST_CASE("bad input: one message, exit status 2, no output file") {
         {"info loop.json", "loop.json: the scene file is a symbolic link loop"},
         {"info image.png", "image.png: not a scene file (it looks like a PNG image)"},
         {"render no_mtl.json -o a.png", "missing.mtl: the MTL file does not exist"},
-        {"compare cut.png cut.png", "cut.png: cannot read the image:"},
+        {"compare cut.png cut.png", "cut.png: byte 49: the file ends inside a chunk"},
         {"compare /dev/zero good.json",
          "/dev/zero: the image is a character device; only regular files are read"},
         {"render mesh_zero.json -o a.png", "the mesh file is a character device"},

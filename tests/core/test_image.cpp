@@ -216,7 +216,16 @@ TEST_CASE("bad PNG files are refused with the file's name") {
     CHECK_THROWS_WITH_AS(read_image(write_bytes("text.png", "PF\n1 1\n-1\n")),
                          doctest::Contains("text.png: not a PNG image"), InputError);
     CHECK_THROWS_WITH_AS(read_image(write_bytes("cut.png", good.substr(0, good.size() - 20))),
-                         doctest::Contains("cut.png: cannot read the image"), InputError);
+                         doctest::Contains("cut.png: byte 33: the file ends inside a chunk"),
+                         InputError);
+    // A text chunk that claims 1.9 GB in a file of about 150 bytes (a fuzzer's finding: libpng
+    // would allocate the chunk before reading it).
+    const std::string text = png_file({png_header(2, 1, 8, 2), {"tEXt", std::string("a\0b", 3)}});
+    const std::string claims = text + be32(1879048205) + "tEXt" + std::string(100, 'x');
+    CHECK_THROWS_WITH_AS(read_image(write_bytes("claims.png", claims)),
+                         doctest::Contains("claims.png: byte 48: the file ends inside a chunk "
+                                           "that claims 1879048205 bytes"),
+                         InputError);
     std::string bad_crc = good;
     bad_crc[29] ^= 1;  // the IHDR chunk's CRC
     CHECK_THROWS_WITH_AS(read_image(write_bytes("crc.png", bad_crc)),

@@ -18,7 +18,7 @@ cp tests/data/*.obj tests/data/mesh/*.obj "$corpus/obj/"
 cp tests/data/mesh/*.ply "$corpus/ply/"
 cp tests/data/mesh/*.stl "$corpus/stl/"
 cp tests/data/mesh/*.gltf tests/data/mesh/*.glb "$corpus/gltf/"
-cp docs/images/plate2/*.png "$corpus/png/"
+cp docs/images/plate2/*.png tests/data/png/*.png "$corpus/png/"
 for t in scene obj ply stl gltf png; do
   echo "fuzz_$t: ${seconds} s"
   build/fuzz/tests/fuzz/fuzz_$t "$corpus/$t" -max_total_time="$seconds" -timeout=10 \
