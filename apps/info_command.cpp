@@ -45,7 +45,7 @@ int run_info(const InfoArgs& args) {
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
         "memory       at most about %.0f MiB on %d threads: scene %.0f, render %.0f, image "
-        "bands%s %.0f, %.1f per thread, image library %.0f (for .hdr, .jpg, .tif)",
+        "bands%s %.0f, %.1f per thread, image library %.0f (for .jpg, .tif)",
         m.total * mib, threads, m.scene * mib, m.render * mib, args.aovs ? " with AOVs" : "",
         m.image * mib, m.per_thread * mib, m.image_library * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);

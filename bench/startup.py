@@ -49,6 +49,7 @@ def main():
         ("render room 128x96 to .pfm (own work)", room + ["-o", os.path.join(out, "r.pfm")]),
         ("render room 128x96 to .png", room + ["-o", os.path.join(out, "r.png")]),
         ("render room 128x96 to .exr", room + ["-o", os.path.join(out, "r.exr")]),
+        ("render room 128x96 to .hdr", room + ["-o", os.path.join(out, "r.hdr")]),
         ("render room 128x96 to .tif", room + ["-o", os.path.join(out, "r.tif")]),
     ]
     times = {name: [] for name, _ in commands}
@@ -66,14 +67,15 @@ def main():
     for name in ("hcrt --version", "hcrt info scenes/room.json", "bad input (missing scene)"):
         print("%-40s %6.1f ms  %s" % (name, med[name], "meets < 50 ms" if med[name] < 50 else "MISSES < 50 ms"))
     # PNG goes through libpng, linked into hcrt: the .pfm run pays its load too, so a PNG
-    # render's library load is 0 here. EXR goes through the OpenEXR module, TIFF through
-    # OpenImageIO.
-    lib = {".png": 0.0, ".exr": med["OpenEXR module load alone"],
+    # render's library load is 0 here, as an HDR's (written by hcrt itself). EXR goes through
+    # the OpenEXR module, TIFF through OpenImageIO.
+    lib = {".png": 0.0, ".hdr": 0.0, ".exr": med["OpenEXR module load alone"],
            ".tif": med["image library load alone"]}
     for render, own in (("render 32x32 to .png", "render 32x32 to .pfm (own work)"),
                         ("render 32x32 to .exr", "render 32x32 to .pfm (own work)"),
                         ("render room 128x96 to .png", "render room 128x96 to .pfm (own work)"),
                         ("render room 128x96 to .exr", "render room 128x96 to .pfm (own work)"),
+                        ("render room 128x96 to .hdr", "render room 128x96 to .pfm (own work)"),
                         ("render room 128x96 to .tif", "render room 128x96 to .pfm (own work)")):
         load = lib[render[-4:]]
         excess = med[render] - max(load, med[own])

@@ -15,6 +15,7 @@
 
 #include <chrono>
 #include <future>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -202,10 +203,20 @@ void check_output_path(const std::filesystem::path& path) {
 
 namespace {
 
+// A file core writes itself, band by band: PFM and HDR by hand, PNG through libpng.
+class CoreStream {
+  public:
+    virtual ~CoreStream() = default;
+    virtual bool opened() const = 0;
+    virtual bool write(const Image& band) = 0;
+    virtual bool close() = 0;
+    virtual std::string error() const { return std::strerror(errno); }
+};
+
 // Portable float map, colour: OpenImageIO 2.4 reads it but writes 8-bit P6 under that name.
 // Rows run bottom to top, so each band goes to its place in a file of the full size; a
 // negative scale means little-endian floats.
-class PfmStream {
+class PfmStream final : public CoreStream {
   public:
     PfmStream(const std::filesystem::path& tmp, const Image& layout)
         : m_width(layout.width), m_height(layout.height), m_origin_y(layout.y) {
@@ -215,11 +226,11 @@ class PfmStream {
         m_ok = n > 0;
         m_header = n > 0 ? n : 0;
     }
-    ~PfmStream() {
+    ~PfmStream() override {
         if (m_file) std::fclose(m_file);
     }
-    bool opened() const { return m_file != nullptr; }
-    bool write(const Image& band) {
+    bool opened() const override { return m_file != nullptr; }
+    bool write(const Image& band) override {
         const size_t row = static_cast<size_t>(m_width) * 3;
         std::vector<float> rgb(row);
         const size_t nch = band.channels.size();
@@ -236,7 +247,7 @@ class PfmStream {
         }
         return m_ok;
     }
-    bool close() {
+    bool close() override {
         const bool ok = std::fclose(m_file) == 0 && m_ok;
         m_file = nullptr;
         return ok;
@@ -249,13 +260,80 @@ class PfmStream {
     bool m_ok = false;
 };
 
+// Radiance RGBE (.hdr), rows top to bottom, each pixel a shared exponent and three 8-bit
+// mantissas as Ward's float2rgbe makes them (negative and non-finite values stored as 0),
+// written flat: a valid encoding's largest mantissa is at least 128, so no pixel can read as
+// the marker that starts a run-length encoded row.
+class HdrStream final : public CoreStream {
+  public:
+    HdrStream(const std::filesystem::path& tmp, const Image& layout) : m_width(layout.width) {
+        m_file = std::fopen(tmp.c_str(), "wb");
+        if (!m_file) return;
+        m_ok = std::fprintf(m_file,
+                            "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\nSOFTWARE=hcrt\n\n-Y %d +X %d\n",
+                            layout.height, layout.width) > 0;
+    }
+    ~HdrStream() override {
+        if (m_file) std::fclose(m_file);
+    }
+    bool opened() const override { return m_file != nullptr; }
+    bool write(const Image& band) override {
+        std::vector<unsigned char> row(static_cast<size_t>(m_width) * 4);
+        const size_t nch = band.channels.size();
+        for (int y = 0; m_ok && y < band.height; ++y) {
+            const float* in = band.at(0, y);
+            for (int x = 0; x < m_width; ++x)
+                rgbe(in + x * nch, &row[static_cast<size_t>(x) * 4]);
+            m_ok = std::fwrite(row.data(), 1, row.size(), m_file) == row.size();
+        }
+        return m_ok;
+    }
+    bool close() override {
+        const bool ok = std::fclose(m_file) == 0 && m_ok;
+        m_file = nullptr;
+        return ok;
+    }
+    static void rgbe(const float* rgb, unsigned char* out) {
+        float c[3];
+        for (int k = 0; k < 3; ++k)
+            c[k] = rgb[k] > 0.0f ? std::min(rgb[k], std::numeric_limits<float>::max()) : 0.0f;
+        const float v = std::max({c[0], c[1], c[2]});
+        if (v < 1e-32f) {
+            std::fill_n(out, 4, 0);
+            return;
+        }
+        int e = 0;
+        const float scale = std::frexp(v, &e) * 256.0f / v;
+        for (int k = 0; k < 3; ++k)
+            out[k] = static_cast<unsigned char>(c[k] * scale);
+        out[3] = static_cast<unsigned char>(e + 128);
+    }
+
+  private:
+    std::FILE* m_file = nullptr;
+    int m_width;
+    bool m_ok = false;
+};
+
+// libpng's stream (core/image_png.h) as a CoreStream.
+class PngFile final : public CoreStream {
+  public:
+    PngFile(const std::filesystem::path& tmp, const Image& layout) : m_png(tmp, layout) {}
+    bool opened() const override { return m_png.opened(); }
+    bool write(const Image& band) override { return m_png.write(band); }
+    bool close() override { return m_png.close(); }
+    std::string error() const override { return m_png.error(); }
+
+  private:
+    detail::PngStream m_png;
+};
+
 }  // namespace
 
 struct ImageFileStream::State {
     std::filesystem::path path, tmp;
     std::optional<WritingOutput> writing;
-    std::optional<PfmStream> pfm;
-    std::optional<detail::PngStream> png;
+    std::unique_ptr<CoreStream> own;                 // PFM, HDR and PNG
     const detail::ImageIoPlugin* library = nullptr;  // for formats core does not write itself
     void* stream = nullptr;                          // the library's stream
     bool finished = false;
@@ -273,8 +351,7 @@ struct ImageFileStream::State {
             library->close(stream, false, ignored);
             stream = nullptr;
         }
-        pfm.reset();
-        png.reset();
+        own.reset();
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
         writing.reset();
@@ -290,14 +367,11 @@ ImageFileStream::ImageFileStream(const std::filesystem::path& path, const Image&
     // Temporary name in the same folder, same extension so OpenImageIO picks the format.
     s.tmp = temporary_output_path(path);
     s.writing.emplace(s.tmp);
-    if (format == ImageFormat::pfm) {
-        s.pfm.emplace(s.tmp, layout);
-        if (!s.pfm->opened()) s.fail("");
-        return;
-    }
-    if (format == ImageFormat::png) {
-        s.png.emplace(s.tmp, layout);
-        if (!s.png->opened()) s.fail(s.png->error());
+    if (format == ImageFormat::pfm) s.own = std::make_unique<PfmStream>(s.tmp, layout);
+    if (format == ImageFormat::hdr) s.own = std::make_unique<HdrStream>(s.tmp, layout);
+    if (format == ImageFormat::png) s.own = std::make_unique<PngFile>(s.tmp, layout);
+    if (s.own) {
+        if (!s.own->opened()) s.fail(s.own->error());
         return;
     }
     std::string error;
@@ -313,12 +387,8 @@ ImageFileStream::~ImageFileStream() {
 void ImageFileStream::write(const Image& part) {
     State& s = *m_state;
     if (!s.error.empty()) throw std::runtime_error(s.error);
-    if (s.pfm) {
-        if (!s.pfm->write(part)) s.fail(std::strerror(errno));
-        return;
-    }
-    if (s.png) {
-        if (!s.png->write(part)) s.fail(s.png->error());
+    if (s.own) {
+        if (!s.own->write(part)) s.fail(s.own->error());
         return;
     }
     std::string error;
@@ -330,12 +400,9 @@ void ImageFileStream::finish() {
     if (!s.error.empty()) throw std::runtime_error(s.error);
     bool ok;
     std::string error;
-    if (s.pfm) {
-        ok = s.pfm->close();
-        if (!ok) error = std::strerror(errno);
-    } else if (s.png) {
-        ok = s.png->close();
-        if (!ok) error = s.png->error();
+    if (s.own) {
+        ok = s.own->close();
+        if (!ok) error = s.own->error();
     } else {
         void* stream = std::exchange(s.stream, nullptr);
         ok = s.library->close(stream, true, error);

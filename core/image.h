@@ -1,6 +1,6 @@
 #pragma once
-// Float images with named channels, and image files: PFM by hand, PNG through libpng, EXR
-// through OpenEXR and the other formats through OpenImageIO (both loaded on first use, see
+// Float images with named channels, and image files: PFM and HDR by hand, PNG through libpng,
+// EXR through OpenEXR and the other formats through OpenImageIO (both loaded on first use, see
 // core/image_io_plugin.h).
 //
 // Pixels are stored interleaved, row by row from the top. The first three channels of a
@@ -106,11 +106,11 @@ inline unsigned char srgb_byte(float linear) {
     return static_cast<unsigned char>(std::lround(255.0f * srgb_encode(linear)));
 }
 
-// Whether files of this format go through the image library, OpenImageIO (0.4 s to load):
-// HDR, JPEG and TIFF. PFM is written by core itself, PNG through libpng (linked in) and EXR
-// through OpenEXR (a module of its own, about 5 ms to load).
+// Whether files of this format are written through the image library, OpenImageIO (0.4 s to
+// load): JPEG and TIFF. PFM and HDR are written by core itself, PNG through libpng (linked in)
+// and EXR through OpenEXR (a module of its own, about 10 ms to load).
 inline bool needs_image_library(ImageFormat format) {
-    return format == ImageFormat::hdr || format == ImageFormat::jpg || format == ImageFormat::tif;
+    return format == ImageFormat::jpg || format == ImageFormat::tif;
 }
 
 // Image files larger than this are refused before they are opened.

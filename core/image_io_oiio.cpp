@@ -46,8 +46,8 @@ class QuietStderr {
     int m_saved = -1;
 };
 
-// An image file being written, part by part: HDR, JPEG or TIFF (EXR and PNG have libraries of
-// their own, PFM is written by core).
+// An image file being written, part by part: JPEG or TIFF (EXR and PNG have libraries of
+// their own, PFM and HDR are written by core).
 struct OutputStream {
     std::unique_ptr<OIIO::ImageOutput> out;
     ImageFormat format;
@@ -58,10 +58,9 @@ struct OutputStream {
 // The file's spec for an image laid out as `layout` (its pixels unused): RGB, its pixels
 // alone (a crop's place in the frame is kept by EXR only).
 OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile) {
-    OIIO::ImageSpec spec(layout.width, layout.height, 3,
-                         format == ImageFormat::jpg   ? OIIO::TypeDesc::UINT8
-                         : format == ImageFormat::tif ? OIIO::TypeDesc::UINT16
-                                                      : OIIO::TypeDesc::FLOAT);
+    OIIO::ImageSpec spec(
+        layout.width, layout.height, 3,
+        format == ImageFormat::jpg ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
     if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
     if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
     if (tile > 0) {
@@ -78,8 +77,8 @@ OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile) {
 void* open_with_oiio(const std::string& path, const Image& layout, ImageFormat format, int tile,
                      std::string& error) {
     const QuietStderr quiet;
-    if (format == ImageFormat::exr || format == ImageFormat::png || format == ImageFormat::pfm) {
-        error = "libhcrt_image_io.so writes HDR, JPEG and TIFF only";
+    if (format != ImageFormat::jpg && format != ImageFormat::tif) {
+        error = "libhcrt_image_io.so writes JPEG and TIFF only";
         return nullptr;
     }
     auto stream = std::make_unique<OutputStream>();
@@ -109,9 +108,8 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
     const size_t nch = part.channels.size();
     std::vector<unsigned char> bytes;
     std::vector<uint16_t> shorts;
-    std::vector<float> rgb;
-    const void* data = part.pixels.data();
-    OIIO::TypeDesc type = OIIO::TypeDesc::FLOAT;
+    const void* data;
+    OIIO::TypeDesc type;
     if (stream->format == ImageFormat::jpg) {
         bytes.resize(count * 3);
         for (size_t i = 0; i < count; ++i) {
@@ -120,7 +118,7 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
         }
         data = bytes.data();
         type = OIIO::TypeDesc::UINT8;
-    } else if (stream->format == ImageFormat::tif) {
+    } else {
         shorts.resize(count * 3);
         for (size_t i = 0; i < count; ++i) {
             for (int c = 0; c < 3; ++c) {
@@ -130,13 +128,6 @@ bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
         }
         data = shorts.data();
         type = OIIO::TypeDesc::UINT16;
-    } else if (nch != 3) {
-        rgb.resize(count * 3);
-        for (size_t i = 0; i < count; ++i) {
-            for (int c = 0; c < 3; ++c)
-                rgb[i * 3 + c] = part.pixels[i * nch + c];
-        }
-        data = rgb.data();
     }
     // The file's pixel (0, 0) is the image's first pixel: parts are placed by their offset
     // from the image's corner in the frame.

@@ -1,7 +1,7 @@
 #pragma once
 // The boundary between core/image.cpp and the image modules it loads on first use: the
-// OpenImageIO code in core/image_io_oiio.cpp (libhcrt_image_io.so: HDR, JPEG, TIFF and any
-// format read) and the OpenEXR code in core/image_io_exr.cpp (libhcrt_exr.so).
+// OpenImageIO code in core/image_io_oiio.cpp (libhcrt_image_io.so: JPEG, TIFF, and reading
+// any other format) and the OpenEXR code in core/image_io_exr.cpp (libhcrt_exr.so).
 //
 // Debian's OpenImageIO pulls in about 260 shared libraries (OpenCV, ffmpeg, GDAL, ...), and
 // loading them takes about 0.4 s. So only libhcrt_image_io.so links OpenImageIO, and image.cpp

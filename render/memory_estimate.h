@@ -33,7 +33,7 @@ struct MemoryEstimate {
     double per_thread = 0;     // an item-buffer box, its sample lattice and a hemi-cube
     double radiosity = 0;      // render.indirect = radiosity: the form factors, at their peak
     double shafts = 0;         // light-directed windows' shaft cache, at most its budget
-    double image_library = 0;  // OpenImageIO loaded, for HDR, JPEG and TIFF output
+    double image_library = 0;  // OpenImageIO loaded, for JPEG and TIFF output
     double total = 0;          // all of it, for `threads` threads
 };
 

@@ -4,6 +4,8 @@
 
 #include <zlib.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -261,6 +263,34 @@ TEST_CASE("PNG stores srgb_byte() of every value, and says it is sRGB") {
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     CHECK(bytes.find("sRGB") != std::string::npos);
     CHECK(bytes.find("Software") != std::string::npos);
+}
+
+TEST_CASE("HDR stores each pixel as RGBE, within its shared exponent's precision") {
+    const fs::path path = temp_folder() / "rgbe.hdr";
+    Image img = gradient();
+    img.at(0, 0)[0] = -1.0f;  // cannot be stored: 0
+    img.at(1, 0)[0] = img.at(1, 0)[1] = img.at(1, 0)[2] = 0.0f;
+    img.at(2, 0)[0] = 1000.0f;
+    write_image(path, img);
+    const Image back = read_image(path);  // (through OpenImageIO: another library's reader)
+    REQUIRE(back.width == img.width);
+    REQUIRE(back.height == img.height);
+    REQUIRE(back.channel_count() == 3);
+    CHECK(back.at(0, 0)[0] == 0.0f);
+    CHECK(back.at(1, 0)[1] == 0.0f);
+    for (int y = 0; y < img.height; ++y) {
+        for (int x = 0; x < img.width; ++x) {
+            const float* p = img.at(x, y);
+            const float largest = std::max({p[0], p[1], p[2]});
+            for (int c = 0; c < 3; ++c) {
+                CAPTURE(x);
+                CAPTURE(y);
+                const float want = std::max(p[c], 0.0f);
+                // An 8-bit mantissa under the largest component's exponent.
+                CHECK(std::abs(back.at(x, y)[c] - want) <= largest / 128.0f);
+            }
+        }
+    }
 }
 
 TEST_CASE("other formats write and leave no temporary files") {
