@@ -150,10 +150,11 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     if (!root) silence_interrupts();
     if (job && root) interrupts_end_a_job();
     if (root) check_output_path(args.output);
-    // The image library loads while the scene loads and the image renders (PFM, PNG and EXR
-    // need none of it); bad input found meanwhile exits without waiting for it (see main). The load
-    // holds the dynamic loader's lock throughout, and TBB opens a library of its own (libirml) when
-    // its first parallel work starts: TBB starts first, or the render would wait for the load.
+    // The image library loads while the scene loads and the image renders (only JPEG and TIFF
+    // need it); bad input found meanwhile exits without waiting for it (see main). The load
+    // holds the dynamic loader's lock throughout, and TBB opens a library of its own (libirml)
+    // when its first parallel work starts: TBB starts first, or the render would wait for the
+    // load.
     const bool image_library = root && needs_image_library(image_format_for(args.output));
     if (image_library) {
         tbb::parallel_for(0, 2, [](int) {});

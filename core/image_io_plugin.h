@@ -35,8 +35,9 @@ inline std::string too_many_values(long long width, long long height, long long 
 struct ImageIoPlugin {
     int version = kImageIoPluginVersion;
     // Opens `path` for an image of `layout`'s size, place and channels (its pixels unused) in
-    // `format` (not PFM or PNG, which core writes itself), tiled with `tile` x `tile` tiles where
-    // tile > 0 and the format has tiles. Returns the stream, or null and sets `error`.
+    // `format` (EXR in libhcrt_exr.so, JPEG or TIFF in libhcrt_image_io.so), tiled with `tile`
+    // x `tile` tiles where tile > 0 and the format has tiles. Returns the stream, or null and
+    // sets `error`.
     void* (*open)(const std::string& path, const Image& layout, ImageFormat format, int tile,
                   std::string& error) = nullptr;
     // Writes a part of the image placed in the frame by its x and y: a tile, in order, for a
