@@ -177,7 +177,60 @@ bool close_exr(void* handle, bool keep, std::string& error) {
     return !keep || error.empty();
 }
 
+// OpenEXR allocates an attribute's value at the size the header claims before reading it, so
+// a header of a few bytes could ask for gigabytes: every attribute of every header must fit in
+// the file. (Walks the headers as the format lays them out: the magic number and version,
+// then per header attributes of a name, a type name, a size and the value, ended by an empty
+// name; a multi-part file's headers end with one more.) Other damage is left to OpenEXR.
+bool headers_fit(const std::string& path, std::string& error) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) {
+        error = std::strerror(errno);
+        return false;
+    }
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> closing(f, &std::fclose);
+    if (std::fseek(f, 0, SEEK_END) != 0) return true;
+    const long long file_size = ::ftello(f);
+    std::rewind(f);
+    unsigned char head[8];
+    if (std::fread(head, 1, 8, f) != 8 || head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 ||
+        head[3] != 0x01)
+        return true;  // not an EXR: OpenEXR says so
+    const bool multipart = (head[5] & 0x10) != 0;
+    auto read_name = [&](std::string& out) {
+        out.clear();
+        for (int c; (c = std::fgetc(f)) != 0;) {
+            if (c == EOF || out.size() >= 255) return false;
+            out += static_cast<char>(c);
+        }
+        return true;
+    };
+    bool header_ended = false;
+    for (std::string name, type;;) {
+        if (!read_name(name)) return true;  // cut short or malformed: OpenEXR says so
+        if (name.empty()) {
+            if (!multipart || header_ended) return true;
+            header_ended = true;
+            continue;
+        }
+        header_ended = false;
+        unsigned char bytes[4];
+        if (!read_name(type) || std::fread(bytes, 1, 4, f) != 4) return true;
+        const int32_t size =
+            static_cast<int32_t>(uint32_t(bytes[0]) | uint32_t(bytes[1]) << 8 |
+                                 uint32_t(bytes[2]) << 16 | uint32_t(bytes[3]) << 24);
+        const long long at = ::ftello(f);
+        if (size < 0 || at + size > file_size) {
+            error = "its header's attribute '" + name + "' claims " + std::to_string(size) +
+                    " bytes, but the file has " + std::to_string(file_size - at) + " left";
+            return false;
+        }
+        if (std::fseek(f, size, SEEK_CUR) != 0) return true;
+    }
+}
+
 bool read_exr(const std::string& path, uint64_t max_values, Image& image, std::string& error) {
+    if (!headers_fit(path, error)) return false;
     try {
         Imf::InputFile file(path.c_str());
         const Imf::Header& header = file.header();

@@ -99,6 +99,14 @@ TEST_CASE("a cut EXR is refused with the file's name") {
     std::ofstream(cut, std::ios::binary) << "not an EXR";
     CHECK_THROWS_WITH_AS(read_image(cut), doctest::Contains("cut.exr: cannot read the image"),
                          InputError);
+    // An attribute that claims 1.6 GB in a file of a few kB (a fuzzer's finding: OpenEXR would
+    // allocate it before reading it), put first in the header.
+    const std::string attribute = std::string("zz\0opaque\0", 10) + std::string("\0\0\0\x60", 4);
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, 8) + attribute + bytes.substr(8);
+    CHECK_THROWS_WITH_AS(read_image(cut),
+                         doctest::Contains("cut.exr: cannot read the image: its header's attribute "
+                                           "'zz' claims 1610612736 bytes"),
+                         InputError);
 }
 
 TEST_CASE("PNG is clipped and sRGB encoded") {
