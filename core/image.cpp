@@ -213,23 +213,38 @@ class CoreStream {
     virtual std::string error() const { return std::strerror(errno); }
 };
 
+// A file written by hand with stdio: open, and whether every write so far has succeeded.
+class StdioStream : public CoreStream {
+  public:
+    explicit StdioStream(const std::filesystem::path& tmp)
+        : m_file(std::fopen(tmp.c_str(), "wb")) {}
+    ~StdioStream() override {
+        if (m_file) std::fclose(m_file);
+    }
+    bool opened() const override { return m_file != nullptr; }
+    bool close() override {
+        const bool ok = std::fclose(m_file) == 0 && m_ok;
+        m_file = nullptr;
+        return ok;
+    }
+
+  protected:
+    std::FILE* m_file;
+    bool m_ok = false;
+};
+
 // Portable float map, colour: OpenImageIO 2.4 reads it but writes 8-bit P6 under that name.
 // Rows run bottom to top, so each band goes to its place in a file of the full size; a
 // negative scale means little-endian floats.
-class PfmStream final : public CoreStream {
+class PfmStream final : public StdioStream {
   public:
     PfmStream(const std::filesystem::path& tmp, const Image& layout)
-        : m_width(layout.width), m_height(layout.height), m_origin_y(layout.y) {
-        m_file = std::fopen(tmp.c_str(), "wb");
+        : StdioStream(tmp), m_width(layout.width), m_height(layout.height), m_origin_y(layout.y) {
         if (!m_file) return;
         const int n = std::fprintf(m_file, "PF\n%d %d\n-1.0\n", m_width, m_height);
         m_ok = n > 0;
         m_header = n > 0 ? n : 0;
     }
-    ~PfmStream() override {
-        if (m_file) std::fclose(m_file);
-    }
-    bool opened() const override { return m_file != nullptr; }
     bool write(const Image& band) override {
         const size_t row = static_cast<size_t>(m_width) * 3;
         std::vector<float> rgb(row);
@@ -247,36 +262,25 @@ class PfmStream final : public CoreStream {
         }
         return m_ok;
     }
-    bool close() override {
-        const bool ok = std::fclose(m_file) == 0 && m_ok;
-        m_file = nullptr;
-        return ok;
-    }
 
   private:
-    std::FILE* m_file = nullptr;
     int m_width, m_height, m_origin_y;
     int m_header = 0;
-    bool m_ok = false;
 };
 
 // Radiance RGBE (.hdr), rows top to bottom, each pixel a shared exponent and three 8-bit
 // mantissas as Ward's float2rgbe makes them (negative and non-finite values stored as 0),
 // written flat: a valid encoding's largest mantissa is at least 128, so no pixel can read as
 // the marker that starts a run-length encoded row.
-class HdrStream final : public CoreStream {
+class HdrStream final : public StdioStream {
   public:
-    HdrStream(const std::filesystem::path& tmp, const Image& layout) : m_width(layout.width) {
-        m_file = std::fopen(tmp.c_str(), "wb");
+    HdrStream(const std::filesystem::path& tmp, const Image& layout)
+        : StdioStream(tmp), m_width(layout.width) {
         if (!m_file) return;
         m_ok = std::fprintf(m_file,
                             "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\nSOFTWARE=hcrt\n\n-Y %d +X %d\n",
                             layout.height, layout.width) > 0;
     }
-    ~HdrStream() override {
-        if (m_file) std::fclose(m_file);
-    }
-    bool opened() const override { return m_file != nullptr; }
     bool write(const Image& band) override {
         std::vector<unsigned char> row(static_cast<size_t>(m_width) * 4);
         const size_t nch = band.channels.size();
@@ -287,11 +291,6 @@ class HdrStream final : public CoreStream {
             m_ok = std::fwrite(row.data(), 1, row.size(), m_file) == row.size();
         }
         return m_ok;
-    }
-    bool close() override {
-        const bool ok = std::fclose(m_file) == 0 && m_ok;
-        m_file = nullptr;
-        return ok;
     }
     static void rgbe(const float* rgb, unsigned char* out) {
         float c[3];
@@ -310,9 +309,7 @@ class HdrStream final : public CoreStream {
     }
 
   private:
-    std::FILE* m_file = nullptr;
     int m_width;
-    bool m_ok = false;
 };
 
 // libpng's stream (core/image_png.h) as a CoreStream.

@@ -33,25 +33,21 @@ struct PngMessage {
 // Warnings (an unknown chunk, a bad ancillary CRC) do not stop a read or write.
 void on_png_warning(png_structp, png_const_charp) {}
 
-// The file being written, and why writing to it failed (libpng's own writer says only
-// "Write Error").
-struct PngSink {
-    std::FILE* file = nullptr;
-};
-
+// Writing to the file (its io pointer), saying why a write failed (libpng's own writer says
+// only "Write Error").
 void write_bytes(png_structp png, png_bytep data, size_t count) {
-    auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
-    if (std::fwrite(data, 1, count, sink->file) != count) png_error(png, std::strerror(errno));
+    auto* file = static_cast<std::FILE*>(png_get_io_ptr(png));
+    if (std::fwrite(data, 1, count, file) != count) png_error(png, std::strerror(errno));
 }
 
 void flush_bytes(png_structp png) {
-    auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
-    if (std::fflush(sink->file) != 0) png_error(png, std::strerror(errno));
+    if (std::fflush(static_cast<std::FILE*>(png_get_io_ptr(png))) != 0)
+        png_error(png, std::strerror(errno));
 }
 
-bool begin_write(png_structp png, png_infop info, PngSink& sink, int width, int height) {
+bool begin_write(png_structp png, png_infop info, std::FILE* file, int width, int height) {
     if (setjmp(png_jmpbuf(png))) return false;
-    png_set_write_fn(png, &sink, write_bytes, flush_bytes);
+    png_set_write_fn(png, file, write_bytes, flush_bytes);
     png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                  PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
@@ -82,7 +78,6 @@ bool end_write(png_structp png) {
 
 struct PngStream::State {
     std::FILE* file = nullptr;
-    PngSink sink;
     png_structp png = nullptr;
     png_infop info = nullptr;
     int width = 0, height = 0, rows_written = 0;
@@ -109,8 +104,7 @@ PngStream::PngStream(const std::filesystem::path& path, const Image& layout)
         std::snprintf(s.message.text, sizeof s.message.text, "out of memory");
         return;
     }
-    s.sink.file = s.file;
-    s.ok = begin_write(s.png, s.info, s.sink, s.width, s.height);
+    s.ok = begin_write(s.png, s.info, s.file, s.width, s.height);
 }
 
 PngStream::~PngStream() {
@@ -194,8 +188,9 @@ struct PngHeader {
 bool read_header(png_structp png, png_infop info, PngSource& source, PngHeader& header) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_set_read_fn(png, &source, read_bytes);
-    // A chunk's buffer is allocated at the size its header claims (and a compressed text or
-    // profile at what it inflates to): at most what the file's bytes could hold, deflated.
+    // What a compressed text or profile may inflate to: at most what the file's bytes could
+    // hold, deflated. (Raw chunk lengths are checked against the file in read_png(): this
+    // libpng holds a text chunk's buffer to no limit.)
     png_set_chunk_malloc_max(png, static_cast<png_alloc_size_t>(std::min<uint64_t>(
                                       uint64_t(source.size) * kMaxDeflateRatio + 4096, 64u << 20)));
     png_read_info(png, info);

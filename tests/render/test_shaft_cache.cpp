@@ -100,7 +100,8 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
     const Scene scene = load_scene((kScenes / "room.json").string());
     WindowProbe probe(scene, scene.render.emitter_resolution);
     REQUIRE(probe.ctx->shafts != nullptr);
-    // The same again with a cache that keeps nothing (each shaft built per use).
+    // The same again with a cache that keeps nothing (each shaft built again once it has left
+    // the last few its lookup keeps).
     ShaftCache unkept(scene, probe.ctx->raster, probe.ctx->emitters, probe.ctx->light_directed, 0);
     ShaftLookup unkept_lookup;
     Rng rng(11);
