@@ -44,6 +44,8 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(PNG REQUIRED)
 find_package(OpenEXR 3 REQUIRED)
+find_package(TIFF 4.5 REQUIRED)
+find_package(JPEG REQUIRED)
 # Debian 12's OpenImageIO config names /usr/include/opencv4 as an include folder although
 # libopenimageio-dev does not depend on OpenCV; drop the folder when it is absent.
 get_target_property(_oiio_includes OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)

@@ -119,8 +119,7 @@ int main(int argc, char** argv) {
         if (plate2_cmd->parsed()) return run_plate2(plate2);
     } catch (const hcrt::InputError& e) {
         std::fprintf(stderr, "hcrt: %s\n", e.what());
-        // Nothing is written yet, so nothing needs unwinding: _Exit ends at once instead of
-        // waiting for an image library load a render may have started in the background.
+        // Nothing is written yet, so nothing needs unwinding: _Exit ends at once.
         std::fflush(stdout);
         std::fflush(stderr);
         std::_Exit(kExitBadInput);

@@ -45,9 +45,9 @@ int run_info(const InfoArgs& args) {
     const double mib = 1.0 / (1024 * 1024);
     std::printf(
         "memory       at most about %.0f MiB on %d threads: scene %.0f, render %.0f, image "
-        "bands%s %.0f, %.1f per thread, image library %.0f (for .jpg, .tif)",
+        "bands%s %.0f, %.1f per thread",
         m.total * mib, threads, m.scene * mib, m.render * mib, args.aovs ? " with AOVs" : "",
-        m.image * mib, m.per_thread * mib, m.image_library * mib);
+        m.image * mib, m.per_thread * mib);
     if (m.radiosity > 0) std::printf(", radiosity %.0f", m.radiosity * mib);
     if (m.shafts > 0) std::printf(", shafts up to %.0f", m.shafts * mib);
     std::printf("\n");

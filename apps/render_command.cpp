@@ -7,7 +7,6 @@
 #include <thread>
 
 #include <tbb/info.h>
-#include <tbb/parallel_for.h>
 
 #include "apps/commands.h"
 #include "apps/interrupt.h"
@@ -150,26 +149,12 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     if (!root) silence_interrupts();
     if (job && root) interrupts_end_a_job();
     if (root) check_output_path(args.output);
-    // The image library loads while the scene loads and the image renders (only JPEG and TIFF
-    // need it); bad input found meanwhile exits without waiting for it (see main). The load
-    // holds the dynamic loader's lock throughout, and TBB opens a library of its own (libirml)
-    // when its first parallel work starts: TBB starts first, or the render would wait for the
-    // load.
-    const bool image_library = root && needs_image_library(image_format_for(args.output));
-    if (image_library) {
-        tbb::parallel_for(0, 2, [](int) {});
-        start_loading_image_io();
-    }
     std::optional<Scanline> scanline;
     if (!args.scanline.empty()) scanline = parse_scanline_option(args.scanline);
     const Scene scene = load_scene(args.scene, overrides_from(args));
     if (!quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
-    // The image library's load is CPU work (the dynamic loader's relocations): a render that
-    // keeps every core busy would stretch it, and it ends only after the last pixel. One render
-    // thread sleeps until it is done instead.
-    if (image_library) options.yield_a_core = [] { wait_for_image_io_load(); };
     if (!args.crop.empty()) {
         const auto& c = args.crop;
         if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
@@ -196,8 +181,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     }
     // A huge scene is said before any long work, and one that cannot fit is refused.
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-    const MemoryEstimate memory =
-        estimate_memory(scene, args.aovs, threads, options.crop, image_library);
+    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, options.crop);
     const double physical = physical_memory_bytes();
     if (physical > 0 && memory.total > physical) {
         throw InputError(args.scene, "",
@@ -244,9 +228,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     Progress prepass("radiosity pre-pass of " + args.scene, quiet);
     Progress progress("rendering " + args.scene, quiet);
 
-    // The image goes to its file as it is rendered, tile by tile or band by band. The file is
-    // opened once the image library has loaded: parts finished before that wait here, as
-    // a render thread waiting for the load would hold up every other one.
+    // The image goes to its file as it is rendered, tile by tile or band by band.
     const PixelRect kept =
         options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
     Image layout;
@@ -260,16 +242,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     const int box = item_buffer_box_size(scene.render);
     const bool tiled = tiled_for(image_format_for(args.output), layout, box);
     std::optional<ImageFileStream> file;
-    std::vector<Image> early;  // parts finished before the image library had loaded
-    size_t early_bytes = 0;
-    const auto write_part = [&](const Image* part) {
-        if (!file) file.emplace(args.output, layout, tiled ? box : 0);
-        for (const Image& e : early)
-            file->write(e);
-        early.clear();
-        early_bytes = 0;
-        if (part) file->write(*part);
-    };
+    if (root) file.emplace(args.output, layout, tiled ? box : 0);
     Image row;  // --scanline's row, gathered from the parts that hold it
     if (scanline) {
         row = make_image(layout.width, 1, layout.channels);
@@ -279,14 +252,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
     if (root)
         options.stream.write = [&](const Image& part) {
-            // At most kEarlyPartBytes are held: past that the render waits for the load.
-            const size_t bytes = part.pixels.size() * sizeof(float);
-            if (!file && early_bytes + bytes <= kEarlyPartBytes && !image_io_ready()) {
-                early.push_back(part);
-                early_bytes += bytes;
-            } else {
-                write_part(&part);
-            }
+            file->write(part);
             if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
                 for (int x = 0; x < part.width; ++x) {
                     std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
@@ -334,7 +300,6 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
             progress.finish();
             file.reset();  // removes the partial file
             if (root) std::fprintf(stderr, "hcrt: interrupted; no image written\n");
-            // At once, not waiting for an image library load that may still run.
             std::fflush(stderr);
             std::_Exit(1);
         }
@@ -345,8 +310,6 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
         result.stats = job->sum_to_root(result.stats);
         if (!root) return 0;
     }
-    // The render ended before the image library loaded (or made no part): write it now.
-    if (!file) write_part(nullptr);
     file->finish();
     if (scanline) write_scanline(*scanline, row, args.scene);
     if (!quiet) print_stats(result.stats, scene, args.output);

@@ -25,8 +25,9 @@ add_executable(load_image_io load_image_io.cpp)
 target_link_libraries(load_image_io PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(load_image_io PRIVATE
   HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>"
-  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>")
-add_dependencies(load_image_io hcrt_image_io hcrt_exr)
+  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>"
+  HCRT_TIFF_JPEG_LIBRARY="$<TARGET_FILE:hcrt_tiff_jpeg>")
+add_dependencies(load_image_io hcrt_image_io hcrt_exr hcrt_tiff_jpeg)
 
 # Light-directed hemi-cubes: error and cost against the full hemi-cube and the exact integrator.
 add_executable(bench_light_directed bench_light_directed.cpp)

@@ -8,8 +8,9 @@ milliseconds, then the verdicts against issue 14's targets:
 - a render's wall time at most 50 ms over the larger of its image library's load alone and
   its own work (the same render to .pfm, which needs no image library). A .png render's
   library is libpng, linked into hcrt, so the .pfm run pays for it too; an .exr render's is
-  the OpenEXR module (bench/load_image_io exr), a .tif render's OpenImageIO
-  (bench/load_image_io).
+  the OpenEXR module (bench/load_image_io exr), a .tif or .jpg render's the libtiff and
+  libjpeg-turbo module (bench/load_image_io tiff). No render loads OpenImageIO (`hcrt
+  compare` reads other formats through it): its load alone is shown for comparison.
 
 Usage: bench/startup.py [--build build/release] [--rounds 15]
 """
@@ -41,8 +42,9 @@ def main():
         ("hcrt info scenes/room.json", [hcrt, "info", os.path.join(ROOT, "scenes", "room.json")]),
         ("bad input (missing scene)", [hcrt, "render", "/nonexistent.json", "-o",
                                        os.path.join(out, "x.png")]),
-        ("image library load alone", [load]),
+        ("OpenImageIO module load alone", [load]),
         ("OpenEXR module load alone", [load, "exr"]),
+        ("TIFF/JPEG module load alone", [load, "tiff"]),
         ("render 32x32 to .pfm (own work)", small + ["-o", os.path.join(out, "s.pfm")]),
         ("render 32x32 to .png", small + ["-o", os.path.join(out, "s.png")]),
         ("render 32x32 to .exr", small + ["-o", os.path.join(out, "s.exr")]),
@@ -51,6 +53,7 @@ def main():
         ("render room 128x96 to .exr", room + ["-o", os.path.join(out, "r.exr")]),
         ("render room 128x96 to .hdr", room + ["-o", os.path.join(out, "r.hdr")]),
         ("render room 128x96 to .tif", room + ["-o", os.path.join(out, "r.tif")]),
+        ("render room 128x96 to .jpg", room + ["-o", os.path.join(out, "r.jpg")]),
     ]
     times = {name: [] for name, _ in commands}
     for _ in range(args.rounds):
@@ -68,15 +71,16 @@ def main():
         print("%-40s %6.1f ms  %s" % (name, med[name], "meets < 50 ms" if med[name] < 50 else "MISSES < 50 ms"))
     # PNG goes through libpng, linked into hcrt: the .pfm run pays its load too, so a PNG
     # render's library load is 0 here, as an HDR's (written by hcrt itself). EXR goes through
-    # the OpenEXR module, TIFF through OpenImageIO.
+    # the OpenEXR module, TIFF and JPEG through the libtiff and libjpeg-turbo module.
     lib = {".png": 0.0, ".hdr": 0.0, ".exr": med["OpenEXR module load alone"],
-           ".tif": med["image library load alone"]}
+           ".tif": med["TIFF/JPEG module load alone"], ".jpg": med["TIFF/JPEG module load alone"]}
     for render, own in (("render 32x32 to .png", "render 32x32 to .pfm (own work)"),
                         ("render 32x32 to .exr", "render 32x32 to .pfm (own work)"),
                         ("render room 128x96 to .png", "render room 128x96 to .pfm (own work)"),
                         ("render room 128x96 to .exr", "render room 128x96 to .pfm (own work)"),
                         ("render room 128x96 to .hdr", "render room 128x96 to .pfm (own work)"),
-                        ("render room 128x96 to .tif", "render room 128x96 to .pfm (own work)")):
+                        ("render room 128x96 to .tif", "render room 128x96 to .pfm (own work)"),
+                        ("render room 128x96 to .jpg", "render room 128x96 to .pfm (own work)")):
         load = lib[render[-4:]]
         excess = med[render] - max(load, med[own])
         print("%-40s %+6.1f ms over max(load %.0f, work %.0f)  %s" % (

@@ -38,11 +38,13 @@ function(hcrt_add_image_module name source library)
 endfunction()
 
 # OpenImageIO: linking it into every program would make each one load its ~260 shared
-# libraries at start-up. OpenEXR loads in about 10 ms, paid only by programs that read or
-# write EXR.
+# libraries at start-up; only `hcrt compare` reads through it. OpenEXR, and libtiff with
+# libjpeg-turbo, load in milliseconds, paid only by programs that use their formats.
 hcrt_add_image_module(hcrt_image_io image_io_oiio.cpp OpenImageIO::OpenImageIO)
 hcrt_add_image_module(hcrt_exr image_io_exr.cpp OpenEXR::OpenEXR)
+hcrt_add_image_module(hcrt_tiff_jpeg image_io_tiff_jpeg.cpp "TIFF::TIFF;JPEG::JPEG")
 target_compile_definitions(hcrt_core PRIVATE
   HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>"
-  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>")
-add_dependencies(hcrt_core hcrt_image_io hcrt_exr)
+  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>"
+  HCRT_TIFF_JPEG_LIBRARY="$<TARGET_FILE:hcrt_tiff_jpeg>")
+add_dependencies(hcrt_core hcrt_image_io hcrt_exr hcrt_tiff_jpeg)

@@ -13,13 +13,10 @@
 
 #include <dlfcn.h>
 
-#include <chrono>
-#include <future>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <thread>
 #include <utility>
 
 #include "core/check.h"
@@ -56,7 +53,7 @@ std::string one_line(std::string s) {
 
 // The libraries that image.cpp loads on first use, each a module built from this tree that
 // exports one ImageIoPlugin (core/image_io_plugin.h).
-enum class Library { openimageio, openexr };
+enum class Library { openimageio, openexr, tiff_jpeg };
 
 struct LibraryFile {
     const char* name;        // the module's file name
@@ -68,6 +65,7 @@ const LibraryFile& library_file(Library library) {
     static const LibraryFile kFiles[] = {
         {"libhcrt_image_io.so", HCRT_IMAGE_IO_LIBRARY, "OpenImageIO"},
         {"libhcrt_exr.so", HCRT_EXR_LIBRARY, "OpenEXR"},
+        {"libhcrt_tiff_jpeg.so", HCRT_TIFF_JPEG_LIBRARY, "libtiff and libjpeg"},
     };
     return kFiles[static_cast<int>(library)];
 }
@@ -91,15 +89,10 @@ struct ImageIoLoad {
     std::once_flag once;
     const detail::ImageIoPlugin* plugin = nullptr;
     std::string error;
-    std::thread background;
-    std::shared_future<void> background_done;  // valid once the background load has started
-    ~ImageIoLoad() {
-        if (background.joinable()) background.join();
-    }
 };
 
 ImageIoLoad& library_load(Library library) {
-    static ImageIoLoad loads[2];
+    static ImageIoLoad loads[3];
     return loads[static_cast<int>(library)];
 }
 
@@ -134,38 +127,12 @@ const detail::ImageIoPlugin& plugin(Library library) {
     return *load.plugin;
 }
 
-// The library for files of `format` other than PFM and PNG, which core reads and writes.
+// The library that writes files of `format`: all but PFM, HDR and PNG, which core writes.
 Library library_for(ImageFormat format) {
-    return format == ImageFormat::exr ? Library::openexr : Library::openimageio;
+    return format == ImageFormat::exr ? Library::openexr : Library::tiff_jpeg;
 }
 
 }  // namespace
-
-void start_loading_image_io() {
-    ImageIoLoad& load = library_load(Library::openimageio);
-    if (load.background.joinable()) return;
-    auto done = std::make_shared<std::promise<void>>();
-    load.background_done = done->get_future().share();
-    load.background = std::thread([done] {
-        try {
-            plugin(Library::openimageio);
-        } catch (const std::exception&) {
-            // Reported where an image is first read or written.
-        }
-        done->set_value();
-    });
-}
-
-bool image_io_ready() {
-    const ImageIoLoad& load = library_load(Library::openimageio);
-    if (!load.background_done.valid()) return true;
-    return load.background_done.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
-}
-
-void wait_for_image_io_load() {
-    const ImageIoLoad& load = library_load(Library::openimageio);
-    if (load.background_done.valid()) load.background_done.wait();
-}
 
 int Image::channel_index(const std::string& name) const {
     for (size_t i = 0; i < channels.size(); ++i) {
@@ -361,7 +328,7 @@ ImageFileStream::ImageFileStream(const std::filesystem::path& path, const Image&
     HCRT_CHECK_GE(layout.channel_count(), 3);
     State& s = *m_state;
     s.path = path;
-    // Temporary name in the same folder, same extension so OpenImageIO picks the format.
+    // A temporary name in the same folder, so that the final rename cannot cross file systems.
     s.tmp = temporary_output_path(path);
     s.writing.emplace(s.tmp);
     if (format == ImageFormat::pfm) s.own = std::make_unique<PfmStream>(s.tmp, layout);

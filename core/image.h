@@ -1,7 +1,7 @@
 #pragma once
 // Float images with named channels, and image files: PFM and HDR by hand, PNG through libpng,
-// EXR through OpenEXR and the other formats through OpenImageIO (both loaded on first use, see
-// core/image_io_plugin.h).
+// EXR through OpenEXR, TIFF and JPEG through libtiff and libjpeg-turbo, and reading any other
+// format through OpenImageIO (the last three loaded on first use, see core/image_io_plugin.h).
 //
 // Pixels are stored interleaved, row by row from the top. The first three channels of a
 // rendered image are linear R, G, B; further channels are AOVs (see docs/outputs.md).
@@ -106,27 +106,7 @@ inline unsigned char srgb_byte(float linear) {
     return static_cast<unsigned char>(std::lround(255.0f * srgb_encode(linear)));
 }
 
-// Whether files of this format are written through the image library, OpenImageIO (0.4 s to
-// load): JPEG and TIFF. PFM and HDR are written by core itself, PNG through libpng (linked in)
-// and EXR through OpenEXR (a module of its own, about 10 ms to load).
-inline bool needs_image_library(ImageFormat format) {
-    return format == ImageFormat::jpg || format == ImageFormat::tif;
-}
-
 // Image files larger than this are refused before they are opened.
 inline constexpr std::uintmax_t kMaxImageFileBytes = std::uintmax_t{16} << 30;
-
-// Starts loading the image library on a thread of its own, so that a render's first write
-// does not wait for it. Call it once the input has been checked: a program that exits while
-// the load runs waits for it to finish.
-void start_loading_image_io();
-
-// Whether an image file can be opened now without waiting for that load: true once it has
-// ended, or when none was started (the first use then loads the library itself).
-bool image_io_ready();
-
-// Returns once the load start_loading_image_io() started has ended (at once if none has
-// started). It never throws: an error is reported where an image is first read or written.
-void wait_for_image_io_load();
 
 }  // namespace hcrt

@@ -1,5 +1,6 @@
-// Image files through OpenImageIO: the whole of libhcrt_image_io.so, loaded on first use by
-// core/image.cpp (see core/image_io_plugin.h for why).
+// Reading image files through OpenImageIO, for `hcrt compare`: the whole of
+// libhcrt_image_io.so, loaded on first use by core/image.cpp (see core/image_io_plugin.h for
+// why). hcrt writes every format with other libraries.
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -45,123 +46,6 @@ class QuietStderr {
   private:
     int m_saved = -1;
 };
-
-// An image file being written, part by part: JPEG or TIFF (EXR and PNG have libraries of
-// their own, PFM and HDR are written by core).
-struct OutputStream {
-    std::unique_ptr<OIIO::ImageOutput> out;
-    ImageFormat format;
-    bool tiled = false;              // TIFF tiles
-    int origin_x = 0, origin_y = 0;  // where the image's first pixel lies in the frame
-};
-
-// The file's spec for an image laid out as `layout` (its pixels unused): RGB, its pixels
-// alone (a crop's place in the frame is kept by EXR only).
-OIIO::ImageSpec spec_for(const Image& layout, ImageFormat format, int tile) {
-    OIIO::ImageSpec spec(
-        layout.width, layout.height, 3,
-        format == ImageFormat::jpg ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-    if (format == ImageFormat::jpg) spec.attribute("Compression", "jpeg:95");
-    if (is_display_format(format)) spec.attribute("oiio:ColorSpace", "sRGB");
-    if (tile > 0) {
-        spec.tile_width = tile;
-        spec.tile_height = tile;
-    }
-    spec.attribute("Software", "hcrt");
-    // Same scene and seed, same bytes: OpenImageIO would stamp TIFF files with the time of
-    // writing.
-    spec.attribute("DateTime", "");
-    return spec;
-}
-
-void* open_with_oiio(const std::string& path, const Image& layout, ImageFormat format, int tile,
-                     std::string& error) {
-    const QuietStderr quiet;
-    if (format != ImageFormat::jpg && format != ImageFormat::tif) {
-        error = "libhcrt_image_io.so writes JPEG and TIFF only";
-        return nullptr;
-    }
-    auto stream = std::make_unique<OutputStream>();
-    stream->format = format;
-    stream->origin_x = layout.x;
-    stream->origin_y = layout.y;
-    stream->out = OIIO::ImageOutput::create(path);
-    if (!stream->out) {
-        error = OIIO::geterror();
-        return nullptr;
-    }
-    stream->tiled = tile > 0;
-    const OIIO::ImageSpec spec = spec_for(layout, format, stream->tiled ? tile : 0);
-    if (!stream->out->open(path, spec)) {
-        error = stream->out->geterror();
-        return nullptr;
-    }
-    return stream.release();
-}
-
-// Writes `part` (a tile, or a band of whole rows) where it lies in the image.
-bool write_part_with_oiio(void* handle, const Image& part, std::string& error) {
-    const QuietStderr quiet;
-    auto* stream = static_cast<OutputStream*>(handle);
-    const OIIO::ImageSpec& spec = stream->out->spec();
-    const size_t count = static_cast<size_t>(part.width) * part.height;
-    const size_t nch = part.channels.size();
-    std::vector<unsigned char> bytes;
-    std::vector<uint16_t> shorts;
-    const void* data;
-    OIIO::TypeDesc type;
-    if (stream->format == ImageFormat::jpg) {
-        bytes.resize(count * 3);
-        for (size_t i = 0; i < count; ++i) {
-            for (int c = 0; c < 3; ++c)
-                bytes[i * 3 + c] = srgb_byte(part.pixels[i * nch + c]);
-        }
-        data = bytes.data();
-        type = OIIO::TypeDesc::UINT8;
-    } else {
-        shorts.resize(count * 3);
-        for (size_t i = 0; i < count; ++i) {
-            for (int c = 0; c < 3; ++c) {
-                shorts[i * 3 + c] = static_cast<uint16_t>(
-                    std::lround(65535.0f * srgb_encode(part.pixels[i * nch + c])));
-            }
-        }
-        data = shorts.data();
-        type = OIIO::TypeDesc::UINT16;
-    }
-    // The file's pixel (0, 0) is the image's first pixel: parts are placed by their offset
-    // from the image's corner in the frame.
-    const int x = part.x - stream->origin_x, y = part.y - stream->origin_y;
-    bool ok;
-    if (stream->tiled) {
-        // TIFF: a whole tile, zero past the image's edge. OpenImageIO would pad an edge tile
-        // with whatever its buffer held, and TIFF stores the padding. (TIFF here is RGB of one
-        // format, the case write_tile takes.)
-        const size_t pixel_bytes = type.size() * spec.nchannels;
-        const size_t row_bytes = static_cast<size_t>(part.width) * pixel_bytes;
-        std::vector<unsigned char> tile(
-            static_cast<size_t>(spec.tile_width) * spec.tile_height * pixel_bytes, 0);
-        for (int r = 0; r < part.height; ++r) {
-            std::memcpy(tile.data() + static_cast<size_t>(r) * spec.tile_width * pixel_bytes,
-                        static_cast<const unsigned char*>(data) + r * row_bytes, row_bytes);
-        }
-        ok = stream->out->write_tile(x, y, 0, type, tile.data());
-    } else {
-        ok = stream->out->write_scanlines(y, y + part.height, 0, type, data);
-    }
-    if (!ok) error = stream->out->geterror();
-    return ok;
-}
-
-// Closes the file and frees the stream; after an error, frees it only.
-bool close_with_oiio(void* handle, bool keep, std::string& error) {
-    const QuietStderr quiet;
-    std::unique_ptr<OutputStream> stream(static_cast<OutputStream*>(handle));
-    if (!keep) return true;
-    const bool ok = stream->out->close();
-    if (!ok) error = stream->out->geterror();
-    return ok;
-}
 
 bool read_with_oiio(const std::string& path, uint64_t max_values, Image& image,
                     std::string& error) {
@@ -216,8 +100,8 @@ bool read_with_oiio(const std::string& path, uint64_t max_values, Image& image,
     return ok;
 }
 
-const detail::ImageIoPlugin kPlugin{detail::kImageIoPluginVersion, &open_with_oiio,
-                                    &write_part_with_oiio, &close_with_oiio, &read_with_oiio};
+const detail::ImageIoPlugin kPlugin{detail::kImageIoPluginVersion, nullptr, nullptr, nullptr,
+                                    &read_with_oiio};
 
 }  // namespace
 }  // namespace hcrt

@@ -11,7 +11,6 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 
 #include "core/check.h"
 #include "core/random.h"
@@ -349,10 +348,6 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     };
     try {
         arena.execute([&] {
-            // The oldest task of this thread's pool: another thread steals it first, and waits
-            // in it while the rest render (see RenderOptions::yield_a_core).
-            tbb::task_group yielding;
-            if (options.yield_a_core && threads > 1) yielding.run([&] { options.yield_a_core(); });
             // One task per thread, each taking boxes in order until none is left.
             tbb::parallel_for(0, threads, [&](int) {
                 // A thread that fails stops the queue first: TBB waits for the other threads
@@ -365,7 +360,6 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
                     throw;
                 }
             });
-            yielding.wait();
         });
     } catch (...) {
         queue.stop();

@@ -69,11 +69,6 @@ struct RenderOptions {
     // When given, checked before every pixel: once it is true the render stops within a pixel
     // and render_image throws RenderCancelled (a signal handler may set it).
     const std::atomic<bool>* cancel = nullptr;
-    // When given (and the render has more than one thread), one of the render's threads runs
-    // it before it takes any work, and so leaves its core to other work of the process until
-    // it returns: hcrt's render waits there for the image library's background load, which
-    // would otherwise share its core with the render and finish late. It must not throw.
-    std::function<void()> yield_a_core;
     // Called with the fraction of the radiosity pre-pass done (render.indirect = radiosity),
     // from one thread at a time, before the render's own progress starts.
     std::function<void(double)> prepass_progress;

@@ -9,7 +9,7 @@
 namespace hcrt {
 
 MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
-                               const std::optional<PixelRect>& crop, bool image_library) {
+                               const std::optional<PixelRect>& crop) {
     MemoryEstimate m;
     m.scene = double(scene.positions.capacity()) * sizeof(Vec3) +
               double(scene.polygon_vertices.capacity()) * sizeof(uint32_t) +
@@ -40,13 +40,7 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
         m.shafts = double(kShaftCacheBudget);
         m.per_thread += double(kUnkeptShafts * kMaxShaftBytes);  // built past the budget
     }
-    if (image_library) {
-        m.image_library = kImageLibraryBytes;
-        m.image += std::min<double>(double(kEarlyPartBytes),
-                                    double(c.x1 - c.x0) * (c.y1 - c.y0) * channels * 4);
-    }
-    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity + m.shafts +
-              m.image_library;
+    m.total = m.scene + m.render + m.image + threads * m.per_thread + m.radiosity + m.shafts;
     return m;
 }
 

@@ -18,28 +18,19 @@
 namespace hcrt {
 
 inline constexpr double kRenderBytesPerTriangle = 262.0;
-// The image library (OpenImageIO and the libraries it links) once loaded: the peak resident
-// size of a render to PNG less that of the same render to PFM, which loads none (132 MB
-// against 10 MB for the room at 64 x 48, docs/benchmarks.md "Memory").
-inline constexpr double kImageLibraryBytes = 128e6;
-// A render's finished parts held until the image library has loaded in the background (hcrt
-// render writes nothing before that): at most this many bytes, then the render waits for it.
-inline constexpr size_t kEarlyPartBytes = size_t{32} << 20;
 
 struct MemoryEstimate {
-    double scene = 0;          // the loaded scene model
-    double render = 0;         // what the render builds from it
-    double image = 0;          // the pixels a streamed render holds, with AOVs if asked
-    double per_thread = 0;     // an item-buffer box, its sample lattice and a hemi-cube
-    double radiosity = 0;      // render.indirect = radiosity: the form factors, at their peak
-    double shafts = 0;         // light-directed windows' shaft cache, at most its budget
-    double image_library = 0;  // OpenImageIO loaded, for JPEG and TIFF output
-    double total = 0;          // all of it, for `threads` threads
+    double scene = 0;       // the loaded scene model
+    double render = 0;      // what the render builds from it
+    double image = 0;       // the pixels a streamed render holds, with AOVs if asked
+    double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
+    double radiosity = 0;   // render.indirect = radiosity: the form factors, at their peak
+    double shafts = 0;      // light-directed windows' shaft cache, at most its budget
+    double total = 0;       // all of it, for `threads` threads
 };
 
 // `crop`: the pixels rendered, or none for the camera's whole image.
 MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
-                               const std::optional<PixelRect>& crop = std::nullopt,
-                               bool image_library = true);
+                               const std::optional<PixelRect>& crop = std::nullopt);
 
 }  // namespace hcrt

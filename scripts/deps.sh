@@ -11,6 +11,7 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build pkg-config
   libglm-dev libtbb-dev libopenimageio-dev openimageio-tools libpng-dev libopenexr-dev
+  libtiff-dev libjpeg-dev
   doctest-dev libbenchmark-dev
   nlohmann-json3-dev libtinyobjloader-dev libtinygltf-dev libcli11-dev libembree-dev
   libpolyclipping-dev libopenmpi-dev openmpi-bin

@@ -1,12 +1,16 @@
 #include <doctest/doctest.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <zlib.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -458,6 +462,138 @@ TEST_CASE("a stream that is not finished leaves no file, not even a temporary on
     for (const char* name : {"a.exr", "a.png", "a.pfm", "a.tif"}) {
         ImageFileStream stream(dir / name, img, 0);
         stream.write(part_of(img, 16, 8, 37, 12));
+    }
+    CHECK(fs::is_empty(dir));
+}
+
+namespace {
+
+// A 37 x 21 image placed at (16, 32) of a 64 x 64 frame, on a 16-pixel tile grid, with values
+// below 0, above 1, and every step of a ramp in between.
+Image ramp_image() {
+    Image img = make_image(37, 21, {"R", "G", "B"});
+    img.x = 16;
+    img.y = 32;
+    img.full_width = 64;
+    img.full_height = 64;
+    for (int y = 0; y < img.height; ++y) {
+        for (int x = 0; x < img.width; ++x) {
+            float* p = img.at(x, y);
+            p[0] = (x - 2) / 32.0f;
+            p[1] = y / 20.0f;
+            p[2] = 0.5f + 0.4f * std::sin(0.3f * float(x + 2 * y));
+        }
+    }
+    return img;
+}
+
+// Writes `img` to `path` as tiles of `tile` pixels (0: bands of 4 rows), out of order.
+void write_streamed(const fs::path& path, const Image& img, int tile) {
+    ImageFileStream stream(path, img, tile);
+    if (tile > 0) {
+        for (int y = img.y + img.height - 1 - (img.y + img.height - 1) % tile; y >= img.y;
+             y -= tile) {
+            for (int x = img.x; x < img.x + img.width; x += tile) {
+                stream.write(part_of(img, x, y, std::min(x + tile, img.x + img.width),
+                                     std::min(y + tile, img.y + img.height)));
+            }
+        }
+    } else {
+        for (int y = img.y; y < img.y + img.height; y += 4)
+            stream.write(
+                part_of(img, img.x, y, img.x + img.width, std::min(y + 4, img.y + img.height)));
+    }
+    stream.finish();
+}
+
+}  // namespace
+
+TEST_CASE("TIFF stores 16-bit sRGB codes, in tiles or strips, as another library reads them") {
+    const Image img = ramp_image();
+    REQUIRE(tiled_for(ImageFormat::tif, img, 16));
+    for (int tile : {16, 0}) {
+        CAPTURE(tile);
+        const fs::path path = temp_folder() / ("ramp" + std::to_string(tile) + ".tif");
+        write_streamed(path, img, tile);
+        const Image back = read_image(path);  // (through OpenImageIO: another library's reader)
+        REQUIRE(back.width == img.width);
+        REQUIRE(back.height == img.height);
+        REQUIRE(back.channel_count() == 3);
+        for (int y = 0; y < img.height; ++y) {
+            for (int x = 0; x < img.width; ++x) {
+                for (int c = 0; c < 3; ++c) {
+                    const float code = std::lround(65535.0f * srgb_encode(img.at(x, y)[c]));
+                    REQUIRE(std::abs(back.at(x, y)[c] * 65535.0f - code) < 1e-2f);
+                }
+            }
+        }
+    }
+    // Both hold the same pixels; so do the bytes of two tiled files of the same image.
+    const fs::path again = temp_folder() / "ramp16-again.tif";
+    write_streamed(again, img, 16);
+    CHECK(read_input_file(again, "image", 1 << 20) ==
+          read_input_file(temp_folder() / "ramp16.tif", "image", 1 << 20));
+}
+
+TEST_CASE("JPEG stores the sRGB image within the loss of quality 95, in full colour") {
+    const Image img = ramp_image();
+    const fs::path path = temp_folder() / "ramp.jpg";
+    write_streamed(path, img, 0);
+    const Image back = read_image(path);
+    REQUIRE(back.width == img.width);
+    REQUIRE(back.height == img.height);
+    double sum = 0, largest = 0;
+    for (int y = 0; y < img.height; ++y) {
+        for (int x = 0; x < img.width; ++x) {
+            for (int c = 0; c < 3; ++c) {
+                const double e = std::abs(back.at(x, y)[c] * 255.0 - srgb_byte(img.at(x, y)[c]));
+                sum += e;
+                largest = std::max(largest, e);
+            }
+        }
+    }
+    const double mean = sum / (3.0 * img.width * img.height);
+    CAPTURE(mean);
+    CAPTURE(largest);
+    // Codes of 0..255. Chroma subsampled 2 x 2 (4:2:0, libjpeg's default) would give a mean
+    // of 5 and a largest error of 43 here.
+    CHECK(mean < 2.0);
+    CHECK(largest < 16.0);
+    CHECK(mean > 0.0);  // lossy: not a PNG under another name
+}
+
+TEST_CASE("a file that cannot be written whole says why, in every format, and leaves nothing") {
+    // A file size limit: writes past 16 KB fail with EFBIG instead of raising SIGXFSZ.
+    const fs::path dir = temp_folder() / "too-large";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    Image noise = make_image(256, 256, {"R", "G", "B"});
+    uint32_t state = 12345;
+    for (float& v : noise.pixels) {
+        state = state * 1664525u + 1013904223u;
+        v = float(state >> 8) / float(1 << 24);
+    }
+    struct rlimit saved {};
+    REQUIRE(::getrlimit(RLIMIT_FSIZE, &saved) == 0);
+    const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit small = saved;
+    small.rlim_cur = 16 << 10;
+    REQUIRE(::setrlimit(RLIMIT_FSIZE, &small) == 0);
+    std::vector<std::string> messages;
+    for (const char* name : {"a.exr", "a.png", "a.pfm", "a.hdr", "a.tif", "a.jpg"}) {
+        try {
+            write_image(dir / name, noise);
+            messages.push_back(std::string(name) + ": written");
+        } catch (const std::runtime_error& e) {
+            messages.push_back(e.what());
+        }
+    }
+    ::setrlimit(RLIMIT_FSIZE, &saved);
+    std::signal(SIGXFSZ, old_handler);
+    for (const std::string& m : messages) {
+        CAPTURE(m);
+        CHECK(m.rfind("cannot write " + (dir / "a.").string(), 0) == 0);
+        CHECK(m.find(std::strerror(EFBIG)) != std::string::npos);
     }
     CHECK(fs::is_empty(dir));
 }

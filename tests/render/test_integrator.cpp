@@ -2,10 +2,6 @@
 
 #include <doctest/doctest.h>
 
-#include <chrono>
-#include <condition_variable>
-#include <mutex>
-
 #include "core/random.h"
 #include "render/integrator.h"
 #include "render/item_buffer_box.h"
@@ -223,37 +219,4 @@ TEST_CASE("adaptive supersampling subdivides dim scenes on display values, not o
     CHECK(brightest <= 0.05f);  // (the light itself)
     CHECK(linear.stats.subdivisions == 0);
     CHECK(display.stats.subdivisions > 20);
-}
-
-TEST_CASE("a yielding thread waits while the others render, and the image is the same") {
-    // The yield waits until a box has finished: it can return only if the render goes on
-    // without it. (The wait is bounded, so a wrong schedule fails instead of hanging.)
-    const Scene scene = scene_from_json(busy_scene(R"({"box": 8})"));
-    const Image reference = render(scene, 1);
-    std::mutex m;
-    std::condition_variable cv;
-    int boxes_done = 0, yields = 0;
-    bool saw_a_box = false;
-    RenderOptions options;
-    options.threads = 2;
-    options.progress = [&](double) {
-        std::lock_guard<std::mutex> lock(m);
-        ++boxes_done;
-        cv.notify_all();
-        return true;
-    };
-    options.yield_a_core = [&] {
-        std::unique_lock<std::mutex> lock(m);
-        ++yields;
-        saw_a_box = cv.wait_for(lock, std::chrono::seconds(60), [&] { return boxes_done > 0; });
-    };
-    const Image image = render_image(scene, options).image;
-    CHECK(yields == 1);
-    CHECK(saw_a_box);
-    CHECK(image.pixels == reference.pixels);
-    // One thread has no core to give: the yield is not called.
-    options.threads = 1;
-    yields = 0;
-    render_image(scene, options);
-    CHECK(yields == 0);
 }
