@@ -7,7 +7,7 @@ Prints markdown tables:
   memory shows), against the same build's estimate (hcrt info's figure);
 - a 64 x 64 crop of a 16384 x 16384 frame;
 - K ranks x T threads against 1 rank x K*T threads, run alternately ROUNDS times, the best
-  of each, with the images compared byte for byte. The throughput ratio is the 1-rank wall
+  and the median of each, with the images compared byte for byte. The throughput ratio is the 1-rank wall
   time over the K-rank one (1.0: no cost for the processes).
 
 Usage: bench/scale.py [--build build/release] [--rounds 3] [--ranks 2] [--threads 1]
@@ -16,6 +16,7 @@ Usage: bench/scale.py [--build build/release] [--rounds 3] [--ranks 2] [--thread
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import tempfile
 import time
@@ -92,14 +93,15 @@ def main():
         one.append(timed(base + ["-o", one_png, "--threads", str(k * t)])[0])
         many.append(timed(mpirun + base + ["-o", many_png, "--threads", str(t)])[0])
     same = open(one_png, "rb").read() == open(many_png, "rb").read()
-    print("| %s at %s | best wall s of %d |" % (os.path.basename(args.scene), args.resolution,
-                                               args.rounds))
-    print("|---|---|")
-    print("| 1 rank x %d threads | %.2f |" % (k * t, min(one)))
-    print("| %d ranks x %d thread%s | %.2f |" % (k, t, "" if t == 1 else "s", min(many)))
-    print("\nThroughput of %d ranks against 1: %.2fx; images %s." %
-          (k, min(one) / min(many), "byte-identical" if same else "DIFFERENT"))
-
+    print("| %s at %s | best wall s of %d | median |" % (os.path.basename(args.scene),
+                                                        args.resolution, args.rounds))
+    print("|---|---|---|")
+    print("| 1 rank x %d threads | %.2f | %.2f |" % (k * t, min(one), statistics.median(one)))
+    print("| %d ranks x %d thread%s | %.2f | %.2f |" % (k, t, "" if t == 1 else "s", min(many),
+                                                       statistics.median(many)))
+    print("\nThroughput of %d ranks against 1: %.2fx best, %.2fx median; images %s." %
+          (k, min(one) / min(many), statistics.median(one) / statistics.median(many),
+           "byte-identical" if same else "DIFFERENT"))
 
 if __name__ == "__main__":
     main()

@@ -168,15 +168,58 @@ long request() {
     return static_cast<long>(box);
 }
 
-void send_result(long box, const float* pixels, size_t count) {
-    std::vector<char> message(8 + count * sizeof(float));
-    const int64_t index = box;
-    std::memcpy(message.data(), &index, 8);
-    std::memcpy(message.data() + 8, pixels, count * sizeof(float));
-    send_bytes(message.data(), message.size(), detail::kResult);
+// Results on their way to rank 0, oldest first: each stays here until MPI is done with it.
+// A box's result is too large for MPI to buffer, so a blocking send would wait, spinning a
+// core, until rank 0's server received it; the rank renders its next box instead.
+struct PendingResult {
+    std::vector<char> message;
+    MPI_Request request = MPI_REQUEST_NULL;
+};
+std::deque<PendingResult> g_results;  // under g_mpi
+// More in flight than this, and the next send waits for the oldest.
+constexpr size_t kMostPendingResults = 8;
+
+// Drops the results that have arrived, oldest first, with g_mpi held.
+void reap_results() {
+    while (!g_results.empty()) {
+        int flag = 0;
+        MPI_Test(&g_results.front().request, &flag, MPI_STATUS_IGNORE);
+        if (!flag) return;
+        g_results.pop_front();
+    }
 }
 
+// Waits until at most `most` results are in flight.
+void wait_for_results(size_t most) {
+    for (;;) {
+        {
+            const std::lock_guard<std::mutex> lock(g_mpi);
+            reap_results();
+            if (g_results.size() <= most) return;
+        }
+        std::this_thread::sleep_for(kPoll);
+    }
+}
+
+void send_result(long box, const float* pixels, size_t count) {
+    PendingResult result;
+    result.message.resize(8 + count * sizeof(float));
+    const int64_t index = box;
+    std::memcpy(result.message.data(), &index, 8);
+    std::memcpy(result.message.data() + 8, pixels, count * sizeof(float));
+    wait_for_results(kMostPendingResults - 1);
+    const std::lock_guard<std::mutex> lock(g_mpi);
+    // (A deque keeps its elements in place as it grows, and a vector its bytes as it moves.)
+    g_results.push_back(std::move(result));
+    PendingResult& sent = g_results.back();
+    MPI_Isend(sent.message.data(), static_cast<int>(sent.message.size()), MPI_BYTE, 0,
+              detail::kResult, MPI_COMM_WORLD, &sent.request);
+}
+
+// After every result has arrived (MPI keeps the order of one rank's messages to another
+// anyway; this also frees them before MPI_Finalize).
 void send_finished() {
+    wait_for_results(0);
     send_bytes(nullptr, 0, detail::kFinished);
 }
 
