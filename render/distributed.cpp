@@ -77,6 +77,8 @@ std::vector<double> flatten(const RenderStats& s) {
             double(s.windows),
             double(s.window_pixels),
             double(s.windows_clear),
+            double(s.shaft_cubes),
+            double(s.shaft_bytes),
             double(s.frusta),
             double(s.primary_item_buffer),
             double(s.primary_candidates),
@@ -185,9 +187,10 @@ RenderStats Distributed::sum_to_root(const RenderStats& stats) {
     s.threads = static_cast<int>(v[i++]);
     for (uint64_t* field :
          {&s.pixels, &s.boxes, &s.samples, &s.subdivisions, &s.hemicubes, &s.windows,
-          &s.window_pixels, &s.windows_clear, &s.frusta, &s.primary_item_buffer,
-          &s.primary_candidates, &s.primary_ray_cast, &s.exact_evaluations, &s.gathers,
-          &s.raster.triangles_submitted, &s.raster.triangles_setup, &s.raster.pixels_written}) {
+          &s.window_pixels, &s.windows_clear, &s.shaft_cubes, &s.shaft_bytes, &s.frusta,
+          &s.primary_item_buffer, &s.primary_candidates, &s.primary_ray_cast, &s.exact_evaluations,
+          &s.gathers, &s.raster.triangles_submitted, &s.raster.triangles_setup,
+          &s.raster.pixels_written}) {
         *field = static_cast<uint64_t>(v[i++]);
     }
     return s;

@@ -35,7 +35,7 @@ struct RenderStats {
     uint64_t window_pixels = 0;
     uint64_t windows_clear = 0;  // seen whole by their shafts, not rasterized
     // The shaft cache (render/shaft_cache.h) at the end, once per render: (cube, emitter)
-    // entries kept, and their bytes.
+    // entries kept, and their bytes (in an MPI job, summed over its ranks' own caches).
     uint64_t shaft_cubes = 0;
     uint64_t shaft_bytes = 0;
     uint64_t frusta = 0;
