@@ -261,8 +261,8 @@ Rgb Radiosity::incident(size_t patch, int side) const {
     const size_t row = 2 * patch + side;
     Rgb sum(0.0);
     for (const Entry& e : m_rows[row])
-        sum += double(e.value) * m_b[e.col];
-    return sum;
+        sum += double(e.value) * (m_b[e.col] - m_e[e.col]);
+    return m_direct[row] + sum;
 }
 
 double Radiosity::form_factor_total(size_t patch, int side) const {
@@ -372,6 +372,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     };
     tbb::enumerable_thread_specific<Local> locals;
     std::vector<std::vector<Radiosity::Entry>> rows(sides);
+    r.m_direct.assign(sides, Rgb(0.0));
     // Progress: the rows are most of the work; the iterations follow. What is reported never
     // falls: rows finish on any thread, and the residual need not fall every iteration.
     std::mutex progress_mutex;
@@ -413,6 +414,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                     local.sum[col] += dff.face[f][k];
                 }
             }
+            if (params.direct) r.m_direct[row] = params.direct(r.m_centre[i], normal);
             std::sort(local.touched.begin(), local.touched.end());
             rows[row].reserve(local.touched.size());
             for (const uint32_t col : local.touched) {
@@ -432,21 +434,35 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     for (const auto& row : r.m_rows)
         entries += row.size();
 
-    // Jacobi iterations of B = E + rho (F B).
+    // The light straight from the emitters: the render's own direct term where it is given
+    // (exact, or light-directed with the emitter resolved however small it looks), else the
+    // row's pixels that see an emitter.
+    if (!params.direct) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 256), [&](const auto& range) {
+            for (size_t row = range.begin(); row != range.end(); ++row) {
+                for (const Radiosity::Entry& e : r.m_rows[row])
+                    r.m_direct[row] += double(e.value) * r.m_e[e.col];
+            }
+        });
+    }
+    // Jacobi iterations of B = E + rho (D + F (B - E)): the reflected radiosity B - E is what
+    // the hemi-cubes carry, so emitted light arrives by D alone.
     r.m_b = r.m_e;
-    std::vector<Rgb> next(sides);
+    std::vector<Rgb> next(sides), reflected(sides, Rgb(0.0));
     std::vector<double> change(sides);
     for (int iteration = 1; iteration <= params.max_iterations; ++iteration) {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 256), [&](const auto& range) {
             for (size_t row = range.begin(); row != range.end(); ++row) {
                 Rgb gathered(0.0);
                 for (const Radiosity::Entry& e : r.m_rows[row])
-                    gathered += double(e.value) * r.m_b[e.col];
-                next[row] = r.m_e[row] + r.m_rho[row] * gathered;
+                    gathered += double(e.value) * reflected[e.col];
+                next[row] = r.m_e[row] + r.m_rho[row] * (r.m_direct[row] + gathered);
                 change[row] = max_channel(next[row] - r.m_b[row]);
             }
         });
         r.m_b.swap(next);
+        for (size_t row = 0; row < sides; ++row)
+            reflected[row] = r.m_b[row] - r.m_e[row];
         // Measured against the largest reflected radiosity: emitters' own light, often far
         // brighter, would hide an unconverged bounce.
         double largest = 0.0, largest_change = 0.0;

@@ -40,6 +40,11 @@ struct RadiosityParams {
     int max_iterations = 10000;
     HemicubeParams offsets;  // the offset and near distance (absolute); n is `hemicube`
     FormFactorRule rule = FormFactorRule::exact;
+    // The light arriving straight from the emitters at a patch side's centre p (normal n):
+    // sum_q I_q dF_q, as the render's direct term computes it (light-directed, exact or
+    // hemi-cube), called from any thread. Empty: the row's own hemi-cube pixels that see
+    // emitters, sum_j F_ij E_j.
+    std::function<Rgb(const Vec3& p, const Vec3& n)> direct;
     // Called with the fraction done, from one thread at a time; may be empty.
     std::function<void(double)> progress;
     // Once it is true the pre-pass stops and solve_radiosity throws RenderCancelled.
@@ -93,7 +98,8 @@ class Radiosity {
     Rgb radiosity(size_t patch, int side) const { return m_b[2 * patch + side]; }
     Rgb emission(size_t patch, int side) const { return m_e[2 * patch + side]; }
     Rgb reflectance(size_t patch, int side) const { return m_rho[2 * patch + side]; }
-    // The light arriving, H = (F B) of the row: B = E + rho H.
+    // The light arriving, H = D + F (B - E) of the row (D: straight from the emitters):
+    // B = E + rho H.
     Rgb incident(size_t patch, int side) const;
     // The sum of row F_i over the patch sides of `patches` (each as 2 patch + side).
     double form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const;
@@ -128,8 +134,9 @@ class Radiosity {
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
     std::vector<double> m_area;
-    // Per patch side.
-    std::vector<Rgb> m_e, m_rho, m_b;
+    // Per patch side: emission, reflectance, radiosity, and the light arriving straight from
+    // the emitters (RadiosityParams::direct).
+    std::vector<Rgb> m_e, m_rho, m_b, m_direct;
     // Rows of F as (column, form factor), each its own exact-size array: built in parallel
     // and used as they are, so that they are never held twice.
     struct Entry {

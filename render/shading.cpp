@@ -1,5 +1,7 @@
 #include "render/shading.h"
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include "core/random.h"
 #include "render/exact_direct_light.h"
 
@@ -48,6 +50,14 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         params.rule = scene.render.form_factors;
         params.progress = hooks.progress;
         params.cancel = hooks.cancel;
+        // The patches' direct light as the render's: a hemi-cube of n = 32 resolves a small
+        // emitter into a few pixels, and the light bounced from each patch would carry that
+        // aliasing (docs/rendering.md, "Interreflection").
+        tbb::enumerable_thread_specific<ThreadState> states;
+        const RenderContext& c = *ctx;
+        params.direct = [&c, &states](const Vec3& p, const Vec3& n) {
+            return gather_direct_light(c, states.local(), p, n, 0.0);
+        };
         ctx->radiosity =
             std::make_unique<Radiosity>(solve_radiosity(scene, *ctx->vsp, ctx->emitters, params));
         ctx->gather = ctx->hemicube;

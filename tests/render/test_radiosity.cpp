@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 
+#include "render/exact_direct_light.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
 #include "render/radiosity.h"
@@ -221,6 +222,40 @@ TEST_CASE("energy: light emitted is light absorbed plus light that leaves the op
     CHECK(absorbed > 0.05 * emitted);
     // The hemi-cubes' form factors are reciprocal only up to their resolution.
     CHECK(absorbed + escaped == doctest::Approx(emitted).epsilon(1e-2));
+}
+
+TEST_CASE("the pre-pass takes its patches' direct light from the render's direct term") {
+    // A small lamp high over a floor: a few pixels of the patches' n = 32 hemi-cubes. The floor
+    // sees nothing that reflects, so the light arriving at each of its patches is direct alone.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        polygon_json("lamp", {{-0.1, 3, -0.1}, {0.1, 3, -0.1}, {0.1, 3, 0.1}, {-0.1, 3, 0.1}});
+    const Scene scene = scene_from_json(scene_json(
+        objects, R"({"indirect": "radiosity", "integrator": "exact", "patch_size": 0.5})"));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const Radiosity& r = *ctx->radiosity;
+    const ExactDirectLight exact(scene);
+    const Vec3 up(0, 1, 0);
+    RadiosityParams pixels_only;  // (no `direct`: the hemi-cubes' pixels that see the lamp)
+    pixels_only.patch_size = radiosity_patch_size(scene);
+    pixels_only.offsets = ctx->hemicube;
+    const Radiosity from_pixels = solve_radiosity(scene, *ctx->vsp, ctx->emitters, pixels_only);
+    REQUIRE(from_pixels.patch_count() == r.patch_count());
+    int floor_patches = 0;
+    double largest_pixel_error = 0.0;
+    for (size_t i = 0; i < r.patch_count(); ++i) {
+        if (r.emission(i, 0) != Rgb(0.0)) continue;
+        ++floor_patches;
+        const Vec3 p = r.patch_centre(i);
+        const double want = exact.irradiance(p + ctx->hemicube.offset * up, up).g;
+        REQUIRE(want > 0.0);
+        CHECK(r.incident(i, 0).g == want);
+        largest_pixel_error =
+            std::max(largest_pixel_error, std::abs(from_pixels.incident(i, 0).g / want - 1.0));
+    }
+    CHECK(floor_patches > 50);
+    MESSAGE("largest error of the pixels alone: ", largest_pixel_error);
+    CHECK(largest_pixel_error > 0.05);  // what the direct term is there for
 }
 
 TEST_CASE("the pre-pass reports its progress, and a cancel flag stops it") {
