@@ -19,6 +19,9 @@ namespace {
 
 // The most patches along a triangle's edge: k x k patches a triangle.
 constexpr int kMaxSubdivision = 64;
+// A patch side whose hemi-cube sees back sides over at least this share of its form factor
+// (of 1) is enclosed by a solid: it sees the inside of the solid's faces and nothing else.
+constexpr double kEnclosedShare = 0.99;
 
 // Corners of a triangle's k x k grid: (s, t), s + t <= k, row by row in t.
 uint32_t grid_index(int k, int s, int t) {
@@ -372,6 +375,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     };
     tbb::enumerable_thread_specific<Local> locals;
     std::vector<std::vector<Radiosity::Entry>> rows(sides);
+    std::vector<char> enclosed(sides, 0);  // (char: written from several threads)
     r.m_direct.assign(sides, Rgb(0.0));
     // Progress: the rows are most of the work; the iterations follow. What is reported never
     // falls: rows finish on any thread, and the residual need not fall every iteration.
@@ -397,11 +401,13 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                 make_hemicube_view(eye, frame, params.hemicube, params.offsets.near);
             vsp.render(view, local.hemicube.faces, local.hemicube.scratch, local.stats);
             local.touched.clear();
+            double back_share = 0.0;
             for (int f = 0; f < kHemicubeFaces; ++f) {
                 const RasterTarget& target = local.hemicube.faces[f];
                 for (size_t k = 0; k < target.id.size(); ++k) {
                     const uint32_t stored = target.id[k];
                     if (stored == kNoId) continue;
+                    if (seen_from_back(stored)) back_share += dff.face[f][k];
                     const int q = emitters.polygon(stored);
                     const Vec3 x =
                         eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
@@ -415,6 +421,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                 }
             }
             if (params.direct) r.m_direct[row] = params.direct(r.m_centre[i], normal);
+            enclosed[row] = back_share >= kEnclosedShare;
             std::sort(local.touched.begin(), local.touched.end());
             rows[row].reserve(local.touched.size());
             for (const uint32_t col : local.touched) {
@@ -482,33 +489,72 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     }
     if (params.progress) report(1.0);
 
-    // Corners: the area-weighted mean of the reflected radiosity around them.
-    std::vector<double> weight(corner_count, 0.0);
-    r.m_corner_value.assign(2 * size_t{corner_count}, Rgb(0.0));
-    for (size_t t = 0; t < triangles; ++t) {
-        const int k = r.m_k[t];
-        for (int j = 0; j < k; ++j) {
-            for (int i = 0; i < k - j; ++i) {
-                for (const bool upper : {false, true}) {
-                    if (upper && i + j > k - 2) continue;
-                    const size_t patch = r.m_first_patch[t] + patch_index(k, i, j, upper);
-                    for (const auto& [s, u] : patch_corners(i, j, upper)) {
-                        const uint32_t c = r.m_grid_corner[r.m_first_grid[t] + grid_index(k, s, u)];
-                        weight[c] += r.m_area[patch];
-                        for (int side = 0; side < 2; ++side) {
-                            r.m_corner_value[2 * c + side] +=
-                                r.m_area[patch] *
-                                (r.m_b[2 * patch + side] - r.m_e[2 * patch + side]);
-                        }
+    // Corners: the area-weighted mean of the reflected radiosity of the patch sides around
+    // them. A patch side enclosed by a solid (a floor patch whose centre lies under a box
+    // standing on it) is dark, but the part of it outside the solid is not: it counts only
+    // at corners that no open patch side reaches, and the corners that none reaches but an
+    // open corner of one of their patches does take the mean of those open corners. So the
+    // box's shadow does not spread a patch's width out across the floor, where every other
+    // point's gather would see it.
+    const size_t corner_sides = 2 * size_t{corner_count};
+    std::vector<double> open_weight(corner_sides, 0.0), enclosed_weight(corner_sides, 0.0);
+    std::vector<Rgb> enclosed_value(corner_sides, Rgb(0.0));
+    r.m_corner_value.assign(corner_sides, Rgb(0.0));
+    auto for_each_patch = [&](auto&& visit) {
+        for (size_t t = 0; t < triangles; ++t) {
+            const int k = r.m_k[t];
+            for (int j = 0; j < k; ++j) {
+                for (int i = 0; i < k - j; ++i) {
+                    for (const bool upper : {false, true}) {
+                        if (upper && i + j > k - 2) continue;
+                        std::array<uint32_t, 3> corners;
+                        int n = 0;
+                        for (const auto& [s, u] : patch_corners(i, j, upper))
+                            corners[n++] = r.m_grid_corner[r.m_first_grid[t] + grid_index(k, s, u)];
+                        visit(r.m_first_patch[t] + patch_index(k, i, j, upper), corners);
                     }
                 }
             }
         }
+    };
+    for_each_patch([&](size_t patch, const std::array<uint32_t, 3>& corners) {
+        for (int side = 0; side < 2; ++side) {
+            const size_t row = 2 * patch + side;
+            const Rgb value = r.m_area[patch] * (r.m_b[row] - r.m_e[row]);
+            for (const uint32_t c : corners) {
+                if (enclosed[row]) {
+                    enclosed_weight[2 * c + side] += r.m_area[patch];
+                    enclosed_value[2 * c + side] += value;
+                } else {
+                    open_weight[2 * c + side] += r.m_area[patch];
+                    r.m_corner_value[2 * c + side] += value;
+                }
+            }
+        }
+    });
+    for (size_t cs = 0; cs < corner_sides; ++cs) {
+        if (open_weight[cs] > 0.0) r.m_corner_value[cs] /= open_weight[cs];
     }
-    for (uint32_t c = 0; c < corner_count; ++c) {
-        if (weight[c] > 0.0) {
-            r.m_corner_value[2 * c] /= weight[c];
-            r.m_corner_value[2 * c + 1] /= weight[c];
+    std::vector<Rgb> borrowed(corner_sides, Rgb(0.0));
+    std::vector<int> lenders(corner_sides, 0);
+    for_each_patch([&](size_t, const std::array<uint32_t, 3>& corners) {
+        for (int side = 0; side < 2; ++side) {
+            for (const uint32_t c : corners) {
+                if (open_weight[2 * c + side] > 0.0) continue;
+                for (const uint32_t o : corners) {
+                    if (open_weight[2 * o + side] == 0.0) continue;
+                    borrowed[2 * c + side] += r.m_corner_value[2 * o + side];
+                    ++lenders[2 * c + side];
+                }
+            }
+        }
+    });
+    for (size_t cs = 0; cs < corner_sides; ++cs) {
+        if (open_weight[cs] > 0.0) continue;
+        if (lenders[cs] > 0) {
+            r.m_corner_value[cs] = borrowed[cs] / double(lenders[cs]);
+        } else if (enclosed_weight[cs] > 0.0) {
+            r.m_corner_value[cs] = enclosed_value[cs] / enclosed_weight[cs];
         }
     }
     // The corners' values in float, for reflected_in_gather().

@@ -7,13 +7,15 @@
 // sides: side 0 faces the polygon's normal, side 1 away. At each patch side's centre a full
 // hemi-cube is rasterized; each pixel's delta form factor (exact) goes to the patch its depth
 // puts the seen point in, which gives the row F_i of the form-factor matrix. Jacobi iterations
-// of B = E + rho (F B) run until no patch side's radiosity changes by more than `tolerance`
-// times the largest reflected radiosity (B - E). Rows are independent, and each row's sum runs
-// in a fixed order, so the solution is the same at any thread count.
+// of B = E + rho (D + F (B - E)), D the light straight from the emitters, run until no patch
+// side's radiosity changes by more than `tolerance` times the largest reflected radiosity
+// (B - E). Rows are independent, and each row's sum runs in a fixed order, so the solution is
+// the same at any thread count.
 //
 // Interpolation. Each patch corner takes the area-weighted mean of the reflected radiosity
 // (B - E) of the patch sides around it on its polygon; a point's value is the barycentric mix
 // of its patch's three corners, so the radiosity is continuous across patches, not flat.
+// Patch sides enclosed by a solid count only where no open one does (see solve_radiosity()).
 //
 // Final gather (see render/shading.cpp): at a shaded point a full hemi-cube of
 // render.gather_hemicube sums, over its pixels, the delta form factor times the reflected

@@ -258,6 +258,38 @@ TEST_CASE("the pre-pass takes its patches' direct light from the render's direct
     CHECK(largest_pixel_error > 0.05);  // what the direct term is there for
 }
 
+TEST_CASE("a box standing on the floor does not darken the floor outside it") {
+    // Patches whose centres lie under the box see only the inside of its faces: they are
+    // dark, and must not pull down the floor just outside the box, where the lamp shines.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        R"({"type": "box", "material": "grey", "min": [-0.5, 0, -0.5], "max": [0.5, 1, 0.5]},)" +
+        polygon_json("lamp", {{1.2, 3, -0.3}, {1.8, 3, -0.3}, {1.8, 3, 0.3}, {1.2, 3, 0.3}});
+    const Scene scene = scene_from_json(scene_json(
+        objects, R"({"indirect": "radiosity", "integrator": "exact", "patch_size": 0.5})"));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    const Radiosity& r = *ctx->radiosity;
+    const ExactDirectLight exact(scene);
+    const Vec3 up(0, 1, 0);
+    const int floor = 0;
+    REQUIRE(scene.polygons[floor].normal.y > 0.99);
+    const Vec3 under(0.1, 0, 0.1);
+    const Vec3 lit_far(1.5, 0, 0.2);
+    // (Dark, but not black: the box's inner faces see the floor's open patches at its edges.)
+    CHECK(r.radiosity(r.patch_at(floor, under), 0).g <
+          0.05 * r.radiosity(r.patch_at(floor, lit_far), 0).g);
+    // Along the box's lit side, a hundredth of its width out: the light reflected straight
+    // from the lamp, to within the patches' linear interpolation (a tenth here; with the
+    // box's shadow spread a patch out, a third less).
+    for (const Vec3& near :
+         {Vec3(0.51, 0, 0.0), Vec3(0.51, 0, 0.37), Vec3(0.51, 0, -0.29), Vec3(0.51, 0, 0.45)}) {
+        CAPTURE(near);
+        const double direct = 0.5 * exact.irradiance(near + ctx->hemicube.offset * up, up).g;
+        REQUIRE(direct > 0.0);
+        CHECK(r.reflected(floor, 0, near).g >= 0.9 * direct);
+    }
+}
+
 TEST_CASE("the pre-pass reports its progress, and a cancel flag stops it") {
     const Scene scene =
         scene_from_json(furnace_json(0.8, 0.6, R"({"indirect": "radiosity", "patch_size": 0.5})"));
