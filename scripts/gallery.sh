@@ -2,7 +2,7 @@
 # Renders the README gallery into docs/images/ with each scene's own settings, and prints each
 # render's wall time (the figures quoted in the README). Expects a built build/release.
 # Plate 2's two images come from `hcrt plate2 -o docs/images/plate2` instead.
-#   scripts/gallery.sh [IMAGE ...]      (default: all seven)
+#   scripts/gallery.sh [IMAGE ...]      (default: all eight)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 hcrt=build/release/apps/hcrt
@@ -13,7 +13,8 @@ mkdir -p docs/images
 images=("$@")
 [ ${#images[@]} -gt 0 ] || images=(default cornell-box room rock sierpinski-room
   cornell-box-radiosity=cornell-box:render.indirect=radiosity
-  room-radiosity=room:render.indirect=radiosity)
+  room-radiosity=room:render.indirect=radiosity
+  default-radiosity=default:render.indirect=radiosity)
 for image in "${images[@]}"; do
   name=${image%%=*} scene=$name extra=()
   if [[ $image == *=* ]]; then
