@@ -51,6 +51,14 @@ double parallel_form_factor(double x, double y) {
             y * std::sqrt(x1) * std::atan(y / std::sqrt(x1)) - x * std::atan(x) - y * std::atan(y));
 }
 
+// A grey 4 x 4 floor (polygon 0, facing up) and `objects`, with radiosity over patches of
+// 0.5 and the exact direct term.
+Scene floor_scene(const std::string& objects) {
+    return scene_from_json(scene_json(
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," + objects,
+        R"({"indirect": "radiosity", "integrator": "exact", "patch_size": 0.5})"));
+}
+
 }  // namespace
 
 TEST_CASE("furnace: every patch of a closed emitting box has B = E / (1 - rho)") {
@@ -227,11 +235,8 @@ TEST_CASE("energy: light emitted is light absorbed plus light that leaves the op
 TEST_CASE("the pre-pass takes its patches' direct light from the render's direct term") {
     // A small lamp high over a floor: a few pixels of the patches' n = 32 hemi-cubes. The floor
     // sees nothing that reflects, so the light arriving at each of its patches is direct alone.
-    const std::string objects =
-        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
-        polygon_json("lamp", {{-0.1, 3, -0.1}, {0.1, 3, -0.1}, {0.1, 3, 0.1}, {-0.1, 3, 0.1}});
-    const Scene scene = scene_from_json(scene_json(
-        objects, R"({"indirect": "radiosity", "integrator": "exact", "patch_size": 0.5})"));
+    const Scene scene = floor_scene(
+        polygon_json("lamp", {{-0.1, 3, -0.1}, {0.1, 3, -0.1}, {0.1, 3, 0.1}, {-0.1, 3, 0.1}}));
     const auto ctx = make_render_context(scene, VspKind::raster);
     const Radiosity& r = *ctx->radiosity;
     const ExactDirectLight exact(scene);
@@ -261,12 +266,9 @@ TEST_CASE("the pre-pass takes its patches' direct light from the render's direct
 TEST_CASE("a box standing on the floor does not darken the floor outside it") {
     // Patches whose centres lie under the box see only the inside of its faces: they are
     // dark, and must not pull down the floor just outside the box, where the lamp shines.
-    const std::string objects =
-        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}}) + "," +
+    const Scene scene = floor_scene(
         R"({"type": "box", "material": "grey", "min": [-0.5, 0, -0.5], "max": [0.5, 1, 0.5]},)" +
-        polygon_json("lamp", {{1.2, 3, -0.3}, {1.8, 3, -0.3}, {1.8, 3, 0.3}, {1.2, 3, 0.3}});
-    const Scene scene = scene_from_json(scene_json(
-        objects, R"({"indirect": "radiosity", "integrator": "exact", "patch_size": 0.5})"));
+        polygon_json("lamp", {{1.2, 3, -0.3}, {1.8, 3, -0.3}, {1.8, 3, 0.3}, {1.2, 3, 0.3}}));
     const auto ctx = make_render_context(scene, VspKind::raster);
     const Radiosity& r = *ctx->radiosity;
     const ExactDirectLight exact(scene);
