@@ -50,7 +50,7 @@ struct RenderSettings {
     IndirectKind indirect = IndirectKind::none;
     double patch_size = 0.0;            // radiosity patches' edge, scene units; 0: diagonal / 20
     double radiosity_tolerance = 1e-3;  // pre-pass: stop when B changes by less (relative)
-    int gather_hemicube = 16;           // n of the final gather's hemi-cube
+    int gather_hemicube = 12;           // n of the final gather's hemi-cube
     double offset = 1e-6;               // hemi-cube offset along the normal, x scene diagonal
 };
 
