@@ -365,24 +365,33 @@ TEST_CASE("a crop keeps its place in the frame in EXR, and is the crop alone els
 
 namespace {
 
-// A 21 x 10 image placed at (16, 8) of a 48 x 32 frame: every channel different per pixel.
-Image placed_image() {
-    Image img = make_image(21, 10, {"R", "G", "B", "polygonID", "Z"});
-    img.x = 16;
-    img.y = 8;
-    img.full_width = 48;
-    img.full_height = 32;
+// A width x height image of `channels` placed at (x0, y0) of a full_width x full_height
+// frame, each pixel's channels set by fill(x, y, p).
+template <typename Fill>
+Image placed(int width, int height, std::vector<std::string> channels, int x0, int y0,
+             int full_width, int full_height, Fill fill) {
+    Image img = make_image(width, height, std::move(channels));
+    img.x = x0;
+    img.y = y0;
+    img.full_width = full_width;
+    img.full_height = full_height;
     for (int y = 0; y < img.height; ++y) {
-        for (int x = 0; x < img.width; ++x) {
-            float* p = img.at(x, y);
-            p[0] = x / 20.0f;
-            p[1] = y / 9.0f;
-            p[2] = 0.25f + 0.01f * float(x * y);
-            p[3] = static_cast<float>(x * 1000 + y + 1);
-            p[4] = 2.0f + x;
-        }
+        for (int x = 0; x < img.width; ++x)
+            fill(x, y, img.at(x, y));
     }
     return img;
+}
+
+// A 21 x 10 image placed at (16, 8) of a 48 x 32 frame: every channel different per pixel.
+Image placed_image() {
+    return placed(21, 10, {"R", "G", "B", "polygonID", "Z"}, 16, 8, 48, 32,
+                  [](int x, int y, float* p) {
+                      p[0] = x / 20.0f;
+                      p[1] = y / 9.0f;
+                      p[2] = 0.25f + 0.01f * float(x * y);
+                      p[3] = static_cast<float>(x * 1000 + y + 1);
+                      p[4] = 2.0f + x;
+                  });
 }
 
 // The part of `img` in frame rows [y0, y1) and columns [x0, x1), placed in the frame.
@@ -471,20 +480,11 @@ namespace {
 // A 37 x 21 image placed at (16, 32) of a 64 x 64 frame, on a 16-pixel tile grid, with values
 // below 0, above 1, and every step of a ramp in between.
 Image ramp_image() {
-    Image img = make_image(37, 21, {"R", "G", "B"});
-    img.x = 16;
-    img.y = 32;
-    img.full_width = 64;
-    img.full_height = 64;
-    for (int y = 0; y < img.height; ++y) {
-        for (int x = 0; x < img.width; ++x) {
-            float* p = img.at(x, y);
-            p[0] = (x - 2) / 32.0f;
-            p[1] = y / 20.0f;
-            p[2] = 0.5f + 0.4f * std::sin(0.3f * float(x + 2 * y));
-        }
-    }
-    return img;
+    return placed(37, 21, {"R", "G", "B"}, 16, 32, 64, 64, [](int x, int y, float* p) {
+        p[0] = (x - 2) / 32.0f;
+        p[1] = y / 20.0f;
+        p[2] = 0.5f + 0.4f * std::sin(0.3f * float(x + 2 * y));
+    });
 }
 
 // Writes `img` to `path` as tiles of `tile` pixels (0: bands of 4 rows), out of order.
