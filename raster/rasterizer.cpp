@@ -134,6 +134,8 @@ struct ViewSetup {
     // Each face's rows composed with the frame (in double, then rounded), so that a vertex
     // goes from its offset to the eye straight to the face (face_point()).
     FaceRows rows[kMaxFaces];
+    // Each face's `keep` normal in scene axes (zero: none).
+    Vec3f keep[kMaxFaces];
     // Plane normals in scene coordinates (n_local = R n_scene), kLanes planes per vector, and
     // the same per plane, with their absolute values.
     vf pnx[kChunks] = {}, pny[kChunks] = {}, pnz[kChunks] = {};
@@ -196,6 +198,7 @@ void set_up_culling(const RasterScene& scene, const MultiView& view, ViewSetup& 
                          Vec3(m.z) * view.frame.n);
         };
         setup.rows[f] = FaceRows{compose(face.mx), compose(face.my), compose(face.mw)};
+        setup.keep[f] = compose(face.keep);
     }
     const ViewPlanes& planes = setup.planes;
     for (int i = 0; i < planes.count && i < 16; ++i) {
@@ -389,6 +392,22 @@ void draw_general(const RasterScene& scene, const ViewSetup& setup, const Raster
     const float* pz = scene.vz.data() + cl.first_vertex;
     Vec3f v[3];
     const uint32_t vi[3] = {scene.i0[t], scene.i1[t], scene.i2[t]};
+    // Wholly outside the face's keep half-space, tested on the offsets to the eye rather than
+    // in the face's coordinates: a face that sees a plane at a grazing angle (a plane window)
+    // shears them so much that their rounding can move a surface just below the eye (its own)
+    // to above it, where its clipped image covers the face.
+    const Vec3f& keep = setup.keep[f];
+    if (keep != Vec3f(0.0f)) {
+        bool outside = true;
+        for (int j = 0; j < 3 && outside; ++j) {
+            const Vec3f d = (Vec3f(px[vi[j]], py[vi[j]], pz[vi[j]]) - setup.eye) - setup.eye_lo;
+            outside = glm::dot(keep, d) < 0.0f;
+        }
+        if (outside) {
+            ++stats.triangles_empty;
+            return;
+        }
+    }
     for (int j = 0; j < 3; ++j) {
         face_point(setup.rows[f], setup.eye, setup.eye_lo, px[vi[j]], py[vi[j]], pz[vi[j]], v[j].x,
                    v[j].y, v[j].z);

@@ -190,6 +190,29 @@ TEST_CASE("exact outlines: an unoccluded light is Lambert's value, umbra is exac
     }
 }
 
+TEST_CASE("exact outlines: a light seen edge-on from a wall is not hidden by the wall") {
+    // Points on a wall just below a ceiling light's plane, 1.5 to 2.5 away from it: the
+    // window's grid on that plane is seen at a grazing angle, and the wall, 1e-6 of the
+    // scene's size below the eye and reaching behind it, must stay below it (Lambert's value,
+    // as for any unoccluded light), however the grid's view shears its rounding.
+    const Scene s = scene_from_json(scene_json(
+        polygon_json("grey", {{0, -4, -4}, {0, 2.5, -4}, {0, 2.5, 4}, {0, -4, 4}}) + ", " +
+        polygon_json("lamp", {{1.5, 2, -0.5}, {2.5, 2, -0.5}, {2.5, 2, 0.5}, {1.5, 2, 0.5}})));
+    const ExactDirectLight exact(s);
+    WindowProbe probe(s, 16);
+    Rng rng(6);
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 p(0.0, 2.0 - rng.uniform(0.001, 0.02), rng.uniform(-0.5, 0.5)), n(1, 0, 0);
+        const double angle = rng.uniform(0, 2 * kPi);
+        const Rgb a = probe(p, n, angle);
+        const Rgb e = exact.irradiance(p + probe.params.hemicube.offset * n, n);
+        REQUIRE(e.r > 0.0);
+        CHECK(std::abs(a.r - e.r) <= 1e-9 * e.r);
+        // And the same through the window's shaft.
+        CHECK(probe(p, n, angle, probe.ctx->shafts.get()) == a);
+    }
+}
+
 TEST_CASE("exact outlines: inside a closed emitting box the sum is the box's intensity") {
     // Every face emits; each window's edge pixels see the neighbouring faces, nearer than the
     // face's plane outside its outline, which must not count as occluders.
