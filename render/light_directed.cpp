@@ -295,6 +295,8 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         win.step_s = cs * es;
         win.step_t = ct * et;
         win.plane_distance = d;
+        win.hide_distance =
+            std::max(d / (1.0 + kPlaneMargin) - kPlaneSlack * scene.bounds.diagonal(), 0.0);
         // W is the distance along -towards (d on the plane); a point l on the plane is at
         // grid position (es . (l - corner) / cs, et . (l - corner) / ct), and a point off it
         // where the ray from the eye meets the plane: X = (es d - (es . corner) g) . l / cs,
@@ -307,7 +309,7 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
         win.view.height = win.y1;
         // Only what lies nearer than the plane can hide the emitter (see sum_plane_window()):
         // not the emitter itself, nor a ceiling it is set into.
-        win.view.far_cull = static_cast<float>(d / (1.0 + kPlaneMargin));
+        win.view.far_cull = static_cast<float>(win.hide_distance);
         // Nor what lies below the tangent plane, where the outline has no part.
         win.view.keep = Vec3f(0, 0, 1);
         win.form_factor = std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.clipped));
@@ -333,9 +335,10 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     const uint32_t front = w.stored & ~1u, back = front + 1;
     const std::span<const Vec2> outline(state.outline.data() + w.first_vertex,
                                         static_cast<size_t>(w.vertex_count));
-    // Occluded: the pixel sees a surface nearer than the emitter's plane (depth 1 / W larger
-    // than the plane's by more than float rounding).
-    const float plane = static_cast<float>((1.0 + kPlaneMargin) / w.plane_distance);
+    // Occluded: the pixel sees a surface nearer than the hide distance (depth 1 / W larger than
+    // its reciprocal; none where it is 0).
+    const float plane = w.hide_distance > 0.0 ? 1.0f / static_cast<float>(w.hide_distance)
+                                              : std::numeric_limits<float>::infinity();
     // Most windows have no occluded pixel: one pass over the whole target's depths (its
     // padding holds 0) says so. Depths are 0 or positive, so their bits compare as integers
     // (a reduction the compiler vectorizes).

@@ -49,9 +49,12 @@ inline constexpr double kMaxGridTurn = kPi / 8.0;
 // batched path takes views of at most 16 distinct planes.
 inline constexpr int kWindowsPerView = 3;
 // A surface hides an emitter where it lies nearer than the emitter's plane by more than this
-// share of the plane's distance (far above float rounding, below any modelled gap), and
-// nothing within it of the plane is drawn.
+// share of the plane's distance (below any modelled gap), and by more than kPlaneSlack times
+// the scene's diagonal (the rasterizer's W is float, and its rounding grows with the scene,
+// not with the distance: seen from close to its plane, a ceiling the emitter is set into would
+// hide it); nothing within that of the plane is drawn.
 inline constexpr double kPlaneMargin = 1e-5;
+inline constexpr double kPlaneSlack = 2e-6;
 
 class ShaftCache;
 struct ShaftLookup;
@@ -82,6 +85,9 @@ struct EmitterWindow {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
     Vec3 corner{0.0}, step_s{0.0}, step_t{0.0};
     double plane_distance = 0.0;
+    // A surface hides the emitter where it lies nearer than this along W (at least 0; see
+    // kPlaneMargin).
+    double hide_distance = 0.0;
     int first_vertex = 0, vertex_count = 0;
     bool cut = false;  // the tangent plane cuts the emitter (a plane window)
     double form_factor = 0.0;

@@ -213,6 +213,34 @@ TEST_CASE("exact outlines: a light seen edge-on from a wall is not hidden by the
     }
 }
 
+TEST_CASE("exact outlines: a light set into a ceiling is not hidden by it, seen edge-on") {
+    // A light flush with a larger ceiling, both tilted, over a floor far below, seen from points
+    // 1e-4 to 0.1 below their plane and 2 to 5 away: the ceiling lies in the light's plane to
+    // float rounding, which grows with the scene's size, not with the points' distance.
+    const double ca = std::cos(0.3), sa = std::sin(0.3), cb = std::cos(0.2), sb = std::sin(0.2);
+    const Mat3 turn = Mat3(Vec3(1, 0, 0), Vec3(0, ca, sa), Vec3(0, -sa, ca)) *
+                      Mat3(Vec3(cb, sb, 0), Vec3(-sb, cb, 0), Vec3(0, 0, 1));
+    auto at = [&](double x, double y, double z) { return turn * Vec3(x, y, z); };
+    const Scene s = scene_from_json(scene_json(
+        polygon_json("grey",
+                     {at(-20, -20, -20), at(-20, -20, 20), at(20, -20, 20), at(20, -20, -20)}) +
+        ", " +
+        polygon_json("lamp", {at(3, 2, -0.5), at(4, 2, -0.5), at(4, 2, 0.5), at(3, 2, 0.5)}) +
+        ", " + polygon_json("grey", {at(2, 2, -2), at(6, 2, -2), at(6, 2, 2), at(2, 2, 2)})));
+    const ExactDirectLight exact(s);
+    WindowProbe probe(s, 16);
+    Rng rng(7);
+    for (int i = 0; i < 400; ++i) {
+        const double below = std::exp(rng.uniform(std::log(1e-4), std::log(1e-1)));
+        const Vec3 p = at(rng.uniform(-1, 1), 2.0 - below, rng.uniform(-0.5, 0.5));
+        const Vec3 n = turn * Vec3(1, 0, 0);
+        const Rgb a = probe(p, n, rng.uniform(0, 2 * kPi));
+        const Rgb e = exact.irradiance(p + probe.params.hemicube.offset * n, n);
+        REQUIRE(e.r > 0.0);
+        CHECK(std::abs(a.r - e.r) <= 1e-9 * e.r);
+    }
+}
+
 TEST_CASE("exact outlines: inside a closed emitting box the sum is the box's intensity") {
     // Every face emits; each window's edge pixels see the neighbouring faces, nearer than the
     // face's plane outside its outline, which must not count as occluders.
