@@ -78,13 +78,15 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
     }
     if ((scene.render.light_directed || scene.render.integrator == IntegratorKind::automatic) &&
         s.hemicubes > 0) {
-        std::fprintf(stderr,
-                     "  windows        %llu (%.2f per hemi-cube, %.0f pixels per hemi-cube; %llu "
-                     "seen whole by their shafts), K = %d\n",
-                     static_cast<unsigned long long>(s.windows), double(s.windows) / s.hemicubes,
-                     double(s.window_pixels) / s.hemicubes,
-                     static_cast<unsigned long long>(s.windows_clear),
-                     scene.render.emitter_resolution);
+        std::fprintf(
+            stderr,
+            "  windows        %llu (%.2f per hemi-cube, %.0f pixels per hemi-cube; %llu "
+            "seen whole by their shafts, %llu clear and %llu umbra by their outlines), "
+            "K = %d\n",
+            static_cast<unsigned long long>(s.windows), double(s.windows) / s.hemicubes,
+            double(s.window_pixels) / s.hemicubes, static_cast<unsigned long long>(s.windows_clear),
+            static_cast<unsigned long long>(s.windows_outline_clear),
+            static_cast<unsigned long long>(s.windows_umbra), scene.render.emitter_resolution);
         if (s.shaft_cubes > 0)
             std::fprintf(stderr, "  shafts         %llu cubes x emitters kept, %s\n",
                          static_cast<unsigned long long>(s.shaft_cubes),

@@ -77,6 +77,8 @@ std::vector<double> flatten(const RenderStats& s) {
             double(s.windows),
             double(s.window_pixels),
             double(s.windows_clear),
+            double(s.windows_outline_clear),
+            double(s.windows_umbra),
             double(s.shaft_cubes),
             double(s.shaft_bytes),
             double(s.frusta),
@@ -185,12 +187,28 @@ RenderStats Distributed::sum_to_root(const RenderStats& stats) {
     s.item_buffer_seconds = v[i++];
     s.shading_seconds = v[i++];
     s.threads = static_cast<int>(v[i++]);
-    for (uint64_t* field :
-         {&s.pixels, &s.boxes, &s.samples, &s.subdivisions, &s.hemicubes, &s.windows,
-          &s.window_pixels, &s.windows_clear, &s.shaft_cubes, &s.shaft_bytes, &s.frusta,
-          &s.primary_item_buffer, &s.primary_candidates, &s.primary_ray_cast, &s.exact_evaluations,
-          &s.gathers, &s.raster.triangles_submitted, &s.raster.triangles_setup,
-          &s.raster.pixels_written}) {
+    uint64_t* const counters[] = {&s.pixels,
+                                  &s.boxes,
+                                  &s.samples,
+                                  &s.subdivisions,
+                                  &s.hemicubes,
+                                  &s.windows,
+                                  &s.window_pixels,
+                                  &s.windows_clear,
+                                  &s.windows_outline_clear,
+                                  &s.windows_umbra,
+                                  &s.shaft_cubes,
+                                  &s.shaft_bytes,
+                                  &s.frusta,
+                                  &s.primary_item_buffer,
+                                  &s.primary_candidates,
+                                  &s.primary_ray_cast,
+                                  &s.exact_evaluations,
+                                  &s.gathers,
+                                  &s.raster.triangles_submitted,
+                                  &s.raster.triangles_setup,
+                                  &s.raster.pixels_written};
+    for (uint64_t* field : counters) {
         *field = static_cast<uint64_t>(v[i++]);
     }
     return s;

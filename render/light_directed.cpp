@@ -721,9 +721,10 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
     Rgb sum(0.0);
     counts.windows += state.windows.size();
     if (shafts != nullptr && params.exact_outline) {
-        // Windows whose shafts hold their occluders: each alone, with those triangles only, or
-        // its exact form factor where none reaches above the tangent plane. The others stay
-        // for the whole scene.
+        // Windows whose shafts hold their occluders: each alone, with those triangles only; or
+        // its exact form factor where none reaches above the tangent plane, or none comes
+        // near the outline; or nothing where one polygon hides all of the outline
+        // (ShaftCache::settle()). The others stay for the whole scene.
         size_t kept = 0;
         for (const EmitterWindow& w : state.windows) {
             const Shaft& shaft = shafts->find(w.emitter, eye, *lookup);
@@ -732,6 +733,19 @@ Rgb light_directed_gather(const Scene& scene, const VisibleSurfaceProcessor& vsp
             } else if (!shafts->reaches_above(shaft, eye, n)) {
                 ++counts.windows_clear;
                 sum += unoccluded_light(w, emitters);
+            } else if (const ShaftVerdict verdict =
+                           shafts->settle(shaft, w,
+                                          std::span(state.outline)
+                                              .subspan(static_cast<size_t>(w.first_vertex),
+                                                       static_cast<size_t>(w.vertex_count)),
+                                          eye, frame, lookup->settle);
+                       verdict != ShaftVerdict::rasterize) {
+                if (verdict == ShaftVerdict::clear) {
+                    ++counts.windows_outline_clear;
+                    sum += unoccluded_light(w, emitters);
+                } else {
+                    ++counts.windows_umbra;
+                }
             } else {
                 MultiView view;
                 view.origin = eye;

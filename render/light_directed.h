@@ -126,6 +126,8 @@ struct LightDirectedCounts {
     uint64_t windows = 0;
     uint64_t window_pixels = 0;  // rasterized
     uint64_t windows_clear = 0;  // not rasterized: their shafts hold nothing that can hide
+    // not rasterized: their shafts' triangles miss the outline, or one hides all of it
+    uint64_t windows_outline_clear = 0, windows_umbra = 0;
 };
 
 // Whether `eye` receives light from emitter e: off its plane, on a side that emits (`stored`,

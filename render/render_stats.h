@@ -34,6 +34,10 @@ struct RenderStats {
     uint64_t windows = 0;       // light-directed hemi-cubes' windows rasterized
     uint64_t window_pixels = 0;
     uint64_t windows_clear = 0;  // seen whole by their shafts, not rasterized
+    // Not rasterized either: their shafts' triangles miss the outline, or one hides all of it
+    // (ShaftCache::settle())
+    uint64_t windows_outline_clear = 0;
+    uint64_t windows_umbra = 0;
     // The shaft cache (render/shaft_cache.h) at the end, once per render: (cube, emitter)
     // entries kept, and their bytes (in an MPI job, summed over its ranks' own caches).
     uint64_t shaft_cubes = 0;

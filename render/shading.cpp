@@ -88,6 +88,8 @@ Rgb gather_windows(const RenderContext& ctx, ThreadState& ts, const Vec3& p, con
     ts.stats.windows += counts.windows;
     ts.stats.window_pixels += counts.window_pixels;
     ts.stats.windows_clear += counts.windows_clear;
+    ts.stats.windows_outline_clear += counts.windows_outline_clear;
+    ts.stats.windows_umbra += counts.windows_umbra;
     return sum;
 }
 

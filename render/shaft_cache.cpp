@@ -84,6 +84,81 @@ struct EdgeKeyHash {
     }
 };
 
+// The spacing of floats just above 1.
+constexpr double kFloatEpsilon = 1.1920929e-7;
+
+// A plane window's projection from the eye onto the emitter's plane, in the window's pixel
+// units (coordinates relative to the eye).
+struct PlaneProjection {
+    Vec3 g;               // the unit normal towards the plane: W = g . l
+    Vec3 corner;          // the grid's corner on the plane
+    Vec3 s_axis, t_axis;  // step_s / |step_s|^2, step_t / |step_t|^2
+    double d = 0.0;       // the plane's distance
+    Vec2 operator()(const Vec3& l, double w) const {
+        const Vec3 on = l * (d / w) - corner;
+        return {glm::dot(s_axis, on), glm::dot(t_axis, on)};
+    }
+};
+
+// Twice the signed area of triangle (a, b, c): positive where it turns counter-clockwise.
+double turn_of(const Vec2& a, const Vec2& b, const Vec2& c) {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// The convex hull of `p`, counter-clockwise, without collinear points (Andrew's monotone
+// chain), into `hull`.
+void convex_hull(std::span<const Vec2> p, std::vector<Vec2>& sorted, std::vector<Vec2>& hull) {
+    sorted.assign(p.begin(), p.end());
+    std::sort(sorted.begin(), sorted.end(),
+              [](const Vec2& a, const Vec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    hull.clear();
+    for (int pass = 0; pass < 2; ++pass) {
+        const size_t base = hull.size();
+        for (const Vec2& q : sorted) {
+            while (hull.size() >= base + 2 && turn_of(hull[hull.size() - 2], hull.back(), q) <= 0.0)
+                hull.pop_back();
+            hull.push_back(q);
+        }
+        hull.pop_back();  // the chain's last point starts the other chain
+        std::reverse(sorted.begin(), sorted.end());
+    }
+}
+
+// The polygon whose edges are those of convex polygon `hull` (counter-clockwise, no collinear
+// points) moved outward by `margin`, into `out`: it holds every point within `margin` of the
+// hull.
+void grow_convex(std::span<const Vec2> hull, double margin, std::vector<Vec2>& out) {
+    const size_t n = hull.size();
+    out.clear();
+    for (size_t i = 0; i < n; ++i) {
+        // The vertex where edge i - 1's and edge i's moved lines meet.
+        const Vec2& a = hull[(i + n - 1) % n];
+        const Vec2& b = hull[i];
+        const Vec2& c = hull[(i + 1) % n];
+        const Vec2 e0 = glm::normalize(b - a), e1 = glm::normalize(c - b);
+        const Vec2 n0(e0.y, -e0.x), n1(e1.y, -e1.x);  // outward
+        // b + margin * m, with n0 . m = n1 . m = 1
+        const double det = n0.x * n1.y - n0.y * n1.x;
+        const Vec2 m((n1.y - n0.y) / det, (n0.x - n1.x) / det);
+        out.push_back(b + margin * m);
+    }
+}
+
+// Whether polygon `p` is strictly convex: every other point strictly on the inner side of
+// every edge (so no two points coincide and none lies on a line through two others);
+// `orientation` is +1 where it turns counter-clockwise, -1 otherwise.
+bool strictly_convex(std::span<const Vec2> p, double& orientation) {
+    if (p.size() < 3) return false;
+    orientation = turn_of(p[0], p[1], p[2]) > 0.0 ? 1.0 : -1.0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        const size_t j = (i + 1) % p.size();
+        for (size_t k = 0; k < p.size(); ++k) {
+            if (k != i && k != j && !(orientation * turn_of(p[i], p[j], p[k]) > 0.0)) return false;
+        }
+    }
+    return true;
+}
+
 }  // namespace
 
 struct ShaftCache::Table {
@@ -91,7 +166,7 @@ struct ShaftCache::Table {
 };
 
 size_t Shaft::bytes() const {
-    return sizeof(Shaft) + corners.capacity() * sizeof(Vec3) +
+    return sizeof(Shaft) + corners.capacity() * sizeof(Vec3) + ids.capacity() * sizeof(uint32_t) +
            (scene.vx.capacity() * 3 + scene.cluster_cx.capacity() * 6) * sizeof(float) +
            scene.i0.capacity() * 3 + scene.id.capacity() * sizeof(uint32_t) +
            scene.clusters.capacity() * sizeof(RasterCluster) +
@@ -110,6 +185,26 @@ ShaftCache::ShaftCache(const Scene& scene, const RasterScene& raster, const Emit
     m_object_of_id.assign(scene.polygons.size(), -1);
     for (size_t p = 0; p < scene.polygons.size(); ++p)
         m_object_of_id[emitters.raster_id[p]] = scene.polygons[p].object;
+    // Flat polygons that can settle a window's umbra alone: strictly convex in their plane, of
+    // at most 16 vertices; their areas.
+    m_occluder_area.assign(scene.polygons.size(), 0.0);
+    std::vector<Vec2> in_plane;
+    for (size_t p = 0; p < scene.polygons.size(); ++p) {
+        const Polygon& pg = scene.polygons[p];
+        if (pg.part != SurfacePart::plane || pg.vertex_count > 16) continue;
+        const Frame f = make_frame(pg.normal);
+        in_plane.clear();
+        for (int i = 0; i < pg.vertex_count; ++i) {
+            const Vec3 l = f.to_local(scene.polygon_vertex(static_cast<int>(p), i));
+            in_plane.emplace_back(l.x, l.y);
+        }
+        double orientation = 0.0;
+        if (!strictly_convex(in_plane, orientation)) continue;
+        double area = 0.0;
+        for (size_t i = 1; i + 1 < in_plane.size(); ++i)
+            area += turn_of(in_plane[0], in_plane[i], in_plane[i + 1]);
+        m_occluder_area[p] = 0.5 * std::abs(area);
+    }
     m_solid_once = std::make_unique<std::once_flag[]>(scene.objects.size());
     m_solid = std::make_unique<uint8_t[]>(scene.objects.size());
     m_solid_bounds = std::make_unique<Aabb[]>(scene.objects.size());
@@ -297,8 +392,10 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
     Shaft shaft;
     std::vector<uint32_t>& triangles = scratch.triangles;
     std::vector<Vec3>& corners = scratch.corners;
+    std::vector<uint32_t>& ids = scratch.ids;
     triangles.clear();
     corners.clear();
+    ids.clear();
     const RasterScene& rs = m_raster;
     walk_bvh(
         std::span<const RasterNode>(rs.nodes), [](const RasterNode& n) { return n.leaf; },
@@ -319,11 +416,13 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
                 }
                 triangles.push_back(t);
                 corners.insert(corners.end(), {a, b, c});
+                ids.push_back(rs.id[t]);
             }
             return BvhDescend::none();
         });
     if (shaft.whole_scene || triangles.empty()) return shaft;
     shaft.corners.assign(corners.begin(), corners.end());
+    shaft.ids.assign(ids.begin(), ids.end());
     std::sort(triangles.begin(), triangles.end());
     shaft.scene = make_raster_subscene(rs, triangles);
     return shaft;
@@ -383,6 +482,160 @@ bool ShaftCache::reaches_above(const Shaft& shaft, const Vec3& eye, const Vec3& 
         if (glm::dot(n, c - e) >= 0.0) return true;
     }
     return false;
+}
+
+ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
+                                std::span<const Vec2> outline, const Vec3& eye, const Frame& frame,
+                                ShaftSettleScratch& scratch) const {
+    if (w.cut || shaft.whole_scene || outline.size() < 3 || shaft.ids.size() > kMaxSettleTriangles)
+        return ShaftVerdict::rasterize;
+    // Everything below in world axes, relative to the eye (the window's local frame turned
+    // back once, rather than every vertex turned into it).
+    const double d = w.plane_distance;
+    PlaneProjection project;
+    project.g = frame.to_world(glm::normalize(glm::cross(w.step_s, w.step_t)));
+    project.corner = frame.to_world(w.corner);
+    project.s_axis = frame.to_world(w.step_s / glm::dot(w.step_s, w.step_s));
+    project.t_axis = frame.to_world(w.step_t / glm::dot(w.step_t, w.step_t));
+    project.d = d;
+    // A rasterized vertex lies within two float ulps of the largest coordinate of its exact
+    // position (relative to the raster scene's centre).
+    const double float_reach = 2.5e-7 * m_scene.bounds.diagonal();
+    // Only what lies nearer than the hide distance hides (sum_plane_window()); what lies beyond
+    // it by half its slack for float rounding (kPlaneSlack) cannot, and what lies nearer by as
+    // much surely does.
+    const double slack = 0.5 * kPlaneSlack * m_scene.bounds.diagonal();
+    const double far = w.hide_distance, far_reach = far + slack;
+    const double hides = std::min(far * (1.0 - 1e-4), far - slack);
+    const double cell = std::min(glm::length(w.step_s), glm::length(w.step_t));
+    const double corner_length = glm::length(w.corner);
+    const Vec3 step_s = frame.to_world(w.step_s), step_t = frame.to_world(w.step_t);
+    auto lift = [&](const Vec2& q) { return project.corner + q.x * step_s + q.y * step_t; };
+    // The pyramid from the eye over the outline's hull grown by a pixel: a pixel that counts
+    // has its centre within sqrt(2) / 2 of a pixel of the outline, and rasterization snaps
+    // vertices to 1/256 of one. Its side planes through the eye, normals outward, and its
+    // corners on the far plane.
+    double orientation = 0.0;
+    if (strictly_convex(outline, orientation)) {
+        scratch.hull.assign(outline.begin(), outline.end());
+        if (orientation < 0.0) std::reverse(scratch.hull.begin(), scratch.hull.end());
+    } else {
+        convex_hull(outline, scratch.sorted, scratch.hull);
+        if (scratch.hull.size() < 3) return ShaftVerdict::rasterize;
+    }
+    grow_convex(scratch.hull, 1.0, scratch.grown);
+    const size_t sides = scratch.grown.size();
+    scratch.sides.clear();
+    scratch.far_corners.clear();
+    const Vec3 inside = lift(scratch.hull[0]);  // inside the grown polygon
+    for (size_t i = 0; i < sides; ++i) {
+        const Vec3 a = lift(scratch.grown[i]), b = lift(scratch.grown[(i + 1) % sides]);
+        Vec3 normal = glm::cross(a, b);
+        if (glm::dot(normal, inside) > 0.0) normal = -normal;
+        scratch.sides.push_back(normal / glm::length(normal));
+        scratch.far_corners.push_back(a * (far_reach / d));
+    }
+    // Whether polygon `poly` (flat and strictly convex) hides every pixel that counts.
+    std::vector<Vec2>& flat = scratch.flat;
+    auto covers_outline = [&](int poly) {
+        const Polygon& pg = m_scene.polygons[poly];
+        // Wholly between the tangent plane and the hide distance (by more than the rounding of
+        // the rasterizer's tests), and seen under a solid angle at least the outline's: at most
+        // its area over the square of its nearest vertex's W, against at least pi times the
+        // outline's form factor.
+        double nearest = kInfinity;
+        for (int i = 0; i < pg.vertex_count; ++i) {
+            const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
+            const double wr = glm::dot(project.g, r);
+            if (!(glm::dot(frame.n, r) > 4.0 * float_reach && wr > 0.0 && wr <= hides))
+                return false;
+            nearest = std::min(nearest, wr);
+        }
+        if (m_occluder_area[poly] < kPi * w.form_factor * nearest * nearest) return false;
+        // Far enough from the eye that float moves its projection by at most 1/50 of a pixel:
+        // the rounding of a vertex, moved along the ray's grazing angle, and that of its
+        // homogeneous coordinates, which the window's view scales by the grid corner's
+        // distance over a pixel.
+        flat.clear();
+        for (int i = 0; i < pg.vertex_count; ++i) {
+            const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
+            const double wr = glm::dot(project.g, r);
+            const Vec2 q = project(r, wr);
+            const double length = glm::length(r);
+            const double moved =
+                (float_reach * d * (1.0 + length / wr) +
+                 4.0 * kFloatEpsilon * length *
+                     (corner_length + cell * std::max(std::abs(q.x), std::abs(q.y)))) /
+                (wr * cell);
+            if (!(moved <= 0.02)) return false;
+            flat.push_back(q);
+        }
+        // (Convex and wholly in front of the eye: so is its projection.) Every outline vertex
+        // at least 0.75 of a pixel inside every edge.
+        double area = 0.0;
+        for (size_t i = 0; i < flat.size(); ++i)
+            area += turn_of(flat[0], flat[i], flat[(i + 1) % flat.size()]);
+        const double turn = area > 0.0 ? 1.0 : -1.0;
+        for (size_t i = 0; i < flat.size(); ++i) {
+            const Vec2& a = flat[i];
+            const Vec2& b = flat[(i + 1) % flat.size()];
+            const double length = glm::length(b - a);
+            for (const Vec2& q : outline) {
+                if (turn * turn_of(a, b, q) < 0.75 * length) return false;
+            }
+        }
+        return true;
+    };
+    const Vec3 eye_rel = eye - m_raster.centre;
+    std::array<Vec3, 3> v;
+    bool clear = true;
+    int tested = -1;  // the last polygon tested for umbra
+    for (size_t k = 0; k < shaft.ids.size(); ++k) {
+        // Until one triangle reaches the pyramid the window may be clear; after that only a
+        // polygon that hides the whole outline settles it, and covers_outline() says so
+        // whether or not this triangle reaches.
+        if (clear) {
+            bool beyond = true;
+            for (int i = 0; i < 3; ++i) {
+                v[i] = shaft.corners[3 * k + i] - eye_rel;
+                beyond = beyond && glm::dot(project.g, v[i]) >= far_reach;
+            }
+            if (beyond) continue;
+            // Apart from the pyramid, with the vertices' rounding to spare: outside one of its
+            // side planes, or with the whole pyramid on one side of the triangle's plane.
+            bool apart = false;
+            for (const Vec3& side : scratch.sides) {
+                if (glm::dot(side, v[0]) > float_reach && glm::dot(side, v[1]) > float_reach &&
+                    glm::dot(side, v[2]) > float_reach) {
+                    apart = true;
+                    break;
+                }
+            }
+            if (!apart) {
+                const Vec3 normal = glm::cross(v[1] - v[0], v[2] - v[0]);
+                const double length = glm::length(normal);
+                if (length > 0.0) {
+                    const Vec3 unit = normal / length;
+                    const double reach = 3.0 * float_reach;
+                    const double at_eye = -glm::dot(unit, v[0]);
+                    bool above = at_eye > reach, below = at_eye < -reach;
+                    for (const Vec3& c : scratch.far_corners) {
+                        const double s = glm::dot(unit, c - v[0]);
+                        above = above && s > reach;
+                        below = below && s < -reach;
+                    }
+                    apart = above || below;
+                }
+            }
+            if (apart) continue;
+            clear = false;
+        }
+        const int poly = static_cast<int>(m_emitters.polygon_of[shaft.ids[k]]);
+        if (poly == tested) continue;
+        tested = poly;
+        if (m_occluder_area[poly] > 0.0 && covers_outline(poly)) return ShaftVerdict::umbra;
+    }
+    return clear ? ShaftVerdict::clear : ShaftVerdict::rasterize;
 }
 
 }  // namespace hcrt

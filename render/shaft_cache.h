@@ -61,8 +61,20 @@ inline constexpr size_t kMaxShaftBytes = kMaxShaftTriangles * 256;
 struct Shaft {
     bool whole_scene = false;   // too many triangles: rasterize the whole scene
     std::vector<Vec3> corners;  // the triangles' vertices, three each (relative to the centre)
+    std::vector<uint32_t> ids;  // the triangles' raster IDs, one each
     RasterScene scene;          // the same triangles
     size_t bytes() const;
+};
+
+// Shafts of more than this many triangles are not tested by ShaftCache::settle(): in the
+// shipped scenes almost every window it settles has a shaft of at most 16 triangles, while
+// larger shafts rarely settle and cost more to test than to rasterize.
+inline constexpr size_t kMaxSettleTriangles = 32;
+
+// Per-thread memory of ShaftCache::settle().
+struct ShaftSettleScratch {
+    std::vector<Vec2> sorted, hull, grown, flat;
+    std::vector<Vec3> sides, far_corners;
 };
 
 // Per-thread memory of one cache: recent lookups, and the last entries built past the
@@ -85,7 +97,12 @@ struct ShaftLookup {
     size_t builds = 0;                // shafts this lookup has built
     std::vector<uint32_t> triangles;  // scratch of build()
     std::vector<Vec3> corners;
+    std::vector<uint32_t> ids;
+    ShaftSettleScratch settle;  // scratch of settle()
 };
+
+// What a plane window's shaft settles without rasterizing (see ShaftCache::settle()).
+enum class ShaftVerdict { rasterize, clear, umbra };
 
 class ShaftCache {
   public:
@@ -99,6 +116,24 @@ class ShaftCache {
     // Whether any of the shaft's triangles reaches above the plane through `eye` with normal
     // n: if none does, a window's pixels that count all see the emitter.
     bool reaches_above(const Shaft& shaft, const Vec3& eye, const Vec3& n) const;
+    // What the shaft's triangles, projected from the eye onto the emitter's plane, say of plane
+    // window `w` (its outline `outline`, its eye `eye` in world coordinates and its `frame`),
+    // where the tangent plane does not cut the emitter:
+    // - `clear` where no triangle's part between the eye and the plane comes within a pixel of
+    //   the outline: no pixel that counts sees an occluder, and the sum is the exact form
+    //   factor;
+    // - `umbra` where one of the shaft's polygons, flat and convex, lies wholly between the
+    //   tangent plane and the emitter's plane and covers the outline grown by 0.75 of a pixel
+    //   (the centres of the band's pixels lie within sqrt(2) / 2 of it, and the shaft holds
+    //   every triangle within that reach): every pixel that counts is hidden, and the sum is 0;
+    // - `rasterize` otherwise.
+    // Both verdicts are given only with margins above the float rounding of the rasterized
+    // vertices, so they are what the window's sum would find, bit for bit, wherever the
+    // rasterizer places triangles to within a fraction of a pixel. (Where it cannot, for
+    // triangles within about 1e-4 of the eye in a window seen at a grazing angle, `clear`
+    // is the exact geometry's answer.)
+    ShaftVerdict settle(const Shaft& shaft, const EmitterWindow& w, std::span<const Vec2> outline,
+                        const Vec3& eye, const Frame& frame, ShaftSettleScratch& scratch) const;
 
     double cube_size() const { return m_cube; }
     size_t entries() const { return m_entries.load(); }
@@ -116,8 +151,9 @@ class ShaftCache {
     size_t m_budget;
     double m_cube = 1.0;
     Vec3 m_origin{0.0};
-    std::vector<double> m_margin;     // per emitter, in its plane
-    std::vector<int> m_object_of_id;  // per raster ID
+    std::vector<double> m_margin;         // per emitter, in its plane
+    std::vector<int> m_object_of_id;      // per raster ID
+    std::vector<double> m_occluder_area;  // per polygon (see the constructor)
     // Per object, whether it is a closed solid, and its bounds (relative to the raster
     // scene's centre), found on first need.
     std::unique_ptr<std::once_flag[]> m_solid_once;

@@ -68,6 +68,8 @@ struct WindowProbe {
         counts.windows += c.windows;
         counts.window_pixels += c.window_pixels;
         counts.windows_clear += c.windows_clear;
+        counts.windows_outline_clear += c.windows_outline_clear;
+        counts.windows_umbra += c.windows_umbra;
         return e;
     }
     const Scene& scene;

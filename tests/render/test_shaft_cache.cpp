@@ -125,9 +125,52 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
     // Most windows' shafts were clear, some rasterized their own triangles, and nothing was
     // kept past the zero budget.
     CHECK(probe.counts.windows_clear > probe.counts.windows / 6);
+    // Others were settled by their outlines: clear, or in the table's umbra.
+    CHECK(probe.counts.windows_outline_clear > probe.counts.windows / 50);
+    CHECK(probe.counts.windows_umbra > probe.counts.windows / 50);
     CHECK(probe.counts.window_pixels > 0);
     CHECK(probe.ctx->shafts->entries() > 10);
     CHECK(unkept.entries() == 0);
+}
+
+TEST_CASE("outline tests settle windows as their sums would, bit for bit, by occluders near them") {
+    // A floor, a tilted light, and between them quads of random size, tilt and height (flat
+    // and convex: each can hide the light alone), some turned into non-convex arrowheads, and
+    // slivers that pass close by the eyes.
+    Rng rng(23);
+    std::string objects =
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{-1, 3, -0.5}, {1, 3.4, -0.5}, {1, 3.4, 0.5}, {-1, 3, 0.5}});
+    for (int i = 0; i < 12; ++i) {
+        const Vec3 c(rng.uniform(-2, 2), rng.uniform(0.2, 1.2), rng.uniform(-2, 2));
+        const double a = rng.uniform(0.1, 0.5), b = rng.uniform(0.1, 0.5);
+        const double tilt = rng.uniform(-0.3, 0.3);
+        const Vec3 u(a, tilt * a, 0), v(0, -tilt * b, b);
+        if (i % 4 == 3) {
+            objects += ", " + polygon_json("grey", {c - u - v, c + u - v, c - 0.5 * u, c + u + v,
+                                                    c - u + v});
+        } else {
+            objects += ", " + polygon_json("grey", {c - u - v, c + u - v, c + u + v, c - u + v});
+        }
+    }
+    for (int i = 0; i < 6; ++i) {
+        const Vec3 c(rng.uniform(-2, 2), rng.uniform(0.0, 0.1), rng.uniform(-2, 2));
+        objects +=
+            ", " + polygon_json("grey", {c, c + Vec3(0.3, 1.5, 0.01), c + Vec3(0.31, 1.5, 0)});
+    }
+    const Scene scene = scene_from_json(scene_json(objects));
+    WindowProbe probe(scene, 16);
+    REQUIRE(probe.ctx->shafts != nullptr);
+    for (int i = 0; i < 6000; ++i) {
+        const Vec3 p(rng.uniform(-2.5, 2.5), 0.0, rng.uniform(-2.5, 2.5));
+        const Vec3 n(0, 1, 0);
+        const double angle = rng.uniform(0.0, 2.0 * kPi);
+        const Rgb whole = probe(p, n, angle, nullptr);
+        REQUIRE(probe(p, n, angle, probe.ctx->shafts.get()) == whole);
+    }
+    CHECK(probe.counts.windows_outline_clear > 100);
+    CHECK(probe.counts.windows_umbra > 100);
+    CHECK(probe.counts.window_pixels > 0);
 }
 
 TEST_CASE("past the budget a thread keeps its last shafts, and builds each once while it does") {
