@@ -259,8 +259,12 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
             across_lo = std::min(across_lo, glm::dot(et0, q));
             across_hi = std::max(across_hi, glm::dot(et0, q));
         }
-        const double max_turn =
-            std::min(kMaxGridTurn, 2.0 * std::atan2(across_hi - across_lo, along_hi - along_lo));
+        // (Where the width reaches tan(kMaxGridTurn / 2) of the length, with a margin far above
+        // rounding, the arc tangent would give at least kMaxGridTurn: it is not taken.)
+        const double width = across_hi - across_lo, length = along_hi - along_lo;
+        const double max_turn = width >= kTanHalfMaxGridTurn * (1.0 + 1e-9) * length
+                                    ? kMaxGridTurn
+                                    : std::min(kMaxGridTurn, 2.0 * std::atan2(width, length));
         const double turn = max_turn * (2.0 * jitter - 1.0);
         const Vec3 es = std::cos(turn) * es0 + std::sin(turn) * et0;
         const Vec3 et = glm::cross(es, towards);  // es x et is the viewing direction, -towards

@@ -45,6 +45,7 @@ inline constexpr int kMaxWindowPixels = 16384;
 // emitter turns by less, so that its box stays close to it (radians: an eighth of a turn in
 // all).
 inline constexpr double kMaxGridTurn = kPi / 8.0;
+inline constexpr double kTanHalfMaxGridTurn = 0.19891236737965800691;  // tan(pi / 16)
 // Windows rasterized in one view: each adds its own scissor planes, and the rasterizer's
 // batched path takes views of at most 16 distinct planes.
 inline constexpr int kWindowsPerView = 3;
