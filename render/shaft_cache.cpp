@@ -543,33 +543,21 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
         // the rasterizer's tests), and seen under a solid angle at least the outline's: at most
         // its area over the square of its nearest vertex's W, against at least pi times the
         // outline's form factor.
+        std::array<Vec3, 16> offsets;
+        std::array<double, 16> depths;
         double nearest = kInfinity;
+        flat.clear();
         for (int i = 0; i < pg.vertex_count; ++i) {
             const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
             const double wr = glm::dot(project.g, r);
             if (!(glm::dot(frame.n, r) > 4.0 * float_reach && wr > 0.0 && wr <= hides))
                 return false;
             nearest = std::min(nearest, wr);
+            offsets[i] = r;
+            depths[i] = wr;
+            flat.push_back(project(r, wr));
         }
         if (m_occluder_area[poly] < kPi * w.form_factor * nearest * nearest) return false;
-        // Far enough from the eye that float moves its projection by at most 1/50 of a pixel:
-        // the rounding of a vertex, moved along the ray's grazing angle, and that of its
-        // homogeneous coordinates, which the window's view scales by the grid corner's
-        // distance over a pixel.
-        flat.clear();
-        for (int i = 0; i < pg.vertex_count; ++i) {
-            const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
-            const double wr = glm::dot(project.g, r);
-            const Vec2 q = project(r, wr);
-            const double length = glm::length(r);
-            const double moved =
-                (float_reach * d * (1.0 + length / wr) +
-                 4.0 * kFloatEpsilon * length *
-                     (corner_length + cell * std::max(std::abs(q.x), std::abs(q.y)))) /
-                (wr * cell);
-            if (!(moved <= 0.02)) return false;
-            flat.push_back(q);
-        }
         // (Convex and wholly in front of the eye: so is its projection.) Every outline vertex
         // at least 0.75 of a pixel inside every edge.
         double area = 0.0;
@@ -583,6 +571,20 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
             for (const Vec2& q : outline) {
                 if (turn * turn_of(a, b, q) < 0.75 * length) return false;
             }
+        }
+        // And far enough from the eye that float moves its projection by at most 1/50 of a
+        // pixel: the rounding of a vertex, moved along the ray's grazing angle, and that of its
+        // homogeneous coordinates, which the window's view scales by the grid corner's
+        // distance over a pixel.
+        for (int i = 0; i < pg.vertex_count; ++i) {
+            const double length = glm::length(offsets[i]), wr = depths[i];
+            const Vec2& q = flat[i];
+            const double moved =
+                (float_reach * d * (1.0 + length / wr) +
+                 4.0 * kFloatEpsilon * length *
+                     (corner_length + cell * std::max(std::abs(q.x), std::abs(q.y)))) /
+                (wr * cell);
+            if (!(moved <= 0.02)) return false;
         }
         return true;
     };
