@@ -247,3 +247,68 @@ TEST_CASE("a shaft keeps a closed solid's faces toward its cube, an open one's a
     }
     CHECK(top == 2);
 }
+
+TEST_CASE("outline tests agree with the sums at eyes on occluders, and near a light's plane") {
+    // Random scenes: a tilted light of random size and height over a floor, and 25 quads,
+    // triangles and arrowheads of sizes 0.01 to 2 at all tilts. Eyes on the floor, on the quads
+    // (as often as not within e^-12 to e^-1 of their edges), and in the air with any normal, up
+    // to 1e-4 below the light's plane.
+    size_t settled = 0;
+    for (int trial = 0; trial < 20; ++trial) {
+        CAPTURE(trial);
+        Rng rng(1000 + trial);
+        const double tilt = rng.uniform(-0.6, 0.6), h = rng.uniform(1.0, 4.0);
+        const double size = rng.uniform(0.05, 1.5);
+        std::string objects =
+            polygon_json("grey", {{-6, 0, -6}, {-6, 0, 6}, {6, 0, 6}, {6, 0, -6}}) + ", " +
+            polygon_json("lamp", {{-size, h, -0.5 * size},
+                                  {size, h + tilt * size, -0.5 * size},
+                                  {size, h + tilt * size, 0.5 * size},
+                                  {-size, h, 0.5 * size}});
+        std::vector<std::array<Vec3, 3>> quads;  // centre and half sides
+        for (int i = 0; i < 25; ++i) {
+            const Vec3 c(rng.uniform(-2, 2), rng.uniform(0.0, h), rng.uniform(-2, 2));
+            const double a = std::exp(rng.uniform(std::log(0.01), std::log(2.0)));
+            const double b = std::exp(rng.uniform(std::log(0.01), std::log(2.0)));
+            const Vec3 u(a, rng.uniform(-1, 1) * a, rng.uniform(-0.3, 0.3) * a);
+            const Vec3 v(rng.uniform(-0.3, 0.3) * b, rng.uniform(-1, 1) * b, b);
+            if (i % 5 == 4) {
+                objects += ", " + polygon_json("grey", {c - u - v, c + u - v, c - 0.5 * u,
+                                                        c + u + v, c - u + v});
+            } else if (i % 5 == 3) {
+                objects += ", " + polygon_json("grey", {c - u - v, c + u - v, c + v});
+            } else {
+                objects +=
+                    ", " + polygon_json("grey", {c - u - v, c + u - v, c + u + v, c - u + v});
+                quads.push_back({c, u, v});
+            }
+        }
+        const Scene scene = scene_from_json(scene_json(objects));
+        WindowProbe probe(scene, 16);
+        REQUIRE(probe.ctx->shafts != nullptr);
+        for (int i = 0; i < 1500; ++i) {
+            Vec3 p, n;
+            if (i % 3 == 0) {
+                p = Vec3(rng.uniform(-4, 4), 0.0, rng.uniform(-4, 4));
+                n = Vec3(0, 1, 0);
+            } else if (i % 3 == 1) {
+                const double below = std::exp(rng.uniform(std::log(1e-4), 0.0));
+                p = Vec3(rng.uniform(-3, 3), h - below, rng.uniform(-3, 3));
+                n = glm::normalize(
+                    Vec3(rng.uniform(-1, 1), rng.uniform(-0.2, 1), rng.uniform(-1, 1)));
+            } else {
+                const auto& q = quads[static_cast<size_t>(rng.uniform(0, quads.size() - 1e-9))];
+                double s = rng.uniform(-1, 1);
+                if (std::abs(s) > 0.5) s = std::copysign(1.0 - std::exp(rng.uniform(-12, -1)), s);
+                n = glm::normalize(glm::cross(q[1], q[2]));
+                if (n.y < 0) n = -n;
+                p = q[0] + s * q[1] + rng.uniform(-1, 1) * q[2];
+            }
+            const double angle = rng.uniform(0.0, 2.0 * kPi);
+            const Rgb whole = probe(p, n, angle, nullptr);
+            REQUIRE(probe(p, n, angle, probe.ctx->shafts.get()) == whole);
+        }
+        settled += probe.counts.windows_outline_clear + probe.counts.windows_umbra;
+    }
+    CHECK(settled > 300);
+}
