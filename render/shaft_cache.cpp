@@ -511,9 +511,9 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
     const double corner_length = glm::length(w.corner);
     const Vec3 step_s = frame.to_world(w.step_s), step_t = frame.to_world(w.step_t);
     auto lift = [&](const Vec2& q) { return project.corner + q.x * step_s + q.y * step_t; };
-    // The pyramid from the eye over the outline's hull grown by a pixel: a pixel that counts
-    // has its centre within sqrt(2) / 2 of a pixel of the outline, and rasterization snaps
-    // vertices to 1/256 of one. Its side planes through the eye, normals outward, and its
+    // The pyramid from the eye over the outline's hull grown by 0.75 of a pixel: a pixel that
+    // counts has its centre within sqrt(2) / 2 of a pixel of the outline, and rasterization
+    // snaps vertices to 1/256 of one. Its side planes through the eye, normals outward, and its
     // corners on the far plane.
     double orientation = 0.0;
     if (strictly_convex(outline, orientation)) {
@@ -523,7 +523,7 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
         convex_hull(outline, scratch.sorted, scratch.hull);
         if (scratch.hull.size() < 3) return ShaftVerdict::rasterize;
     }
-    grow_convex(scratch.hull, 1.0, scratch.grown);
+    grow_convex(scratch.hull, 0.75, scratch.grown);
     const size_t sides = scratch.grown.size();
     scratch.sides.clear();
     scratch.far_corners.clear();

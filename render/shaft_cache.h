@@ -119,9 +119,9 @@ class ShaftCache {
     // What the shaft's triangles, projected from the eye onto the emitter's plane, say of plane
     // window `w` (its outline `outline`, its eye `eye` in world coordinates and its `frame`),
     // where the tangent plane does not cut the emitter:
-    // - `clear` where no triangle's part between the eye and the plane comes within a pixel of
-    //   the outline: no pixel that counts sees an occluder, and the sum is the exact form
-    //   factor;
+    // - `clear` where no triangle's part between the eye and the plane comes within 0.75 of a
+    //   pixel of the outline: no pixel that counts sees an occluder, and the sum is the exact
+    //   form factor;
     // - `umbra` where one of the shaft's polygons, flat and convex, lies wholly between the
     //   tangent plane and the emitter's plane and covers the outline grown by 0.75 of a pixel
     //   (the centres of the band's pixels lie within sqrt(2) / 2 of it, and the shaft holds
