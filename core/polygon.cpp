@@ -12,21 +12,6 @@ std::string format_number(double v) {
     return buf;
 }
 
-// Vertices projected into the polygon's plane, counter-clockwise when the polygon is.
-std::vector<Vec2> project_to_plane(std::span<const Vec3> vertices, const Vec3& normal) {
-    const Frame f = make_frame(normal);
-    std::vector<Vec2> p(vertices.size());
-    for (size_t i = 0; i < vertices.size(); ++i) {
-        const Vec3 v = vertices[i] - vertices[0];
-        p[i] = Vec2(glm::dot(v, f.t), glm::dot(v, f.b));
-    }
-    return p;
-}
-
-double cross2(const Vec2& a, const Vec2& b, const Vec2& c) {
-    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-}
-
 // Closed segments ab and cd share a point.
 bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double eps) {
     const double d1 = cross2(c, d, a), d2 = cross2(c, d, b);
@@ -46,6 +31,20 @@ bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, 
 }
 
 }  // namespace
+
+std::vector<Vec2> project_to_plane(std::span<const Vec3> vertices, const Vec3& normal) {
+    const Frame f = make_frame(normal);
+    std::vector<Vec2> p(vertices.size());
+    for (size_t i = 0; i < vertices.size(); ++i) {
+        const Vec3 v = vertices[i] - vertices[0];
+        p[i] = Vec2(glm::dot(v, f.t), glm::dot(v, f.b));
+    }
+    return p;
+}
+
+double cross2(const Vec2& a, const Vec2& b, const Vec2& c) {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
 
 PlaneFit fit_plane(std::span<const Vec3> vertices) {
     PlaneFit fit;

@@ -38,6 +38,13 @@ PlaneFit fit_plane(std::span<const Vec3> vertices);
 // can act on (which vertices, by how much).
 std::optional<std::string> validate_polygon(std::span<const Vec3> vertices);
 
+// Twice the signed area of triangle (a, b, c): positive where it turns counter-clockwise.
+double cross2(const Vec2& a, const Vec2& b, const Vec2& c);
+
+// Vertices projected into the plane with normal `normal` (relative to the first), counter-
+// clockwise when the polygon is.
+std::vector<Vec2> project_to_plane(std::span<const Vec3> vertices, const Vec3& normal);
+
 // Ear-clipping triangulation of a valid polygon. Returns index triples into `vertices`, each
 // wound like the polygon; triangles of zero area (from collinear vertices) are left out, so the
 // areas of the triangles sum to the polygon's.

@@ -2,8 +2,10 @@
 
 #include <tbb/concurrent_unordered_map.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <unordered_set>
 
 #include "core/bvh.h"
@@ -84,9 +86,6 @@ struct EdgeKeyHash {
     }
 };
 
-// The spacing of floats just above 1.
-constexpr double kFloatEpsilon = 1.1920929e-7;
-
 // A plane window's projection from the eye onto the emitter's plane, in the window's pixel
 // units (coordinates relative to the eye).
 struct PlaneProjection {
@@ -100,11 +99,6 @@ struct PlaneProjection {
     }
 };
 
-// Twice the signed area of triangle (a, b, c): positive where it turns counter-clockwise.
-double turn_of(const Vec2& a, const Vec2& b, const Vec2& c) {
-    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-}
-
 // The convex hull of `p`, counter-clockwise, without collinear points (Andrew's monotone
 // chain), into `hull`.
 void convex_hull(std::span<const Vec2> p, std::vector<Vec2>& sorted, std::vector<Vec2>& hull) {
@@ -115,7 +109,7 @@ void convex_hull(std::span<const Vec2> p, std::vector<Vec2>& sorted, std::vector
     for (int pass = 0; pass < 2; ++pass) {
         const size_t base = hull.size();
         for (const Vec2& q : sorted) {
-            while (hull.size() >= base + 2 && turn_of(hull[hull.size() - 2], hull.back(), q) <= 0.0)
+            while (hull.size() >= base + 2 && cross2(hull[hull.size() - 2], hull.back(), q) <= 0.0)
                 hull.pop_back();
             hull.push_back(q);
         }
@@ -149,11 +143,11 @@ void grow_convex(std::span<const Vec2> hull, double margin, std::vector<Vec2>& o
 // `orientation` is +1 where it turns counter-clockwise, -1 otherwise.
 bool strictly_convex(std::span<const Vec2> p, double& orientation) {
     if (p.size() < 3) return false;
-    orientation = turn_of(p[0], p[1], p[2]) > 0.0 ? 1.0 : -1.0;
+    orientation = cross2(p[0], p[1], p[2]) > 0.0 ? 1.0 : -1.0;
     for (size_t i = 0; i < p.size(); ++i) {
         const size_t j = (i + 1) % p.size();
         for (size_t k = 0; k < p.size(); ++k) {
-            if (k != i && k != j && !(orientation * turn_of(p[i], p[j], p[k]) > 0.0)) return false;
+            if (k != i && k != j && !(orientation * cross2(p[i], p[j], p[k]) > 0.0)) return false;
         }
     }
     return true;
@@ -186,24 +180,18 @@ ShaftCache::ShaftCache(const Scene& scene, const RasterScene& raster, const Emit
     for (size_t p = 0; p < scene.polygons.size(); ++p)
         m_object_of_id[emitters.raster_id[p]] = scene.polygons[p].object;
     // Flat polygons that can settle a window's umbra alone: strictly convex in their plane, of
-    // at most 16 vertices; their areas.
+    // at most kMaxOccluderVertices vertices; their areas.
     m_occluder_area.assign(scene.polygons.size(), 0.0);
-    std::vector<Vec2> in_plane;
+    std::vector<Vec3> vertices;
     for (size_t p = 0; p < scene.polygons.size(); ++p) {
         const Polygon& pg = scene.polygons[p];
-        if (pg.part != SurfacePart::plane || pg.vertex_count > 16) continue;
-        const Frame f = make_frame(pg.normal);
-        in_plane.clear();
-        for (int i = 0; i < pg.vertex_count; ++i) {
-            const Vec3 l = f.to_local(scene.polygon_vertex(static_cast<int>(p), i));
-            in_plane.emplace_back(l.x, l.y);
-        }
+        if (pg.part != SurfacePart::plane || pg.vertex_count > kMaxOccluderVertices) continue;
+        vertices.clear();
+        for (int i = 0; i < pg.vertex_count; ++i)
+            vertices.push_back(scene.polygon_vertex(static_cast<int>(p), i));
         double orientation = 0.0;
-        if (!strictly_convex(in_plane, orientation)) continue;
-        double area = 0.0;
-        for (size_t i = 1; i + 1 < in_plane.size(); ++i)
-            area += turn_of(in_plane[0], in_plane[i], in_plane[i + 1]);
-        m_occluder_area[p] = 0.5 * std::abs(area);
+        if (strictly_convex(project_to_plane(vertices, pg.normal), orientation))
+            m_occluder_area[p] = fit_plane(vertices).area;
     }
     m_solid_once = std::make_unique<std::once_flag[]>(scene.objects.size());
     m_solid = std::make_unique<uint8_t[]>(scene.objects.size());
@@ -543,8 +531,8 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
         // the rasterizer's tests), and seen under a solid angle at least the outline's: at most
         // its area over the square of its nearest vertex's W, against at least pi times the
         // outline's form factor.
-        std::array<Vec3, 16> offsets;
-        std::array<double, 16> depths;
+        std::array<Vec3, kMaxOccluderVertices> offsets;
+        std::array<double, kMaxOccluderVertices> depths;
         double nearest = kInfinity;
         flat.clear();
         for (int i = 0; i < pg.vertex_count; ++i) {
@@ -562,14 +550,14 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
         // at least 0.75 of a pixel inside every edge.
         double area = 0.0;
         for (size_t i = 0; i < flat.size(); ++i)
-            area += turn_of(flat[0], flat[i], flat[(i + 1) % flat.size()]);
+            area += cross2(flat[0], flat[i], flat[(i + 1) % flat.size()]);
         const double turn = area > 0.0 ? 1.0 : -1.0;
         for (size_t i = 0; i < flat.size(); ++i) {
             const Vec2& a = flat[i];
             const Vec2& b = flat[(i + 1) % flat.size()];
             const double length = glm::length(b - a);
             for (const Vec2& q : outline) {
-                if (turn * turn_of(a, b, q) < 0.75 * length) return false;
+                if (turn * cross2(a, b, q) < 0.75 * length) return false;
             }
         }
         // And far enough from the eye that float moves its projection by at most 1/50 of a
@@ -581,7 +569,7 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
             const Vec2& q = flat[i];
             const double moved =
                 (float_reach * d * (1.0 + length / wr) +
-                 4.0 * kFloatEpsilon * length *
+                 4.0 * std::numeric_limits<float>::epsilon() * length *
                      (corner_length + cell * std::max(std::abs(q.x), std::abs(q.y)))) /
                 (wr * cell);
             if (!(moved <= 0.02)) return false;

@@ -71,6 +71,9 @@ struct Shaft {
 // larger shafts rarely settle and cost more to test than to rasterize.
 inline constexpr size_t kMaxSettleTriangles = 32;
 
+// Polygons of at most this many vertices can settle a window's umbra alone.
+inline constexpr int kMaxOccluderVertices = 16;
+
 // Per-thread memory of ShaftCache::settle().
 struct ShaftSettleScratch {
     std::vector<Vec2> sorted, hull, grown, flat;
