@@ -43,10 +43,40 @@ std::array<std::array<int, 2>, 3> patch_corners(int i, int j, bool upper) {
     return {{{i, j}, {i + 1, j}, {i, j + 1}}};
 }
 
-// The cell of a triangle's k x k grid that holds barycentric (b1, b2) and which half of it:
-// the patch's corners as grid indices and their weights, in patch_corners() order, chosen
-// without a branch (which half a hemi-cube pixel sees is a coin toss to the branch
-// predictor). In double for the pre-pass and tests, in float for the final gather.
+// The cell of a triangle's k x k grid that holds barycentric (b1, b2), which half of it, and
+// the coordinates within the cell. In double for the pre-pass and tests, in float for the
+// final gather.
+template <typename T>
+struct CellIndex {
+    int i = 0, j = 0;
+    bool upper = false;
+    T fs = T(0), ft = T(0);
+};
+
+template <typename T>
+CellIndex<T> cell_index(int k, T b1, T b2) {
+    b1 = std::clamp(b1, T(0), T(1));
+    b2 = std::clamp(b2, T(0), T(1) - b1);
+    const T s = b1 * static_cast<T>(k), t = b2 * static_cast<T>(k);
+    CellIndex<T> c;
+    // s, t >= 0: truncation is the floor.
+    c.i = std::min(static_cast<int>(s), k - 1);
+    c.j = std::min(static_cast<int>(t), k - 1 - c.i);
+    c.fs = std::clamp(s - static_cast<T>(c.i), T(0), T(1));
+    c.ft = std::clamp(t - static_cast<T>(c.j), T(0), T(1));
+    c.upper = c.fs + c.ft > T(1);
+    if (c.upper && c.i + c.j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
+        const T sum = c.fs + c.ft;
+        c.fs /= sum;
+        c.ft /= sum;
+        c.upper = false;
+    }
+    return c;
+}
+
+// The same cell's patch corners as grid indices and their weights, in patch_corners() order,
+// chosen without a branch (which half a hemi-cube pixel sees is a coin toss to the branch
+// predictor).
 template <typename T>
 struct GridCell {
     int i = 0, j = 0;
@@ -57,22 +87,12 @@ struct GridCell {
 
 template <typename T>
 GridCell<T> grid_cell(int k, T b1, T b2) {
-    b1 = std::clamp(b1, T(0), T(1));
-    b2 = std::clamp(b2, T(0), T(1) - b1);
-    const T s = b1 * static_cast<T>(k), t = b2 * static_cast<T>(k);
+    const CellIndex<T> ci = cell_index(k, b1, b2);
+    const T fs = ci.fs, ft = ci.ft;
     GridCell<T> c;
-    // s, t >= 0: truncation is the floor.
-    c.i = std::min(static_cast<int>(s), k - 1);
-    c.j = std::min(static_cast<int>(t), k - 1 - c.i);
-    T fs = std::clamp(s - static_cast<T>(c.i), T(0), T(1));
-    T ft = std::clamp(t - static_cast<T>(c.j), T(0), T(1));
-    c.upper = fs + ft > T(1);
-    if (c.upper && c.i + c.j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
-        const T sum = fs + ft;
-        fs /= sum;
-        ft /= sum;
-        c.upper = false;
-    }
+    c.i = ci.i;
+    c.j = ci.j;
+    c.upper = ci.upper;
     const bool upper = c.upper;
     const uint32_t ij = grid_index(k, c.i, c.j), ij1 = ij + static_cast<uint32_t>(k + 1 - c.j);
     c.grid = {upper ? ij1 + 1 : ij, upper ? ij1 : ij + 1, upper ? ij + 1 : ij1};
@@ -114,6 +134,42 @@ int polygon_subdivision(const Scene& scene, int p, double patch_size) {
 
 double max_channel(const Rgb& c) {
     return std::max({std::abs(c.r), std::abs(c.g), std::abs(c.b)});
+}
+
+// Starts a gather (or a patch's row) from eye in frame: maps are remade as pixels first see
+// their triangles.
+void begin_gather(GatherMaps& maps, size_t triangles, const Vec3& eye, const Frame& frame) {
+    if (maps.stamp.size() != triangles) {
+        maps.stamp.assign(triangles, 0);
+        maps.map.resize(triangles);
+    }
+    ++maps.gather;  // (from 1: a stamp of 0 is no gather's)
+    maps.eye = eye;
+    maps.frame = frame;
+}
+
+// The triangle of maps.run that a pixel's point (unit point d, W = w) lies deepest inside, and
+// the point's barycentric coordinates on it (0, 0 for a polygon of no area), in T. Selects,
+// not branches: which of a quad's two triangles a pixel sees is a coin toss to the branch
+// predictor.
+template <typename T>
+const GatherMaps::RunTriangle& deepest_in_run(const GatherMaps& maps, const Vec3& d, double w,
+                                              T& b1, T& b2) {
+    const GatherMaps::RunTriangle* best = maps.run.data();
+    b1 = b2 = T(0);
+    if (!maps.run_has_area) return *best;
+    T best_score = -std::numeric_limits<T>::infinity();
+    for (const GatherMaps::RunTriangle& t : maps.run) {
+        const T u = static_cast<T>(t.map->a_u + w * glm::dot(d, t.map->b_u));
+        const T v = static_cast<T>(t.map->a_v + w * glm::dot(d, t.map->b_v));
+        const T score = std::min({T(1) - u - v, u, v});
+        const bool better = score > best_score;
+        best_score = better ? score : best_score;
+        best = better ? &t : best;
+        b1 = better ? u : b1;
+        b2 = better ? v : b2;
+    }
+    return *best;
 }
 
 }  // namespace
@@ -208,47 +264,66 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
     return sum;
 }
 
-Rgb Radiosity::reflected_in_gather(int polygon, int side, const Vec3& d, double w,
-                                   GatherMaps& maps) const {
+void Radiosity::start_run(uint32_t stored, const EmitterTable& emitters, GatherMaps& maps) const {
+    const Polygon& pg = m_scene->polygons[emitters.polygon(stored)];
+    maps.run.clear();
+    for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
+        if (!m_barycentric[t].valid) continue;
+        GatherMaps::Map& m = maps.map[t];
+        maps.run.push_back({&m, m_k[t], m_first_patch[t], m_first_grid[t]});
+        if (maps.stamp[t] == maps.gather) continue;
+        const BarycentricMap& b = m_barycentric[t];
+        const Vec3 e = maps.eye - b.origin;
+        m.a_u = glm::dot(e, b.u);
+        m.a_v = glm::dot(e, b.v);
+        m.b_u = Vec3(glm::dot(maps.frame.t, b.u), glm::dot(maps.frame.b, b.u),
+                     glm::dot(maps.frame.n, b.u));
+        m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
+                     glm::dot(maps.frame.n, b.v));
+        maps.stamp[t] = maps.gather;
+    }
+    // A polygon of no area takes its first triangle's first corner, as locate() does.
+    maps.run_has_area = !maps.run.empty();
+    if (!maps.run_has_area) {
+        const int t = pg.first_triangle;
+        maps.run.push_back({&maps.map[t], m_k[t], m_first_patch[t], m_first_grid[t]});
+    }
+}
+
+Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                        const DeltaFormFactors& dff, const HemicubePoints& points,
+                        const EmitterTable& emitters, GatherMaps& maps) const {
     // reflected() with float barycentric coordinates and corner values: the same triangle,
     // cell and corners but where a coordinate lies within rounding of a cell's edge.
-    const Polygon& pg = m_scene->polygons[polygon];
-    const uint32_t first = static_cast<uint32_t>(pg.first_triangle);
-    const uint32_t count = static_cast<uint32_t>(pg.triangle_count);
-    uint32_t best = first;
-    float best_score = -std::numeric_limits<float>::infinity(), b1 = 0.0f, b2 = 0.0f;
-    for (uint32_t t = first; t < first + count; ++t) {
-        GatherMaps::Map& m = maps.map[t];
-        if (maps.stamp[t] != maps.gather) {
-            const BarycentricMap& b = m_barycentric[t];
-            const Vec3 e = maps.eye - b.origin;
-            m.a_u = glm::dot(e, b.u);
-            m.a_v = glm::dot(e, b.v);
-            m.b_u = Vec3(glm::dot(maps.frame.t, b.u), glm::dot(maps.frame.b, b.u),
-                         glm::dot(maps.frame.n, b.u));
-            m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
-                         glm::dot(maps.frame.n, b.v));
-            maps.stamp[t] = maps.gather;
+    Rgb sum(0.0);
+    uint32_t run_stored = kNoId;
+    const std::array<float, 3>* values = nullptr;  // the run's side's corner values
+    for (int f = 0; f < kHemicubeFaces; ++f) {
+        const RasterTarget& target = faces[f];
+        const double* weight = dff.face[f].data();
+        const Vec3* unit = points.unit_point[f].data();
+        for (size_t k = 0; k < target.id.size(); ++k) {
+            const uint32_t stored = target.id[k];
+            if (stored == kNoId) continue;
+            if (stored != run_stored) {
+                run_stored = stored;
+                start_run(stored, emitters, maps);
+                values = m_grid_float[seen_from_back(stored) ? 1 : 0].data();
+            }
+            float b1, b2;
+            const GatherMaps::RunTriangle& best =
+                deepest_in_run(maps, unit[k], 1.0 / double(target.depth[k]), b1, b2);
+            const GridCell<float> c = grid_cell(best.k, b1, b2);
+            const std::array<float, 3>* grid = values + best.first_grid;
+            const std::array<float, 3>&v0 = grid[c.grid[0]], &v1 = grid[c.grid[1]],
+                                    &v2 = grid[c.grid[2]];
+            const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
+            sum += weight[k] * Rgb(w0 * v0[0] + w1 * v1[0] + w2 * v2[0],
+                                   w0 * v0[1] + w1 * v1[1] + w2 * v2[1],
+                                   w0 * v0[2] + w1 * v1[2] + w2 * v2[2]);
         }
-        const float u = static_cast<float>(m.a_u + w * glm::dot(d, m.b_u));
-        const float v = static_cast<float>(m.a_v + w * glm::dot(d, m.b_v));
-        const float score = m_barycentric[t].valid ? std::min({1.0f - u - v, u, v})
-                                                   : -std::numeric_limits<float>::infinity();
-        const bool better = score > best_score;
-        best_score = better ? score : best_score;
-        best = better ? t : best;
-        b1 = better ? u : b1;
-        b2 = better ? v : b2;
     }
-    const GridCell<float> c = grid_cell(m_k[best], b1, b2);
-    const uint32_t* grid = m_grid_corner.data() + m_first_grid[best];
-    const uint32_t c0 = grid[c.grid[0]], c1 = grid[c.grid[1]], c2 = grid[c.grid[2]];
-    const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
-    const auto& v0 = m_corner_float[2 * c0 + side];
-    const auto& v1 = m_corner_float[2 * c1 + side];
-    const auto& v2 = m_corner_float[2 * c2 + side];
-    return Rgb(w0 * v0[0] + w1 * v1[0] + w2 * v2[0], w0 * v0[1] + w1 * v1[1] + w2 * v2[1],
-               w0 * v0[2] + w1 * v1[2] + w2 * v2[2]);
+    return sum;
 }
 
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
@@ -372,6 +447,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         RasterStats stats;
         std::vector<double> sum;
         std::vector<uint32_t> touched;
+        GatherMaps maps;
     };
     tbb::enumerable_thread_specific<Local> locals;
     std::vector<std::vector<Radiosity::Entry>> rows(sides);
@@ -402,18 +478,25 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             vsp.render(view, local.hemicube.faces, local.hemicube.scratch, local.stats);
             local.touched.clear();
             double back_share = 0.0;
+            // Each pixel's patch: the cell its point falls in, found as the final gather finds
+            // it (in double).
+            begin_gather(local.maps, triangles, eye, frame);
+            uint32_t run_stored = kNoId;
             for (int f = 0; f < kHemicubeFaces; ++f) {
                 const RasterTarget& target = local.hemicube.faces[f];
                 for (size_t k = 0; k < target.id.size(); ++k) {
                     const uint32_t stored = target.id[k];
                     if (stored == kNoId) continue;
                     if (seen_from_back(stored)) back_share += dff.face[f][k];
-                    const int q = emitters.polygon(stored);
-                    const Vec3 x =
-                        eye + frame.to_world(points.unit_point[f][k] / double(target.depth[k]));
-                    std::array<uint32_t, 3> corners;
-                    std::array<double, 3> weights;
-                    const size_t j = r.locate(q, x, corners, weights);
+                    if (stored != run_stored) {
+                        run_stored = stored;
+                        r.start_run(stored, emitters, local.maps);
+                    }
+                    double b1, b2;
+                    const GatherMaps::RunTriangle& t = deepest_in_run(
+                        local.maps, points.unit_point[f][k], 1.0 / double(target.depth[k]), b1, b2);
+                    const CellIndex<double> c = cell_index(t.k, b1, b2);
+                    const size_t j = t.first_patch + patch_index(t.k, c.i, c.j, c.upper);
                     const uint32_t col =
                         static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
                     if (local.sum[col] == 0.0) local.touched.push_back(col);
@@ -557,11 +640,14 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             r.m_corner_value[cs] = enclosed_value[cs] / enclosed_weight[cs];
         }
     }
-    // The corners' values in float, for reflected_in_gather().
-    r.m_corner_float.resize(r.m_corner_value.size());
-    for (size_t c = 0; c < r.m_corner_value.size(); ++c) {
-        for (int a = 0; a < 3; ++a)
-            r.m_corner_float[c][a] = static_cast<float>(r.m_corner_value[c][a]);
+    // The corners' values in float, per triangle grid corner, for gathered().
+    for (int side = 0; side < 2; ++side) {
+        r.m_grid_float[side].resize(r.m_grid_corner.size());
+        for (size_t g = 0; g < r.m_grid_corner.size(); ++g) {
+            const Rgb& value = r.m_corner_value[2 * size_t{r.m_grid_corner[g]} + side];
+            for (int a = 0; a < 3; ++a)
+                r.m_grid_float[side][g][a] = static_cast<float>(value[a]);
+        }
     }
     r.m_stats.patches = patches;
     r.m_stats.form_factors = entries;
@@ -579,27 +665,8 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
     const Vec3 eye = p + params.offset * n;
     const MultiView view = make_hemicube_view(eye, frame, params.n, params.near);
     vsp.render(view, state.faces, state.scratch, stats);
-    const size_t triangles = radiosity.triangle_count();
-    if (maps.stamp.size() != triangles) {
-        maps.stamp.assign(triangles, 0);
-        maps.map.resize(triangles);
-    }
-    ++maps.gather;  // (from 1: a stamp of 0 is no gather's)
-    maps.eye = eye;
-    maps.frame = frame;
-    Rgb sum(0.0);
-    for (int f = 0; f < kHemicubeFaces; ++f) {
-        const RasterTarget& target = state.faces[f];
-        for (size_t k = 0; k < target.id.size(); ++k) {
-            const uint32_t stored = target.id[k];
-            if (stored == kNoId) continue;
-            sum +=
-                dff.face[f][k] * radiosity.reflected_in_gather(
-                                     emitters.polygon(stored), seen_from_back(stored) ? 1 : 0,
-                                     points.unit_point[f][k], 1.0 / double(target.depth[k]), maps);
-        }
-    }
-    return sum;
+    begin_gather(maps, radiosity.triangle_count(), eye, frame);
+    return radiosity.gathered(state.faces, dff, points, emitters, maps);
 }
 
 }  // namespace hcrt

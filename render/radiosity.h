@@ -72,6 +72,15 @@ struct GatherMaps {
     };
     std::vector<uint64_t> stamp;  // per scene triangle: the gather its map was made for
     std::vector<Map> map;
+    // The triangles of area of the polygon the last pixels saw: each one's map, k, first patch
+    // and first grid corner.
+    struct RunTriangle {
+        const Map* map = nullptr;
+        int k = 1;
+        uint32_t first_patch = 0, first_grid = 0;
+    };
+    std::vector<RunTriangle> run;
+    bool run_has_area = false;
     uint64_t gather = 0;
     Vec3 eye{0.0};
     Frame frame;
@@ -81,9 +90,13 @@ class Radiosity {
   public:
     // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
     Rgb reflected(int polygon, int side, const Vec3& x) const;
-    // The same for the final gather, at the point a gather pixel sees (unit point d, W = w;
-    // see GatherMaps), in float: within float rounding of reflected().
-    Rgb reflected_in_gather(int polygon, int side, const Vec3& d, double w, GatherMaps& maps) const;
+    // The final gather's sum over hemi-cube faces already rasterized from maps.eye in
+    // maps.frame: dF times reflected() at the point each pixel sees (unit point d, W = 1 /
+    // depth; see GatherMaps), the cell and weights in float, so within float rounding of
+    // reflected(). Consecutive pixels that see the same polygon side share its triangles' maps.
+    Rgb gathered(const std::array<RasterTarget, kHemicubeFaces>& faces, const DeltaFormFactors& dff,
+                 const HemicubePoints& points, const EmitterTable& emitters,
+                 GatherMaps& maps) const;
     size_t triangle_count() const { return m_barycentric.size(); }
 
     // The patch of polygon `polygon` that holds x, a point on it.
@@ -116,6 +129,9 @@ class Radiosity {
     // (indices into m_corner_value's corners).
     size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
                   std::array<double, 3>& weights) const;
+    // Points maps.run at the triangles of the polygon that `stored` names, mapping those not
+    // yet mapped in this gather.
+    void start_run(uint32_t stored, const EmitterTable& emitters, GatherMaps& maps) const;
     // The same for barycentric coordinates (b1, b2) on scene triangle `triangle`.
     size_t cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
                 std::array<double, 3>& weights) const;
@@ -131,7 +147,9 @@ class Radiosity {
         bool valid = false;  // false for a triangle of no area
     };
     std::vector<BarycentricMap> m_barycentric;
-    std::vector<std::array<float, 3>> m_corner_float;  // m_corner_value in float
+    // Per side and triangle grid corner (m_first_grid order): its welded corner's
+    // m_corner_value, in float, for gathered().
+    std::array<std::vector<std::array<float, 3>>, 2> m_grid_float;
     // Per patch.
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
