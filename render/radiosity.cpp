@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -447,6 +448,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         RasterStats stats;
         std::vector<double> sum;
         std::vector<uint32_t> touched;
+        std::vector<uint64_t> touched_bits;  // per side: a bit set while it is in `touched`
         GatherMaps maps;
     };
     tbb::enumerable_thread_specific<Local> locals;
@@ -467,7 +469,10 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
         if (stopped()) return;
         Local& local = locals.local();
-        if (local.sum.size() != sides) local.sum.assign(sides, 0.0);
+        if (local.sum.size() != sides) {
+            local.sum.assign(sides, 0.0);
+            local.touched_bits.assign((sides + 63) / 64, 0);
+        }
         for (size_t row = range.begin(); row != range.end(); ++row) {
             const size_t i = row / 2;
             const Vec3 normal = scene.polygons[r.m_polygon[i]].normal * (row % 2 ? -1.0 : 1.0);
@@ -499,13 +504,31 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                     const size_t j = t.first_patch + patch_index(t.k, c.i, c.j, c.upper);
                     const uint32_t col =
                         static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
-                    if (local.sum[col] == 0.0) local.touched.push_back(col);
+                    if (local.sum[col] == 0.0) {
+                        local.touched.push_back(col);
+                        local.touched_bits[col / 64] |= uint64_t{1} << (col % 64);
+                    }
                     local.sum[col] += dff.face[f][k];
                 }
             }
             if (params.direct) r.m_direct[row] = params.direct(r.m_centre[i], normal);
             enclosed[row] = back_share >= kEnclosedShare;
-            std::sort(local.touched.begin(), local.touched.end());
+            // The row in column order. Where the row holds many of the sides, reading the bits
+            // in order is cheaper than sorting; both give the same order.
+            std::vector<uint64_t>& bits = local.touched_bits;
+            if (local.touched.size() * 8 >= bits.size()) {
+                local.touched.clear();
+                for (size_t w = 0; w < bits.size(); ++w) {
+                    for (uint64_t b = bits[w]; b != 0; b &= b - 1)
+                        local.touched.push_back(
+                            static_cast<uint32_t>(64 * w + std::countr_zero(b)));
+                    bits[w] = 0;
+                }
+            } else {
+                std::sort(local.touched.begin(), local.touched.end());
+                for (const uint32_t col : local.touched)
+                    bits[col / 64] = 0;
+            }
             rows[row].reserve(local.touched.size());
             for (const uint32_t col : local.touched) {
                 rows[row].push_back({col, static_cast<float>(local.sum[col])});
