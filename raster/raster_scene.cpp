@@ -376,4 +376,24 @@ RasterScene make_raster_scene(const Scene& scene, std::span<const uint32_t> id_o
     return make_raster_scene(scene.positions, tris, ids);
 }
 
+RasterScene make_triangle_raster_scene(const Scene& scene) {
+    HCRT_CHECK_LT(scene.triangles.size(), size_t{1} << 31);  // (IDs are stored shifted by 1)
+    std::vector<std::array<uint32_t, 3>> tris(scene.triangles.size());
+    std::vector<uint32_t> ids(scene.triangles.size());
+    for (size_t t = 0; t < scene.triangles.size(); ++t) {
+        tris[t] = scene.triangles[t].v;
+        ids[t] = static_cast<uint32_t>(t);
+    }
+    return make_raster_scene(scene.positions, tris, ids);
+}
+
+RasterScene remap_raster_ids(const RasterScene& scene, std::span<const uint32_t> id_of) {
+    RasterScene out = scene;
+    for (size_t t = 0; t < scene.triangles; ++t) {
+        HCRT_CHECK_LT(scene.id[t], id_of.size());
+        out.id[t] = id_of[scene.id[t]];
+    }
+    return out;
+}
+
 }  // namespace hcrt

@@ -73,6 +73,12 @@ struct RasterScene {
 // From a loaded scene: every triangle, with its polygon index as ID, or with id_of_polygon[p]
 // for polygon p when given.
 RasterScene make_raster_scene(const Scene& scene, std::span<const uint32_t> id_of_polygon = {});
+// The same, with each triangle's own index in scene.triangles as its ID.
+RasterScene make_triangle_raster_scene(const Scene& scene);
+
+// `scene` with every triangle's ID replaced by id_of[its ID]: the same triangles, clusters and
+// float vertices, so that each triangle rasterizes exactly as it does in `scene`.
+RasterScene remap_raster_ids(const RasterScene& scene, std::span<const uint32_t> id_of);
 
 // The triangles `triangles` (indices into `parent`'s per-triangle arrays, ascending) as a scene
 // of their own: the parent's centre and float vertices, bit for bit, so that each triangle

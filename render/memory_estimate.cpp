@@ -31,8 +31,10 @@ MemoryEstimate estimate_memory(const Scene& scene, bool aovs, int threads,
     const double lattice = double(box * per_pixel + 1) * (box * per_pixel + 1);
     m.per_thread = lattice * (8 + 25) + 3.0 * r.hemicube * r.hemicube * 8;
     if (r.indirect == IndirectKind::radiosity) {
-        m.radiosity = radiosity_bytes_estimate(
-            radiosity_patch_count(scene, radiosity_patch_size(scene)), RadiosityParams{}.hemicube);
+        m.radiosity =
+            radiosity_bytes_estimate(radiosity_patch_count(scene, radiosity_patch_size(scene)),
+                                     RadiosityParams{}.hemicube) +
+            double(scene.triangles.size()) * kGatherSceneBytesPerTriangle;
         m.per_thread += 3.0 * r.gather_hemicube * r.gather_hemicube * 8;
     }
     if ((r.light_directed || r.integrator == IntegratorKind::automatic) && r.exact_outline &&

@@ -18,13 +18,16 @@
 namespace hcrt {
 
 inline constexpr double kRenderBytesPerTriangle = 262.0;
+// Radiosity's second copy of the rasterizer's scene, with triangle IDs: 23 to 37 bytes per
+// triangle in the shipped scenes (more for small scenes, whose clusters are part empty).
+inline constexpr double kGatherSceneBytesPerTriangle = 40.0;
 
 struct MemoryEstimate {
     double scene = 0;       // the loaded scene model
     double render = 0;      // what the render builds from it
     double image = 0;       // the pixels a streamed render holds, with AOVs if asked
     double per_thread = 0;  // an item-buffer box, its sample lattice and a hemi-cube
-    double radiosity = 0;   // render.indirect = radiosity: the form factors, at their peak
+    double radiosity = 0;   // render.indirect = radiosity: its scene copy and form factors
     double shafts = 0;      // light-directed windows' shaft cache, at most its budget
     double total = 0;       // all of it, for `threads` threads
 };

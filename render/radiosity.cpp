@@ -56,8 +56,9 @@ struct CellIndex {
 
 template <typename T>
 CellIndex<T> cell_index(int k, T b1, T b2) {
-    b1 = std::clamp(b1, T(0), T(1));
-    b2 = std::clamp(b2, T(0), T(1) - b1);
+    // (Written so that a NaN coordinate counts as 0.)
+    b1 = b1 > T(0) ? std::min(b1, T(1)) : T(0);
+    b2 = b2 > T(0) ? std::min(b2, T(1) - b1) : T(0);
     const T s = b1 * static_cast<T>(k), t = b2 * static_cast<T>(k);
     CellIndex<T> c;
     // s, t >= 0: truncation is the floor.
@@ -147,30 +148,6 @@ void begin_gather(GatherMaps& maps, size_t triangles, const Vec3& eye, const Fra
     ++maps.gather;  // (from 1: a stamp of 0 is no gather's)
     maps.eye = eye;
     maps.frame = frame;
-}
-
-// The triangle of maps.run that a pixel's point (unit point d, W = w) lies deepest inside, and
-// the point's barycentric coordinates on it (0, 0 for a polygon of no area), in T. Selects,
-// not branches: which of a quad's two triangles a pixel sees is a coin toss to the branch
-// predictor.
-template <typename T>
-const GatherMaps::RunTriangle& deepest_in_run(const GatherMaps& maps, const Vec3& d, double w,
-                                              T& b1, T& b2) {
-    const GatherMaps::RunTriangle* best = maps.run.data();
-    b1 = b2 = T(0);
-    if (!maps.run_has_area) return *best;
-    T best_score = -std::numeric_limits<T>::infinity();
-    for (const GatherMaps::RunTriangle& t : maps.run) {
-        const T u = static_cast<T>(t.map->a_u + w * glm::dot(d, t.map->b_u));
-        const T v = static_cast<T>(t.map->a_v + w * glm::dot(d, t.map->b_v));
-        const T score = std::min({T(1) - u - v, u, v});
-        const bool better = score > best_score;
-        best_score = better ? score : best_score;
-        best = better ? &t : best;
-        b1 = better ? u : b1;
-        b2 = better ? v : b2;
-    }
-    return *best;
 }
 
 }  // namespace
@@ -265,15 +242,10 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
     return sum;
 }
 
-void Radiosity::start_run(uint32_t stored, const EmitterTable& emitters, GatherMaps& maps) const {
-    const Polygon& pg = m_scene->polygons[emitters.polygon(stored)];
-    maps.run.clear();
-    for (int t = pg.first_triangle; t < pg.first_triangle + pg.triangle_count; ++t) {
-        if (!m_barycentric[t].valid) continue;
-        GatherMaps::Map& m = maps.map[t];
-        maps.run.push_back({&m, m_k[t], m_first_patch[t], m_first_grid[t]});
-        if (maps.stamp[t] == maps.gather) continue;
-        const BarycentricMap& b = m_barycentric[t];
+const GatherMaps::Map& Radiosity::mapped(uint32_t triangle, GatherMaps& maps) const {
+    GatherMaps::Map& m = maps.map[triangle];
+    if (maps.stamp[triangle] != maps.gather) {
+        const BarycentricMap& b = m_barycentric[triangle];
         const Vec3 e = maps.eye - b.origin;
         m.a_u = glm::dot(e, b.u);
         m.a_v = glm::dot(e, b.v);
@@ -281,24 +253,24 @@ void Radiosity::start_run(uint32_t stored, const EmitterTable& emitters, GatherM
                      glm::dot(maps.frame.n, b.u));
         m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
                      glm::dot(maps.frame.n, b.v));
-        maps.stamp[t] = maps.gather;
+        maps.stamp[triangle] = maps.gather;
     }
-    // A polygon of no area takes its first triangle's first corner, as locate() does.
-    maps.run_has_area = !maps.run.empty();
-    if (!maps.run_has_area) {
-        const int t = pg.first_triangle;
-        maps.run.push_back({&maps.map[t], m_k[t], m_first_patch[t], m_first_grid[t]});
-    }
+    return m;
 }
 
 Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
                         const DeltaFormFactors& dff, const HemicubePoints& points,
-                        const EmitterTable& emitters, GatherMaps& maps) const {
-    // reflected() with float barycentric coordinates and corner values: the same triangle,
-    // cell and corners but where a coordinate lies within rounding of a cell's edge.
+                        GatherMaps& maps) const {
+    // reflected() with float barycentric coordinates and corner values, on the triangle the
+    // pixel sees: the same cell and corners but where a coordinate lies within rounding of a
+    // cell's or the triangle's edge (the corners are shared, so the value is continuous there).
     Rgb sum(0.0);
     uint32_t run_stored = kNoId;
-    const std::array<float, 3>* values = nullptr;  // the run's side's corner values
+    // The run's triangle: its map, whether it has area, k, and its side's corner values.
+    const GatherMaps::Map* map = nullptr;
+    bool area = false;
+    int k_run = 1;
+    const std::array<float, 3>* grid = nullptr;
     for (int f = 0; f < kHemicubeFaces; ++f) {
         const RasterTarget& target = faces[f];
         const double* weight = dff.face[f].data();
@@ -308,14 +280,21 @@ Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
             if (stored == kNoId) continue;
             if (stored != run_stored) {
                 run_stored = stored;
-                start_run(stored, emitters, maps);
-                values = m_grid_float[seen_from_back(stored) ? 1 : 0].data();
+                const uint32_t t = decoded_id(stored);
+                map = &mapped(t, maps);
+                area = m_barycentric[t].valid;
+                k_run = m_k[t];
+                grid = m_grid_float[seen_from_back(stored) ? 1 : 0].data() + m_first_grid[t];
             }
-            float b1, b2;
-            const GatherMaps::RunTriangle& best =
-                deepest_in_run(maps, unit[k], 1.0 / double(target.depth[k]), b1, b2);
-            const GridCell<float> c = grid_cell(best.k, b1, b2);
-            const std::array<float, 3>* grid = values + best.first_grid;
+            // (A triangle of no area takes its first corner, as locate() does.)
+            float b1 = 0.0f, b2 = 0.0f;
+            if (area) {
+                const Vec3& d = unit[k];
+                const double w = 1.0 / double(target.depth[k]);
+                b1 = static_cast<float>(map->a_u + w * glm::dot(d, map->b_u));
+                b2 = static_cast<float>(map->a_v + w * glm::dot(d, map->b_v));
+            }
+            const GridCell<float> c = grid_cell(k_run, b1, b2);
             const std::array<float, 3>&v0 = grid[c.grid[0]], &v1 = grid[c.grid[1]],
                                     &v2 = grid[c.grid[2]];
             const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
@@ -483,10 +462,14 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
             vsp.render(view, local.hemicube.faces, local.hemicube.scratch, local.stats);
             local.touched.clear();
             double back_share = 0.0;
-            // Each pixel's patch: the cell its point falls in, found as the final gather finds
-            // it (in double).
+            // Each pixel's patch: the cell its point falls in on the triangle it sees, found as
+            // the final gather finds it (in double).
             begin_gather(local.maps, triangles, eye, frame);
             uint32_t run_stored = kNoId;
+            const GatherMaps::Map* map = nullptr;
+            bool area = false;
+            int k_run = 1;
+            uint32_t first_patch = 0;
             for (int f = 0; f < kHemicubeFaces; ++f) {
                 const RasterTarget& target = local.hemicube.faces[f];
                 for (size_t k = 0; k < target.id.size(); ++k) {
@@ -495,13 +478,21 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                     if (seen_from_back(stored)) back_share += dff.face[f][k];
                     if (stored != run_stored) {
                         run_stored = stored;
-                        r.start_run(stored, emitters, local.maps);
+                        const uint32_t t = decoded_id(stored);
+                        map = &r.mapped(t, local.maps);
+                        area = r.m_barycentric[t].valid;
+                        k_run = r.m_k[t];
+                        first_patch = r.m_first_patch[t];
                     }
-                    double b1, b2;
-                    const GatherMaps::RunTriangle& t = deepest_in_run(
-                        local.maps, points.unit_point[f][k], 1.0 / double(target.depth[k]), b1, b2);
-                    const CellIndex<double> c = cell_index(t.k, b1, b2);
-                    const size_t j = t.first_patch + patch_index(t.k, c.i, c.j, c.upper);
+                    double b1 = 0.0, b2 = 0.0;
+                    if (area) {
+                        const Vec3& d = points.unit_point[f][k];
+                        const double w = 1.0 / double(target.depth[k]);
+                        b1 = map->a_u + w * glm::dot(d, map->b_u);
+                        b2 = map->a_v + w * glm::dot(d, map->b_v);
+                    }
+                    const CellIndex<double> c = cell_index(k_run, b1, b2);
+                    const size_t j = first_patch + patch_index(k_run, c.i, c.j, c.upper);
                     const uint32_t col =
                         static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
                     if (local.sum[col] == 0.0) {
@@ -680,16 +671,16 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
 }
 
 Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
-                               const EmitterTable& emitters, const DeltaFormFactors& dff,
-                               const HemicubePoints& points, const HemicubeParams& params,
-                               const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
-                               GatherMaps& maps, RasterStats& stats) {
+                               const DeltaFormFactors& dff, const HemicubePoints& points,
+                               const HemicubeParams& params, const Vec3& p, const Vec3& n,
+                               double angle, HemicubeState& state, GatherMaps& maps,
+                               RasterStats& stats) {
     const Frame frame = rotate_about_normal(make_frame(n), angle);
     const Vec3 eye = p + params.offset * n;
     const MultiView view = make_hemicube_view(eye, frame, params.n, params.near);
     vsp.render(view, state.faces, state.scratch, stats);
     begin_gather(maps, radiosity.triangle_count(), eye, frame);
-    return radiosity.gathered(state.faces, dff, points, emitters, maps);
+    return radiosity.gathered(state.faces, dff, points, maps);
 }
 
 }  // namespace hcrt

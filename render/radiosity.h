@@ -5,8 +5,9 @@
 // Pre-pass. Every scene triangle is cut into k x k congruent patches (k the same for all the
 // triangles of a polygon, so that patch corners on shared edges coincide), each with two
 // sides: side 0 faces the polygon's normal, side 1 away. At each patch side's centre a full
-// hemi-cube is rasterized; each pixel's delta form factor (exact) goes to the patch its depth
-// puts the seen point in, which gives the row F_i of the form-factor matrix. Jacobi iterations
+// hemi-cube is rasterized with triangle IDs (make_triangle_raster_scene); each pixel's delta
+// form factor (exact) goes to the patch of the seen triangle that its depth puts the seen
+// point in, which gives the row F_i of the form-factor matrix. Jacobi iterations
 // of B = E + rho (D + F (B - E)), D the light straight from the emitters, run until no patch
 // side's radiosity changes by more than `tolerance` times the largest reflected radiosity
 // (B - E). Rows are independent, and each row's sum runs in a fixed order, so the solution is
@@ -72,15 +73,6 @@ struct GatherMaps {
     };
     std::vector<uint64_t> stamp;  // per scene triangle: the gather its map was made for
     std::vector<Map> map;
-    // The triangles of area of the polygon the last pixels saw: each one's map, k, first patch
-    // and first grid corner.
-    struct RunTriangle {
-        const Map* map = nullptr;
-        int k = 1;
-        uint32_t first_patch = 0, first_grid = 0;
-    };
-    std::vector<RunTriangle> run;
-    bool run_has_area = false;
     uint64_t gather = 0;
     Vec3 eye{0.0};
     Frame frame;
@@ -91,12 +83,11 @@ class Radiosity {
     // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
     Rgb reflected(int polygon, int side, const Vec3& x) const;
     // The final gather's sum over hemi-cube faces already rasterized from maps.eye in
-    // maps.frame: dF times reflected() at the point each pixel sees (unit point d, W = 1 /
-    // depth; see GatherMaps), the cell and weights in float, so within float rounding of
-    // reflected(). Consecutive pixels that see the same polygon side share its triangles' maps.
+    // maps.frame with triangle IDs (make_triangle_raster_scene): dF times reflected() at the
+    // point each pixel sees (unit point d, W = 1 / depth; see GatherMaps), the cell and
+    // weights in float, so within float rounding of reflected().
     Rgb gathered(const std::array<RasterTarget, kHemicubeFaces>& faces, const DeltaFormFactors& dff,
-                 const HemicubePoints& points, const EmitterTable& emitters,
-                 GatherMaps& maps) const;
+                 const HemicubePoints& points, GatherMaps& maps) const;
     size_t triangle_count() const { return m_barycentric.size(); }
 
     // The patch of polygon `polygon` that holds x, a point on it.
@@ -129,9 +120,8 @@ class Radiosity {
     // (indices into m_corner_value's corners).
     size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
                   std::array<double, 3>& weights) const;
-    // Points maps.run at the triangles of the polygon that `stored` names, mapping those not
-    // yet mapped in this gather.
-    void start_run(uint32_t stored, const EmitterTable& emitters, GatherMaps& maps) const;
+    // Triangle `triangle`'s map in the current gather, made on first use.
+    const GatherMaps::Map& mapped(uint32_t triangle, GatherMaps& maps) const;
     // The same for barycentric coordinates (b1, b2) on scene triangle `triangle`.
     size_t cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
                 std::array<double, 3>& weights) const;
@@ -169,6 +159,7 @@ class Radiosity {
     RadiosityStats m_stats;
 };
 
+// `vsp` writes each scene triangle's own index as its ID (over make_triangle_raster_scene).
 Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp,
                           const EmitterTable& emitters, const RadiosityParams& params);
 
@@ -186,11 +177,11 @@ inline constexpr double kMaxRadiosityBytes = 4.0 * (1ull << 30);
 
 // The final gather at p (normal n, the hemi-cube turned by `angle`): the sum over a full
 // hemi-cube's pixels of dF times the reflected radiosity of the point each sees (eq. 4 for
-// indirect light, without rho_d).
+// indirect light, without rho_d). `vsp` writes triangle IDs, as solve_radiosity's does.
 Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
-                               const EmitterTable& emitters, const DeltaFormFactors& dff,
-                               const HemicubePoints& points, const HemicubeParams& params,
-                               const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
-                               GatherMaps& maps, RasterStats& stats);
+                               const DeltaFormFactors& dff, const HemicubePoints& points,
+                               const HemicubeParams& params, const Vec3& p, const Vec3& n,
+                               double angle, HemicubeState& state, GatherMaps& maps,
+                               RasterStats& stats);
 
 }  // namespace hcrt

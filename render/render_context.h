@@ -41,7 +41,11 @@ struct RenderContext {
     std::unique_ptr<ShaftCache> shafts;       // plane windows with the tile rasterizer
     std::vector<ReflectionFrustum> frusta;    // per material; k = 0 where not specular
     std::unique_ptr<ExactDirectLight> exact;  // set for render.integrator = exact
-    // Set for render.indirect = radiosity: the solution, and the final gather's hemi-cube.
+    // Set for render.indirect = radiosity: the scene for its hemi-cubes, with each triangle's
+    // index as its ID (`raster` is the same scene with polygon IDs), the solution, and the
+    // final gather's hemi-cube.
+    RasterScene gather_raster;
+    std::unique_ptr<VisibleSurfaceProcessor> gather_vsp;
     std::unique_ptr<Radiosity> radiosity;
     HemicubeParams gather;
     const DeltaFormFactors* gather_dff = nullptr;

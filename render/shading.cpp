@@ -16,9 +16,24 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     ctx->settings = scene.render;
     ctx->camera = make_camera_frame(scene.camera);
     ctx->emitters = make_emitter_table(scene);
-    ctx->raster = make_raster_scene(scene, ctx->emitters.raster_id);
-    ctx->vsp = vsp == VspKind::embree ? make_embree_vsp(ctx->raster)
-                                      : std::make_unique<TileRasterizerVsp>(ctx->raster);
+    auto make_vsp = [vsp](const RasterScene& raster) -> std::unique_ptr<VisibleSurfaceProcessor> {
+        if (vsp == VspKind::embree) return make_embree_vsp(raster);
+        return std::make_unique<TileRasterizerVsp>(raster);
+    };
+    const bool radiosity = scene.render.indirect == IndirectKind::radiosity;
+    if (radiosity) {
+        // Radiosity's hemi-cubes name the triangle each pixel sees; the rest of the render
+        // sees the same triangles under their polygons' IDs.
+        ctx->gather_raster = make_triangle_raster_scene(scene);
+        std::vector<uint32_t> id_of_triangle(scene.triangles.size());
+        for (size_t t = 0; t < scene.triangles.size(); ++t)
+            id_of_triangle[t] = ctx->emitters.raster_id[scene.triangles[t].polygon];
+        ctx->raster = remap_raster_ids(ctx->gather_raster, id_of_triangle);
+        ctx->gather_vsp = make_vsp(ctx->gather_raster);
+    } else {
+        ctx->raster = make_raster_scene(scene, ctx->emitters.raster_id);
+    }
+    ctx->vsp = make_vsp(ctx->raster);
     ctx->dff = &shared_delta_form_factors(scene.render.hemicube, scene.render.form_factors);
     const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
     ctx->hemicube.n = scene.render.hemicube;
@@ -42,7 +57,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     }
     if (scene.render.integrator != IntegratorKind::hemicube)
         ctx->exact = std::make_unique<ExactDirectLight>(scene);
-    if (scene.render.indirect == IndirectKind::radiosity) {
+    if (radiosity) {
         RadiosityParams params;
         params.patch_size = radiosity_patch_size(scene);
         params.tolerance = scene.render.radiosity_tolerance;
@@ -58,8 +73,8 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         params.direct = [&c, &states](const Vec3& p, const Vec3& n) {
             return gather_direct_light(c, states.local(), p, n, 0.0);
         };
-        ctx->radiosity =
-            std::make_unique<Radiosity>(solve_radiosity(scene, *ctx->vsp, ctx->emitters, params));
+        ctx->radiosity = std::make_unique<Radiosity>(
+            solve_radiosity(scene, *ctx->gather_vsp, ctx->emitters, params));
         ctx->gather = ctx->hemicube;
         ctx->gather.n = scene.render.gather_hemicube;
         ctx->gather_dff =
@@ -199,8 +214,8 @@ Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, cons
         if (ctx.radiosity) {
             ++ts.stats.gathers;
             arriving += gather_reflected_radiosity(
-                *ctx.radiosity, *ctx.vsp, ctx.emitters, *ctx.gather_dff, ctx.gather_points,
-                ctx.gather, hit.position, n, angle, ts.hemicube, ts.gather_maps, ts.stats.raster);
+                *ctx.radiosity, *ctx.gather_vsp, *ctx.gather_dff, ctx.gather_points, ctx.gather,
+                hit.position, n, angle, ts.hemicube, ts.gather_maps, ts.stats.raster);
         }
         radiance += m.diffuse * arriving;
     }

@@ -180,8 +180,8 @@ TEST_CASE("the final gather is the sum of dF times reflected() at each pixel's p
         CAPTURE(i);
         const double angle = 0.7 * i;
         const Rgb gathered = gather_reflected_radiosity(
-            *ctx->radiosity, *ctx->vsp, ctx->emitters, *ctx->gather_dff, ctx->gather_points,
-            ctx->gather, points[i], normals[i], angle, state, maps, stats);
+            *ctx->radiosity, *ctx->gather_vsp, *ctx->gather_dff, ctx->gather_points, ctx->gather,
+            points[i], normals[i], angle, state, maps, stats);
         const Frame frame = rotate_about_normal(make_frame(normals[i]), angle);
         const Vec3 eye = points[i] + ctx->gather.offset * normals[i];
         ctx->vsp->render(make_hemicube_view(eye, frame, ctx->gather.n, ctx->gather.near),
@@ -244,7 +244,8 @@ TEST_CASE("the pre-pass takes its patches' direct light from the render's direct
     RadiosityParams pixels_only;  // (no `direct`: the hemi-cubes' pixels that see the lamp)
     pixels_only.patch_size = radiosity_patch_size(scene);
     pixels_only.offsets = ctx->hemicube;
-    const Radiosity from_pixels = solve_radiosity(scene, *ctx->vsp, ctx->emitters, pixels_only);
+    const Radiosity from_pixels =
+        solve_radiosity(scene, *ctx->gather_vsp, ctx->emitters, pixels_only);
     REQUIRE(from_pixels.patch_count() == r.patch_count());
     int floor_patches = 0;
     double largest_pixel_error = 0.0;
