@@ -343,3 +343,46 @@ TEST_CASE("the memory estimate counts the form factors, near what the solution h
     CHECK(with.radiosity < 3.0 * held);
     CHECK(radiosity_bytes_bound(ctx->radiosity->patch_count(), 32) >= held);
 }
+
+TEST_CASE("radiosity's triangle-ID scene is the render's own under other IDs") {
+    // Polygons of several triangles, and a lamp that is not the first polygon, so that the
+    // render's IDs (emitters first) differ from both polygon and triangle indices.
+    const std::string objects =
+        polygon_json("grey", {{-2, 0, -2}, {-2, 0, 2}, {0, 0, 3}, {2, 0, 2}, {2, 0, -2}}) + "," +
+        polygon_json("grey", {{-2, 0, 2}, {-2, 2, 2}, {2, 2, 2}, {2, 0, 2}}) + "," +
+        polygon_json("lamp",
+                     {{-0.3, 1.0, -0.3}, {0.3, 1.0, -0.3}, {0.3, 1.0, 0.3}, {-0.3, 1.0, 0.3}});
+    const Scene scene =
+        scene_from_json(scene_json(objects, R"({"indirect": "radiosity", "patch_size": 0.5})"));
+    const auto ctx = make_render_context(scene, VspKind::raster);
+    REQUIRE(ctx->gather_vsp);
+    const RasterScene plain = make_raster_scene(scene, ctx->emitters.raster_id);
+    const RasterScene& rs = ctx->raster;
+    const RasterScene& tri = ctx->gather_raster;
+    REQUIRE(rs.triangles == scene.triangles.size());
+    REQUIRE(tri.triangles == rs.triangles);
+    // The render's scene is bit for bit the one it builds without radiosity.
+    CHECK(rs.id == plain.id);
+    for (const auto* s : {&rs, &tri}) {
+        CHECK(std::equal(s->vx.begin(), s->vx.end(), plain.vx.begin(), plain.vx.end()));
+        CHECK(std::equal(s->vy.begin(), s->vy.end(), plain.vy.begin(), plain.vy.end()));
+        CHECK(std::equal(s->vz.begin(), s->vz.end(), plain.vz.begin(), plain.vz.end()));
+        CHECK(s->i0 == plain.i0);
+        CHECK(s->i1 == plain.i1);
+        CHECK(s->i2 == plain.i2);
+        CHECK(s->clusters.size() == plain.clusters.size());
+    }
+    // Each triangle of the copy names itself, and its polygon's ID is the render's.
+    std::vector<uint32_t> seen;
+    for (size_t i = 0; i < tri.triangles; ++i) {
+        REQUIRE(tri.id[i] < scene.triangles.size());
+        seen.push_back(tri.id[i]);
+        CHECK(rs.id[i] == ctx->emitters.raster_id[scene.triangles[tri.id[i]].polygon]);
+    }
+    std::sort(seen.begin(), seen.end());
+    CHECK(std::adjacent_find(seen.begin(), seen.end()) == seen.end());
+    // Without radiosity there is no copy.
+    Scene direct = scene;
+    direct.render.indirect = IndirectKind::none;
+    CHECK_FALSE(make_render_context(direct, VspKind::raster)->gather_vsp);
+}
