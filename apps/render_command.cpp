@@ -226,6 +226,12 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
         } else {
             options.exchange = &job->exchange();
         }
+        // The radiosity pre-pass's rows are split over the ranks.
+        options.prepass_part = job->rank();
+        options.prepass_parts = job->size();
+        options.prepass_share = [job](std::vector<double>& values, const std::vector<int>& counts) {
+            job->all_gather(values, counts);
+        };
     }
     Progress prepass("radiosity pre-pass of " + args.scene, quiet);
     Progress progress("rendering " + args.scene, quiet);

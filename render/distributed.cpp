@@ -178,11 +178,15 @@ int Distributed::sum_to_root(int value) {
     return static_cast<int>(v[0]);
 }
 
+void Distributed::all_gather(std::vector<double>& values, const std::vector<int>& counts) {
+    g_mpi->all_gather(values, counts);
+}
+
 RenderStats Distributed::sum_to_root(const RenderStats& stats) {
     std::vector<double> v = flatten(stats);
     g_mpi->sum_to_root(v);
     if (!root()) return stats;
-    RenderStats s = stats;  // the radiosity pre-pass ran alike on every rank: rank 0's
+    RenderStats s = stats;  // the radiosity pre-pass's, the same on every rank: rank 0's
     size_t i = 0;
     s.item_buffer_seconds = v[i++];
     s.shading_seconds = v[i++];

@@ -15,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "render/integrator.h"
 
@@ -47,6 +48,8 @@ class Distributed {
     // and "-" on the others, which print nothing. Either way, every rank then exits 2.
     std::string agree(const std::string& error, uint64_t fingerprint);
     int sum_to_root(int value);
+    // Every rank's block of `values` to every rank (see RadiosityParams::share).
+    void all_gather(std::vector<double>& values, const std::vector<int>& counts);
     // Rank 0 gets every rank's statistics summed (wall time: the longest).
     RenderStats sum_to_root(const RenderStats& stats);
 

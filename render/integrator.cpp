@@ -273,8 +273,10 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     tbb::task_arena arena(threads);
     std::unique_ptr<RenderContext> ctx;
     arena.execute([&] {
-        ctx = make_render_context(scene, options.vsp,
-                                  PrepassHooks{options.prepass_progress, options.cancel});
+        ctx = make_render_context(
+            scene, options.vsp,
+            PrepassHooks{options.prepass_progress, options.cancel, options.prepass_part,
+                         options.prepass_parts, options.prepass_share});
     });
     const int width = scene.camera.width, height = scene.camera.height;
     PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});

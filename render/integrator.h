@@ -25,6 +25,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "core/image.h"
 #include "core/scene.h"
@@ -72,6 +73,10 @@ struct RenderOptions {
     // Called with the fraction of the radiosity pre-pass done (render.indirect = radiosity),
     // from one thread at a time, before the render's own progress starts.
     std::function<void(double)> prepass_progress;
+    // An MPI job's radiosity pre-pass: this process's part of the rows and the exchange that
+    // gives every part all of them (RadiosityParams::part, parts and share).
+    int prepass_part = 0, prepass_parts = 1;
+    std::function<void(std::vector<double>&, const std::vector<int>&)> prepass_share;
     ImageStream stream;
     // When given, boxes come from and go to another process instead of this render's queue.
     BoxExchange* exchange = nullptr;

@@ -241,6 +241,14 @@ void min_max(uint64_t value, uint64_t& lo, uint64_t& hi) {
     MPI_Allreduce(&value, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
 }
 
+void all_gather(std::vector<double>& values, const std::vector<int>& counts) {
+    std::vector<int> displacements(counts.size(), 0);
+    for (size_t r = 1; r < counts.size(); ++r)
+        displacements[r] = displacements[r - 1] + counts[r - 1];
+    MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, values.data(), counts.data(),
+                   displacements.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+}
+
 const detail::MpiPlugin kPlugin{detail::kMpiPluginVersion,
                                 &init,
                                 &finalize,
@@ -251,7 +259,8 @@ const detail::MpiPlugin kPlugin{detail::kMpiPluginVersion,
                                 &send_finished,
                                 &send_failed,
                                 &sum_to_root,
-                                &min_max};
+                                &min_max,
+                                &all_gather};
 
 }  // namespace
 }  // namespace hcrt

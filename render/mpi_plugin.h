@@ -21,7 +21,7 @@
 
 namespace hcrt::detail {
 
-inline constexpr int kMpiPluginVersion = 1;
+inline constexpr int kMpiPluginVersion = 2;
 
 enum MpiTag : int { kRequest = 1, kBox, kResult, kFinished, kFailed };
 
@@ -54,9 +54,12 @@ struct MpiPlugin {
     void (*send_failed)(const std::string& why) = nullptr;
 
     // Collectives, called by every rank: sums `values` into rank 0's (elementwise); gives
-    // every rank the least and the greatest of the values passed.
+    // every rank the least and the greatest of the values passed; gives every rank every
+    // rank's block of `values` (rank r's counts[r] values follow those of the ranks before
+    // it; each rank passes its own block in place).
     void (*sum_to_root)(std::vector<double>& values) = nullptr;
     void (*min_max)(uint64_t value, uint64_t& min, uint64_t& max) = nullptr;
+    void (*all_gather)(std::vector<double>& values, const std::vector<int>& counts) = nullptr;
 };
 
 }  // namespace hcrt::detail

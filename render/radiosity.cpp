@@ -23,6 +23,8 @@ constexpr int kMaxSubdivision = 64;
 // A patch side whose hemi-cube sees back sides over at least this share of its form factor
 // (of 1) is enclosed by a solid: it sees the inside of the solid's faces and nothing else.
 constexpr double kEnclosedShare = 0.99;
+// A split pre-pass deals its rows to the parts in runs of this many.
+constexpr size_t kPartRun = 64;
 
 // Corners of a triangle's k x k grid: (s, t), s + t <= k, row by row in t.
 uint32_t grid_index(int k, int s, int t) {
@@ -445,14 +447,47 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         params.progress(fraction);
     };
     auto stopped = [&] { return params.cancel && params.cancel->load(std::memory_order_relaxed); };
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 16), [&](const auto& range) {
+    // The parts' rows: runs of kPartRun rows dealt round robin, so that each part has rows
+    // from all over the scene. `order` lists them part by part, each part's ascending: the
+    // layout in which a split pre-pass gives each part's values of its rows to every part.
+    const int parts = std::max(params.parts, 1);
+    const bool split = parts > 1;
+    HCRT_CHECK(!split || (params.share && params.part >= 0 && params.part < parts));
+    HCRT_CHECK_LT(sides, size_t{std::numeric_limits<uint32_t>::max()});
+    std::vector<uint32_t> order;
+    order.reserve(sides);
+    std::vector<size_t> part_first(parts + 1, 0);
+    for (int p = 0; p < parts; ++p) {
+        part_first[p] = order.size();
+        for (size_t run = size_t(p) * kPartRun; run < sides; run += size_t(parts) * kPartRun) {
+            for (size_t row = run; row < std::min(run + kPartRun, sides); ++row)
+                order.push_back(static_cast<uint32_t>(row));
+        }
+    }
+    part_first[parts] = order.size();
+    const size_t own_begin = part_first[split ? params.part : 0];
+    const size_t own_end = part_first[(split ? params.part : 0) + 1];
+    auto share_rows = [&](int width, auto&& own, auto&& all) {
+        HCRT_CHECK_LT(sides * size_t(width), size_t{std::numeric_limits<int>::max()});
+        std::vector<double> values(sides * width, 0.0);
+        for (size_t i = own_begin; i < own_end; ++i)
+            own(order[i], &values[i * width]);
+        std::vector<int> counts(parts);
+        for (int p = 0; p < parts; ++p)
+            counts[p] = static_cast<int>((part_first[p + 1] - part_first[p]) * width);
+        params.share(values, counts);
+        for (size_t i = 0; i < sides; ++i)
+            all(order[i], &values[i * width]);
+    };
+    tbb::parallel_for(tbb::blocked_range<size_t>(own_begin, own_end, 16), [&](const auto& range) {
         if (stopped()) return;
         Local& local = locals.local();
         if (local.sum.size() != sides) {
             local.sum.assign(sides, 0.0);
             local.touched_bits.assign((sides + 63) / 64, 0);
         }
-        for (size_t row = range.begin(); row != range.end(); ++row) {
+        for (size_t at = range.begin(); at != range.end(); ++at) {
+            const size_t row = order[at];
             const size_t i = row / 2;
             const Vec3 normal = scene.polygons[r.m_polygon[i]].normal * (row % 2 ? -1.0 : 1.0);
             const Vec3 eye = r.m_centre[i] + params.offsets.offset * normal;
@@ -529,7 +564,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         if (params.progress) {
             std::lock_guard<std::mutex> lock(progress_mutex);
             rows_done += range.size();
-            report(0.9 * double(rows_done) / double(sides));
+            report(0.9 * double(rows_done) / double(std::max<size_t>(own_end - own_begin, 1)));
         }
     });
     if (stopped()) throw RenderCancelled();
@@ -537,6 +572,17 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     size_t entries = 0;
     for (const auto& row : r.m_rows)
         entries += row.size();
+    if (split) {
+        std::vector<double> part_entries(parts, 0.0);
+        part_entries[params.part] = double(entries);
+        params.share(part_entries, std::vector<int>(parts, 1));
+        entries = 0;
+        for (const double e : part_entries)
+            entries += static_cast<size_t>(e);
+        share_rows(
+            1, [&](size_t row, double* v) { v[0] = enclosed[row]; },
+            [&](size_t row, const double* v) { enclosed[row] = v[0] != 0.0; });
+    }
 
     // The light straight from the emitters: the render's own direct term where it is given
     // (exact, or light-directed with the emitter resolved however small it looks), else the
@@ -555,15 +601,30 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     std::vector<Rgb> next(sides), reflected(sides, Rgb(0.0));
     std::vector<double> change(sides);
     for (int iteration = 1; iteration <= params.max_iterations; ++iteration) {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, sides, 256), [&](const auto& range) {
-            for (size_t row = range.begin(); row != range.end(); ++row) {
-                Rgb gathered(0.0);
-                for (const Radiosity::Entry& e : r.m_rows[row])
-                    gathered += double(e.value) * reflected[e.col];
-                next[row] = r.m_e[row] + r.m_rho[row] * (r.m_direct[row] + gathered);
-                change[row] = max_channel(next[row] - r.m_b[row]);
-            }
-        });
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(own_begin, own_end, 256), [&](const auto& range) {
+                for (size_t at = range.begin(); at != range.end(); ++at) {
+                    const size_t row = order[at];
+                    Rgb gathered(0.0);
+                    for (const Radiosity::Entry& e : r.m_rows[row])
+                        gathered += double(e.value) * reflected[e.col];
+                    next[row] = r.m_e[row] + r.m_rho[row] * (r.m_direct[row] + gathered);
+                    change[row] = max_channel(next[row] - r.m_b[row]);
+                }
+            });
+        if (split) {
+            share_rows(
+                4,
+                [&](size_t row, double* v) {
+                    for (int c = 0; c < 3; ++c)
+                        v[c] = next[row][c];
+                    v[3] = change[row];
+                },
+                [&](size_t row, const double* v) {
+                    next[row] = Rgb(v[0], v[1], v[2]);
+                    change[row] = v[3];
+                });
+        }
         r.m_b.swap(next);
         for (size_t row = 0; row < sides; ++row)
             reflected[row] = r.m_b[row] - r.m_e[row];

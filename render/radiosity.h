@@ -52,6 +52,13 @@ struct RadiosityParams {
     std::function<void(double)> progress;
     // Once it is true the pre-pass stops and solve_radiosity throws RenderCancelled.
     const std::atomic<bool>* cancel = nullptr;
+    // Split over `parts` processes (an MPI job): this one, `part`, builds and iterates only its
+    // share of the rows (runs of 64 patch sides, dealt round robin), and `share`, which every
+    // part calls at the same points, gives every part every part's block of values (each part
+    // passes its own block in place; `counts` are the blocks' sizes in part order). Each part
+    // then holds the whole solution, the same bits as one process, but only its own rows of F.
+    int part = 0, parts = 1;
+    std::function<void(std::vector<double>& values, const std::vector<int>& counts)> share;
 };
 
 // Each hemi-cube pixel's seen point, per unit of its depth's reciprocal: the local point is
@@ -105,7 +112,8 @@ class Radiosity {
     Rgb emission(size_t patch, int side) const { return m_e[2 * patch + side]; }
     Rgb reflectance(size_t patch, int side) const { return m_rho[2 * patch + side]; }
     // The light arriving, H = D + F (B - E) of the row (D: straight from the emitters):
-    // B = E + rho H.
+    // B = E + rho H. This and the two below read the row, so in a split pre-pass they hold
+    // for the rows of this part only.
     Rgb incident(size_t patch, int side) const;
     // The sum of row F_i over the patch sides of `patches` (each as 2 patch + side).
     double form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const;

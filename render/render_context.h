@@ -52,10 +52,14 @@ struct RenderContext {
     HemicubePoints gather_points;
 };
 
-// The pre-pass's progress callback and cancel flag (see RenderOptions); both may be empty.
+// The pre-pass's progress callback, cancel flag and split (see RenderOptions); the first two
+// may be empty.
 struct PrepassHooks {
     std::function<void(double)> progress;
     const std::atomic<bool>* cancel = nullptr;
+    // The pre-pass split over the processes of an MPI job (RadiosityParams).
+    int part = 0, parts = 1;
+    std::function<void(std::vector<double>&, const std::vector<int>&)> share;
 };
 
 std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp,

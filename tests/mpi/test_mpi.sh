@@ -2,7 +2,7 @@
 # Renders spread over an MPI job (render/distributed.h), run by CTest where libhcrt_mpi.so is
 # built:  tests/mpi/test_mpi.sh HCRT SCENES_DIR
 #   - 2 ranks give the same bytes as one process, streamed in tiles (EXR) and in bands (PNG),
-#     for a whole frame and for a crop;
+#     for a whole frame and for a crop, and with the radiosity pre-pass split over 2 and 3;
 #   - input that is bad on one rank only, and ranks that loaded different settings, end the
 #     job with one message and exit status 2;
 #   - a rank killed in the middle of a render, and an interrupted mpirun, leave no file.
@@ -43,6 +43,19 @@ stats=$("${mpi[@]}" "$hcrt" render "$room" -o "$work/stats.png" --resolution 160
 grep -q "samples        .*(.* per pixel)" <<<"$stats" || fail "no statistics from rank 0"
 grep -q "with 2 threads" <<<"$stats" || fail "the statistics do not count both ranks' threads: $stats"
 [ "$(grep -c '^wrote' <<<"$stats")" = 1 ] || fail "more than one rank reported"
+
+# The radiosity pre-pass is split over the ranks (each builds part of the rows and they
+# share the iterations' values): still the same bytes, and the form factors counted once.
+box="$scenes/cornell-box.json"
+rad=(--resolution 48x48 --set render.indirect=radiosity)
+one=$("$hcrt" render "$box" -o "$work/rad-one.exr" "${rad[@]}" --threads 2 2>&1)
+for np in 2 3; do
+  two=$(mpirun --oversubscribe $([ "$(id -u)" = 0 ] && echo --allow-run-as-root) -np $np \
+    "$hcrt" render "$box" -o "$work/rad-two.exr" "${rad[@]}" --threads 1 2>&1)
+  cmp -s "$work/rad-one.exr" "$work/rad-two.exr" || fail "radiosity at $np ranks differs from one process's"
+  [ "$(grep -o '[0-9]* form factors' <<<"$one")" = "$(grep -o '[0-9]* form factors' <<<"$two")" ] ||
+    fail "radiosity at $np ranks: the form factors are not counted once: $two"
+done
 
 # 2. Bad input on one rank only (MPMD: rank 1 gets its own arguments), and a mismatch.
 set +e
