@@ -128,11 +128,11 @@ class Radiosity {
     // (indices into m_corner_value's corners).
     size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
                   std::array<double, 3>& weights) const;
-    // Triangle `triangle`'s map in the current gather, made on first use.
-    const GatherMaps::Map& mapped(uint32_t triangle, GatherMaps& maps) const;
     // The same for barycentric coordinates (b1, b2) on scene triangle `triangle`.
     size_t cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
                 std::array<double, 3>& weights) const;
+    // Triangle `triangle`'s map in the current gather, made on first use.
+    const GatherMaps::Map& mapped(uint32_t triangle, GatherMaps& maps) const;
 
     const Scene* m_scene = nullptr;
     // Per scene triangle: its subdivision, first patch and first grid corner.
