@@ -68,12 +68,15 @@ CellIndex<T> cell_index(int k, T b1, T b2) {
     c.j = std::min(static_cast<int>(t), k - 1 - c.i);
     c.fs = std::clamp(s - static_cast<T>(c.i), T(0), T(1));
     c.ft = std::clamp(t - static_cast<T>(c.j), T(0), T(1));
-    c.upper = c.fs + c.ft > T(1);
-    if (c.upper && c.i + c.j > k - 2) {  // (the grid's last cell on its diagonal has no upper half)
+    // Which half is a coin toss to the branch predictor, so it is found without a branch;
+    // the grid's last cell on its diagonal has no upper half, which is rare, and branched on.
+    const bool above = c.fs + c.ft > T(1);
+    const bool folded = above & (c.i + c.j > k - 2);
+    c.upper = above & !folded;
+    if (folded) {
         const T sum = c.fs + c.ft;
         c.fs /= sum;
         c.ft /= sum;
-        c.upper = false;
     }
     return c;
 }
@@ -97,11 +100,14 @@ GridCell<T> grid_cell(int k, T b1, T b2) {
     c.i = ci.i;
     c.j = ci.j;
     c.upper = ci.upper;
-    const bool upper = c.upper;
     const uint32_t ij = grid_index(k, c.i, c.j), ij1 = ij + static_cast<uint32_t>(k + 1 - c.j);
-    c.grid = {upper ? ij1 + 1 : ij, upper ? ij1 : ij + 1, upper ? ij + 1 : ij1};
-    c.weights = {upper ? fs + ft - T(1) : T(1) - fs - ft, upper ? T(1) - fs : fs,
-                 upper ? T(1) - ft : ft};
+    // Both halves' corners and weights, the one wanted picked by index: GCC turns selects
+    // between them into branches.
+    const std::array<uint32_t, 3> grids[2] = {{ij, ij + 1, ij1}, {ij1 + 1, ij1, ij + 1}};
+    const std::array<T, 3> weights[2] = {{T(1) - fs - ft, fs, ft},
+                                         {fs + ft - T(1), T(1) - fs, T(1) - ft}};
+    c.grid = grids[c.upper ? 1 : 0];
+    c.weights = weights[c.upper ? 1 : 0];
     return c;
 }
 
