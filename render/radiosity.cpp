@@ -7,11 +7,13 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <unordered_map>
 
 #include "core/check.h"
+#include "raster/simd.h"
 #include "raster/view.h"
 #include "render/cancelled.h"
 
@@ -152,8 +154,13 @@ void begin_gather(GatherMaps& maps, size_t triangles, const Vec3& eye, const Fra
     if (maps.stamp.size() != triangles) {
         maps.stamp.assign(triangles, 0);
         maps.map.resize(triangles);
+        maps.float_map.resize(triangles * GatherMaps::kFloatMap);
     }
-    ++maps.gather;  // (from 1: a stamp of 0 is no gather's)
+    // (From 1: a stamp of 0 is no gather's. When the count wraps, every stamp is cleared.)
+    if (++maps.gather == 0) {
+        std::fill(maps.stamp.begin(), maps.stamp.end(), 0);
+        maps.gather = 1;
+    }
     maps.eye = eye;
     maps.frame = frame;
 }
@@ -196,6 +203,8 @@ HemicubePoints make_hemicube_points(int n) {
         RasterTarget layout;
         resize_target(layout, width, height);
         p.unit_point[f].assign(layout.id.size(), Vec3(0.0));
+        for (auto& a : p.unit_float[f])
+            a.assign(layout.id.size(), 0.0f);
         for (int y = 0; y < height; ++y) {
             for (int x = 0; x < width; ++x) {
                 const Vec3 d = hemicube_pixel_direction(f, n, x, y);
@@ -203,6 +212,12 @@ HemicubePoints make_hemicube_points(int n) {
                 const double axis = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
                 p.unit_point[f][layout.index(x, y)] = d / axis;
             }
+        }
+    }
+    for (int f = 0; f < kHemicubeFaces; ++f) {
+        for (size_t k = 0; k < p.unit_point[f].size(); ++k) {
+            for (int a = 0; a < 3; ++a)
+                p.unit_float[f][a][k] = static_cast<float>(p.unit_point[f][k][a]);
         }
     }
     return p;
@@ -261,6 +276,11 @@ const GatherMaps::Map& Radiosity::mapped(uint32_t triangle, GatherMaps& maps) co
                      glm::dot(maps.frame.n, b.u));
         m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
                      glm::dot(maps.frame.n, b.v));
+        float* fm = maps.float_map.data() + size_t{triangle} * GatherMaps::kFloatMap;
+        const double values[GatherMaps::kFloatMap] = {m.a_u,   m.a_v,   m.b_u.x, m.b_u.y,
+                                                      m.b_u.z, m.b_v.x, m.b_v.y, m.b_v.z};
+        for (int i = 0; i < GatherMaps::kFloatMap; ++i)
+            fm[i] = static_cast<float>(values[i]);
         maps.stamp[triangle] = maps.gather;
     }
     return m;
@@ -272,45 +292,96 @@ Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
     // reflected() with float barycentric coordinates and corner values, on the triangle the
     // pixel sees: the same cell and corners but where a coordinate lies within rounding of a
     // cell's or the triangle's edge (the corners are shared, so the value is continuous there).
-    Rgb sum(0.0);
-    uint32_t run_stored = kNoId;
-    // The run's triangle: its map, whether it has area, k, and its side's corner values.
-    const GatherMaps::Map* map = nullptr;
-    bool area = false;
-    int k_run = 1;
-    const std::array<float, 3>* grid = nullptr;
+    // kLanes pixels at a time, in tile-major order (a target's size is a multiple of it); each
+    // lane sums its own pixels, in float, and the lanes are added in double at the end.
+    using simd::kLanes;
+    using simd::vf;
+    using simd::vi;
+    using simd::vu;
+    using vd = double __attribute__((vector_size(8 * kLanes)));
+    static_assert(kTilePixels % kLanes == 0);
+    const vi grid_row = simd::splat(static_cast<int32_t>(m_grid_corner.size()));
+    const uint32_t* k_of = reinterpret_cast<const uint32_t*>(m_k.data());
+    const float* fm = maps.float_map.data();
+    const float* gv = m_grid_float.data();
+    const vf zero = simd::splat(0.0f), one = simd::splat(1.0f);
+    vf sum_r = zero, sum_g = zero, sum_b = zero;
     for (int f = 0; f < kHemicubeFaces; ++f) {
         const RasterTarget& target = faces[f];
-        const double* weight = dff.face[f].data();
-        const Vec3* unit = points.unit_point[f].data();
-        for (size_t k = 0; k < target.id.size(); ++k) {
-            const uint32_t stored = target.id[k];
-            if (stored == kNoId) continue;
-            if (stored != run_stored) {
-                run_stored = stored;
-                const uint32_t t = decoded_id(stored);
-                map = &mapped(t, maps);
-                area = m_barycentric[t].valid;
-                k_run = m_k[t];
-                grid = m_grid_float[seen_from_back(stored) ? 1 : 0].data() + m_first_grid[t];
-            }
-            // (A triangle of no area takes its first corner, as locate() does.)
-            float b1 = 0.0f, b2 = 0.0f;
-            if (area) {
-                const Vec3& d = unit[k];
-                const double w = 1.0 / double(target.depth[k]);
-                b1 = static_cast<float>(map->a_u + w * glm::dot(d, map->b_u));
-                b2 = static_cast<float>(map->a_v + w * glm::dot(d, map->b_v));
-            }
-            const GridCell<float> c = grid_cell(k_run, b1, b2);
-            const std::array<float, 3>&v0 = grid[c.grid[0]], &v1 = grid[c.grid[1]],
-                                    &v2 = grid[c.grid[2]];
-            const float w0 = c.weights[0], w1 = c.weights[1], w2 = c.weights[2];
-            sum += weight[k] * Rgb(w0 * v0[0] + w1 * v1[0] + w2 * v2[0],
-                                   w0 * v0[1] + w1 * v1[1] + w2 * v2[1],
-                                   w0 * v0[2] + w1 * v1[2] + w2 * v2[2]);
+        const size_t n = target.id.size();
+        for (size_t k = 0; k < n; k += kLanes) {
+            vi id;
+            std::memcpy(&id, target.id.data() + k, sizeof id);
+            const vi seen = id != simd::splat(static_cast<int32_t>(kNoId));
+            const uint32_t seen_bits = simd::bitmask(seen);
+            if (seen_bits == 0) continue;
+            const vi tri = seen ? simd::bits_as<vi>(simd::bits_as<vu>(id) >> 1) : simd::splat(0);
+            const vi side = id & 1;
+            // The maps of triangles first seen in this gather.
+            const vi stamp = simd::gather(maps.stamp.data(), tri);
+            for (uint32_t fresh =
+                     simd::bitmask(stamp != simd::splat(static_cast<int32_t>(maps.gather))) &
+                     seen_bits;
+                 fresh != 0; fresh &= fresh - 1)
+                mapped(static_cast<uint32_t>(tri[std::countr_zero(fresh)]), maps);
+            vf dx, dy, dz, depth;
+            std::memcpy(&dx, points.unit_float[f][0].data() + k, sizeof dx);
+            std::memcpy(&dy, points.unit_float[f][1].data() + k, sizeof dy);
+            std::memcpy(&dz, points.unit_float[f][2].data() + k, sizeof dz);
+            std::memcpy(&depth, target.depth.data() + k, sizeof depth);
+            const vf w = seen ? one / depth : zero;
+            const vi at = tri * GatherMaps::kFloatMap;
+            auto map = [&](int i) { return simd::gather(fm + i, at); };
+            const vi area = simd::gather(m_area_mask.data(), tri);
+            vf b1 = map(0) + w * (dx * map(2) + dy * map(3) + dz * map(4));
+            vf b2 = map(1) + w * (dx * map(5) + dy * map(6) + dz * map(7));
+            // (A triangle of no area takes its first corner, as locate() does; a NaN counts
+            // as 0.)
+            b1 = (area != 0) & (b1 > zero) ? (b1 < one ? b1 : one) : zero;
+            const vf rest = one - b1;
+            b2 = (area != 0) & (b2 > zero) ? (b2 < rest ? b2 : rest) : zero;
+            // cell_index() and grid_cell(), lane by lane.
+            const vi kk = simd::gather(k_of, tri);
+            const vf kf = __builtin_convertvector(kk, vf);
+            const vf s = b1 * kf, t = b2 * kf;
+            vi i = __builtin_convertvector(s, vi);
+            i = i < kk - 1 ? i : kk - 1;
+            vi j = __builtin_convertvector(t, vi);
+            j = j < kk - 1 - i ? j : kk - 1 - i;
+            vf fs = s - __builtin_convertvector(i, vf);
+            vf ft = t - __builtin_convertvector(j, vf);
+            fs = fs > zero ? (fs < one ? fs : one) : zero;
+            ft = ft > zero ? (ft < one ? ft : one) : zero;
+            const vf fsum = fs + ft;
+            const vi above = fsum > one;
+            const vi folded = above & (i + j > kk - 2);
+            const vi upper = above & ~folded;
+            fs = folded ? fs / fsum : fs;
+            ft = folded ? ft / fsum : ft;
+            const vi ij = j * (kk + 1) - ((j * (j - 1)) >> 1) + i;
+            const vi ij1 = ij + (kk + 1 - j);
+            const vi row = side * grid_row + simd::gather(m_first_grid.data(), tri);
+            const vi c0 = 3 * (row + (upper ? ij1 + 1 : ij));
+            const vi c1 = 3 * (row + (upper ? ij1 : ij + 1));
+            const vi c2 = 3 * (row + (upper ? ij + 1 : ij1));
+            const vf w0 = upper ? fsum - one : one - fs - ft;
+            const vf w1 = upper ? one - fs : fs;
+            const vf w2 = upper ? one - ft : ft;
+            vd weight_d;
+            std::memcpy(&weight_d, dff.face[f].data() + k, sizeof weight_d);
+            const vf weight = seen ? __builtin_convertvector(weight_d, vf) : zero;
+            auto channel = [&](int c) {
+                return weight * (w0 * simd::gather(gv + c, c0) + w1 * simd::gather(gv + c, c1) +
+                                 w2 * simd::gather(gv + c, c2));
+            };
+            sum_r += channel(0);
+            sum_g += channel(1);
+            sum_b += channel(2);
         }
     }
+    Rgb sum(0.0);
+    for (int l = 0; l < kLanes; ++l)
+        sum += Rgb(sum_r[l], sum_g[l], sum_b[l]);
     return sum;
 }
 
@@ -722,14 +793,18 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
         }
     }
     // The corners' values in float, per triangle grid corner, for gathered().
+    const size_t grid = r.m_grid_corner.size();
+    r.m_grid_float.resize(2 * grid * 3);
     for (int side = 0; side < 2; ++side) {
-        r.m_grid_float[side].resize(r.m_grid_corner.size());
-        for (size_t g = 0; g < r.m_grid_corner.size(); ++g) {
+        for (size_t g = 0; g < grid; ++g) {
             const Rgb& value = r.m_corner_value[2 * size_t{r.m_grid_corner[g]} + side];
             for (int a = 0; a < 3; ++a)
-                r.m_grid_float[side][g][a] = static_cast<float>(value[a]);
+                r.m_grid_float[3 * (side * grid + g) + a] = static_cast<float>(value[a]);
         }
     }
+    r.m_area_mask.resize(triangles);
+    for (size_t t = 0; t < triangles; ++t)
+        r.m_area_mask[t] = r.m_barycentric[t].valid ? ~0u : 0u;
     r.m_stats.patches = patches;
     r.m_stats.form_factors = entries;
     r.m_stats.seconds =

@@ -67,6 +67,8 @@ struct RadiosityParams {
 struct HemicubePoints {
     int n = 0;
     std::array<std::vector<Vec3>, kHemicubeFaces> unit_point;
+    // The same in float, one array per coordinate (for the final gather's SIMD lanes).
+    std::array<std::array<std::vector<float>, 3>, kHemicubeFaces> unit_float;
 };
 HemicubePoints make_hemicube_points(int n);
 
@@ -78,9 +80,12 @@ struct GatherMaps {
         double a_u = 0.0, a_v = 0.0;
         Vec3 b_u{0.0}, b_v{0.0};
     };
-    std::vector<uint64_t> stamp;  // per scene triangle: the gather its map was made for
+    std::vector<uint32_t> stamp;  // per scene triangle: the gather its map was made for
     std::vector<Map> map;
-    uint64_t gather = 0;
+    // The maps in float, kFloatMap floats a triangle: a_u, a_v, b_u, b_v.
+    static constexpr int kFloatMap = 8;
+    std::vector<float> float_map;
+    uint32_t gather = 0;
     Vec3 eye{0.0};
     Frame frame;
 };
@@ -146,8 +151,10 @@ class Radiosity {
     };
     std::vector<BarycentricMap> m_barycentric;
     // Per side and triangle grid corner (m_first_grid order): its welded corner's
-    // m_corner_value, in float, for gathered().
-    std::array<std::vector<std::array<float, 3>>, 2> m_grid_float;
+    // m_corner_value in float, for gathered(): channel c of side s at grid corner g is
+    // m_grid_float[3 (s G + g) + c], G the grid corners of all triangles.
+    std::vector<float> m_grid_float;
+    std::vector<uint32_t> m_area_mask;  // per scene triangle: all ones where it has area
     // Per patch.
     std::vector<int> m_polygon;
     std::vector<Vec3> m_centre;
