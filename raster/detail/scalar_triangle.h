@@ -335,6 +335,11 @@ inline void clip_and_setup(const Vec3f in[3], const DepthPlane& depth, uint32_t 
     for (int k = 0; k < 3; ++k)
         poly[k] = ClipVertex{Vec3(in[k]), k};
     for (int plane = 0; plane < 5 && count > 0; ++plane) {
+        // A plane that every vertex is inside of would copy them all unchanged.
+        bool all_in = true;
+        for (int k = 0; k < count && all_in; ++k)
+            all_in = distance(poly[k].h, plane) >= 0.0;
+        if (all_in) continue;
         int out = 0;
         for (int k = 0; k < count; ++k) {
             const ClipVertex& a = poly[k];
