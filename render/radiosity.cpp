@@ -49,67 +49,36 @@ std::array<std::array<int, 2>, 3> patch_corners(int i, int j, bool upper) {
 }
 
 // The cell of a triangle's k x k grid that holds barycentric (b1, b2), which half of it, and
-// the coordinates within the cell. In double for the pre-pass and tests, in float for the
-// final gather.
-template <typename T>
+// the coordinates within the cell. (Radiosity::gathered() does the same in float, a SIMD
+// vector of pixels at a time.)
 struct CellIndex {
     int i = 0, j = 0;
     bool upper = false;
-    T fs = T(0), ft = T(0);
+    double fs = 0.0, ft = 0.0;
 };
 
-template <typename T>
-CellIndex<T> cell_index(int k, T b1, T b2) {
+CellIndex cell_index(int k, double b1, double b2) {
     // (Written so that a NaN coordinate counts as 0.)
-    b1 = b1 > T(0) ? std::min(b1, T(1)) : T(0);
-    b2 = b2 > T(0) ? std::min(b2, T(1) - b1) : T(0);
-    const T s = b1 * static_cast<T>(k), t = b2 * static_cast<T>(k);
-    CellIndex<T> c;
+    b1 = b1 > 0.0 ? std::min(b1, 1.0) : 0.0;
+    b2 = b2 > 0.0 ? std::min(b2, 1.0 - b1) : 0.0;
+    const double s = b1 * k, t = b2 * k;
+    CellIndex c;
     // s, t >= 0: truncation is the floor.
     c.i = std::min(static_cast<int>(s), k - 1);
     c.j = std::min(static_cast<int>(t), k - 1 - c.i);
-    c.fs = std::clamp(s - static_cast<T>(c.i), T(0), T(1));
-    c.ft = std::clamp(t - static_cast<T>(c.j), T(0), T(1));
-    // Which half is a coin toss to the branch predictor, so it is found without a branch;
-    // the grid's last cell on its diagonal has no upper half, which is rare, and branched on.
-    const bool above = c.fs + c.ft > T(1);
+    c.fs = std::clamp(s - c.i, 0.0, 1.0);
+    c.ft = std::clamp(t - c.j, 0.0, 1.0);
+    // Which half is a coin toss to the branch predictor (the pre-pass finds it for every
+    // pixel), so it is found without a branch; the grid's last cell on its diagonal has no
+    // upper half, which is rare, and branched on.
+    const bool above = c.fs + c.ft > 1.0;
     const bool folded = above & (c.i + c.j > k - 2);
     c.upper = above & !folded;
     if (folded) {
-        const T sum = c.fs + c.ft;
+        const double sum = c.fs + c.ft;
         c.fs /= sum;
         c.ft /= sum;
     }
-    return c;
-}
-
-// The same cell's patch corners as grid indices and their weights, in patch_corners() order,
-// chosen without a branch (which half a hemi-cube pixel sees is a coin toss to the branch
-// predictor).
-template <typename T>
-struct GridCell {
-    int i = 0, j = 0;
-    bool upper = false;
-    std::array<uint32_t, 3> grid{};
-    std::array<T, 3> weights{};
-};
-
-template <typename T>
-GridCell<T> grid_cell(int k, T b1, T b2) {
-    const CellIndex<T> ci = cell_index(k, b1, b2);
-    const T fs = ci.fs, ft = ci.ft;
-    GridCell<T> c;
-    c.i = ci.i;
-    c.j = ci.j;
-    c.upper = ci.upper;
-    const uint32_t ij = grid_index(k, c.i, c.j), ij1 = ij + static_cast<uint32_t>(k + 1 - c.j);
-    // Both halves' corners and weights, the one wanted picked by index: GCC turns selects
-    // between them into branches.
-    const std::array<uint32_t, 3> grids[2] = {{ij, ij + 1, ij1}, {ij1 + 1, ij1, ij + 1}};
-    const std::array<T, 3> weights[2] = {{T(1) - fs - ft, fs, ft},
-                                         {fs + ft - T(1), T(1) - fs, T(1) - ft}};
-    c.grid = grids[c.upper ? 1 : 0];
-    c.weights = weights[c.upper ? 1 : 0];
     return c;
 }
 
@@ -248,10 +217,16 @@ size_t Radiosity::locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& co
 size_t Radiosity::cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
                        std::array<double, 3>& weights) const {
     const int k = m_k[triangle];
-    const GridCell<double> c = grid_cell(k, b1, b2);
+    const CellIndex c = cell_index(k, b1, b2);
+    const double fs = c.fs, ft = c.ft;
+    // The patch's corners as grid indices, in patch_corners() order, and their weights.
+    const uint32_t ij = grid_index(k, c.i, c.j), ij1 = ij + static_cast<uint32_t>(k + 1 - c.j);
+    const std::array<uint32_t, 3> grid = c.upper ? std::array<uint32_t, 3>{ij1 + 1, ij1, ij + 1}
+                                                 : std::array<uint32_t, 3>{ij, ij + 1, ij1};
+    weights = c.upper ? std::array<double, 3>{fs + ft - 1.0, 1.0 - fs, 1.0 - ft}
+                      : std::array<double, 3>{1.0 - fs - ft, fs, ft};
     for (int n = 0; n < 3; ++n)
-        corners[n] = m_grid_corner[m_first_grid[triangle] + c.grid[n]];
-    weights = c.weights;
+        corners[n] = m_grid_corner[m_first_grid[triangle] + grid[n]];
     return m_first_patch[triangle] + patch_index(k, c.i, c.j, c.upper);
 }
 
@@ -340,7 +315,7 @@ Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
             b1 = (area != 0) & (b1 > zero) ? (b1 < one ? b1 : one) : zero;
             const vf rest = one - b1;
             b2 = (area != 0) & (b2 > zero) ? (b2 < rest ? b2 : rest) : zero;
-            // cell_index() and grid_cell(), lane by lane.
+            // cell_index() and Radiosity::cell(), lane by lane.
             const vi kk = simd::gather(k_of, tri);
             const vf kf = __builtin_convertvector(kk, vf);
             const vf s = b1 * kf, t = b2 * kf;
@@ -603,7 +578,7 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
                         b1 = map->a_u + w * glm::dot(d, map->b_u);
                         b2 = map->a_v + w * glm::dot(d, map->b_v);
                     }
-                    const CellIndex<double> c = cell_index(k_run, b1, b2);
+                    const CellIndex c = cell_index(k_run, b1, b2);
                     const size_t j = first_patch + patch_index(k_run, c.i, c.j, c.upper);
                     const uint32_t col =
                         static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
