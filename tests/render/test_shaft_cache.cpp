@@ -31,14 +31,18 @@ bool segment_meets(const Vec3& a, const Vec3& b, const Vec3& p, const Vec3& q, c
     return u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t >= 0.0 && t <= 1.0;
 }
 
+// The objects of a floor and a tilted light 3 above it, for occluders to be added between.
+std::string floor_and_tilted_lamp() {
+    return polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+           polygon_json("lamp", {{-1, 3, -0.5}, {1, 3.4, -0.5}, {1, 3.4, 0.5}, {-1, 3, 0.5}});
+}
+
 }  // namespace
 
 TEST_CASE("a shaft holds every triangle that a segment from its cube to its emitter meets") {
     // A floor, a tilted light and 200 random small triangles between them.
     Rng rng(5);
-    std::string objects =
-        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
-        polygon_json("lamp", {{-1, 3, -0.5}, {1, 3.4, -0.5}, {1, 3.4, 0.5}, {-1, 3, 0.5}});
+    std::string objects = floor_and_tilted_lamp();
     for (int i = 0; i < 200; ++i) {
         const Vec3 c(rng.uniform(-3, 3), rng.uniform(0.3, 2.7), rng.uniform(-3, 3));
         auto corner = [&] {
@@ -138,9 +142,7 @@ TEST_CASE("outline tests settle windows as their sums would, bit for bit, by occ
     // and convex: each can hide the light alone), some turned into non-convex arrowheads, and
     // slivers that pass close by the eyes.
     Rng rng(23);
-    std::string objects =
-        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
-        polygon_json("lamp", {{-1, 3, -0.5}, {1, 3.4, -0.5}, {1, 3.4, 0.5}, {-1, 3, 0.5}});
+    std::string objects = floor_and_tilted_lamp();
     for (int i = 0; i < 12; ++i) {
         const Vec3 c(rng.uniform(-2, 2), rng.uniform(0.2, 1.2), rng.uniform(-2, 2));
         const double a = rng.uniform(0.1, 0.5), b = rng.uniform(0.1, 0.5);
