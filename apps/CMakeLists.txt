@@ -10,4 +10,4 @@ add_executable(hcrt
   svg_plot.cpp
 )
 target_compile_definitions(hcrt PRIVATE HCRT_VERSION="${PROJECT_VERSION}")
-target_link_libraries(hcrt PRIVATE hcrt_render CLI11::CLI11)
+target_link_libraries(hcrt PRIVATE hcrt_render_distributed CLI11::CLI11)

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 
 namespace hcrt::app {
 

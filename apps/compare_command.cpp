@@ -7,7 +7,7 @@
 #include "apps/commands.h"
 #include "apps/image_compare.h"
 #include "core/error.h"
-#include "core/image.h"
+#include "core/image/image.h"
 
 namespace hcrt::app {
 namespace {

@@ -11,7 +11,7 @@
 #include "apps/scanline.h"
 #include "apps/svg_plot.h"
 #include "core/error.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "render/integrator.h"
 
 namespace hcrt::app {
@@ -27,7 +27,7 @@ struct Config {
     bool orientation_jitter = false;
     int adaptive_depth = 0;
     int grid = 1;
-    bool light_directed = false;  // rows beyond the paper's: render/light_directed.h
+    bool light_directed = false;  // rows beyond the paper's: render/direct/light_directed.h
 };
 
 // Plate 2 of the paper (section 4). The paper does not say whether g keeps orientation

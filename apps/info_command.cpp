@@ -5,7 +5,7 @@
 #include <thread>
 
 #include "apps/commands.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
 

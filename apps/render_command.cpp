@@ -14,13 +14,13 @@
 #include "apps/scanline.h"
 #include "core/error.h"
 #include "core/file_read.h"
-#include "core/image.h"
-#include "core/scene_loader.h"
+#include "core/image/image.h"
+#include "core/scene/scene_loader.h"
 #include "raster/simd.h"
-#include "render/distributed.h"
+#include "render/distributed/distributed.h"
+#include "render/indirect/radiosity.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
-#include "render/radiosity.h"
 
 namespace hcrt::app {
 namespace {

@@ -5,7 +5,7 @@
 #include <optional>
 #include <string>
 
-#include "core/image.h"
+#include "core/image/image.h"
 
 namespace hcrt::app {
 

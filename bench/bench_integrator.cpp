@@ -10,7 +10,7 @@
 #include <benchmark/benchmark.h>
 
 #include "core/random.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "ratio_reporter.h"
 #include "render/integrator.h"
 #include "render/item_buffer_box.h"

@@ -16,9 +16,9 @@
 
 #include "accuracy_scenes.h"
 #include "core/random.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "ratio_reporter.h"
-#include "render/exact_direct_light.h"
+#include "render/direct/exact_direct_light.h"
 #include "render/shading.h"
 
 using namespace hcrt;

@@ -1,4 +1,4 @@
-// Mesh loading: hcrt's readers (core/mesh.h) against assimp on the same bytes, in the same
+// Mesh loading: hcrt's readers (core/mesh/mesh.h) against assimp on the same bytes, in the same
 // process, for each format, on the gallery's scan-sized mesh (scenes/meshes/rock.ply, 128,880
 // triangles) written out in each format. Before the timings it prints which bad files each
 // reader refuses, the other half of the choice of reader (docs/benchmarks.md, "Mesh loading").
@@ -18,7 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
-#include "core/mesh.h"
+#include "core/mesh/mesh.h"
 #include "ratio_reporter.h"
 
 #ifdef HCRT_HAVE_ASSIMP

@@ -15,11 +15,11 @@
 #include <filesystem>
 #include <optional>
 
-#include "core/image.h"
-#include "core/scene_loader.h"
+#include "core/image/image.h"
+#include "core/scene/scene_loader.h"
 #include "ratio_reporter.h"
-#include "render/box_queue.h"
 #include "render/integrator.h"
+#include "render/output/box_queue.h"
 
 using namespace hcrt;
 

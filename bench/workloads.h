@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/procedural.h"
+#include "core/scene/procedural.h"
 #include "raster/view.h"
 
 namespace hcrt {

@@ -1,50 +1,23 @@
-add_library(hcrt_core STATIC
+# core: the layer every other one stands on. Its root holds checks, errors, file reading,
+# math, polygons, analytic form factors, the BVH and the camera; its folders, one library
+# each, hold the mesh readers (mesh/), image I/O (image/) and the scene model with its
+# loader and exact ray casting (scene/). Within core: root <- mesh, image <- scene.
+add_library(hcrt_base STATIC
   bvh.cpp
   camera.cpp
   check.cpp
   error.cpp
   file_read.cpp
   form_factor.cpp
-  image.cpp
-  image_png.cpp
-  json_reader.cpp
-  mesh.cpp
-  mesh_gltf.cpp
-  mesh_obj.cpp
-  mesh_ply.cpp
-  mesh_stl.cpp
   polygon.cpp
-  procedural.cpp
-  ray_caster.cpp
-  scene.cpp
-  scene_loader.cpp
-  surface.cpp
 )
-target_include_directories(hcrt_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hcrt_core
-  PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF PNG::PNG ${CMAKE_DL_LIBS})
+target_include_directories(hcrt_base PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hcrt_base PUBLIC glm::glm)
 
-# An image module: a library of its own that image.cpp opens on first use
-# (core/image_io_plugin.h), exporting only its plugin table.
-function(hcrt_add_image_module name source library)
-  add_library(${name} MODULE ${source})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE ${library})
-  set_target_properties(${name} PROPERTIES
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
-    CXX_VISIBILITY_PRESET hidden
-    VISIBILITY_INLINES_HIDDEN ON)
-endfunction()
+add_subdirectory(mesh)
+add_subdirectory(image)
+add_subdirectory(scene)
 
-# OpenImageIO: linking it into every program would make each one load its ~260 shared
-# libraries at start-up; only `hcrt compare` reads through it. OpenEXR, and libtiff with
-# libjpeg-turbo, load in milliseconds, paid only by programs that use their formats.
-hcrt_add_image_module(hcrt_image_io image_io_oiio.cpp OpenImageIO::OpenImageIO)
-hcrt_add_image_module(hcrt_exr image_io_exr.cpp OpenEXR::OpenEXR)
-hcrt_add_image_module(hcrt_tiff_jpeg image_io_tiff_jpeg.cpp "TIFF::TIFF;JPEG::JPEG")
-target_compile_definitions(hcrt_core PRIVATE
-  HCRT_IMAGE_IO_LIBRARY="$<TARGET_FILE:hcrt_image_io>"
-  HCRT_EXR_LIBRARY="$<TARGET_FILE:hcrt_exr>"
-  HCRT_TIFF_JPEG_LIBRARY="$<TARGET_FILE:hcrt_tiff_jpeg>")
-add_dependencies(hcrt_core hcrt_image_io hcrt_exr hcrt_tiff_jpeg)
+# All of core, for the layers above.
+add_library(hcrt_core INTERFACE)
+target_link_libraries(hcrt_core INTERFACE hcrt_base hcrt_mesh hcrt_image hcrt_scene)

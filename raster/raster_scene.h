@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "core/math.h"
-#include "core/scene.h"
+#include "core/scene/scene.h"
 #include "raster/line_vector.h"
 
 namespace hcrt {

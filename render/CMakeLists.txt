@@ -1,47 +1,26 @@
+# render: the method on top of the rasterizer. Its folders, one library each, are the stages
+# of docs/rendering.md; a folder includes only the layers below render and the folders before
+# it in this order (scripts/check_layers.sh checks it):
+#   direct/       delta form factors, hemi-cubes, light-directed windows and their shafts,
+#                 the exact integrator, reflection frusta: eqs. (4) and (5)
+#   indirect/     bounced light: the radiosity pre-pass and its final gather
+#   output/       the box queue that hands out item-buffer boxes and streams their pixels
+#   render/       (this folder) the integrator: sampling, shading, adaptive subdivision,
+#                 threads, statistics, memory estimates
+#   distributed/  renders over the ranks of an MPI job
+add_subdirectory(direct)
+add_subdirectory(indirect)
+add_subdirectory(output)
+
 add_library(hcrt_render STATIC
-  box_queue.cpp
-  delta_form_factors.cpp
-  emitters.cpp
-  exact_direct_light.cpp
-  hemicube.cpp
   integrator.cpp
   item_buffer_box.cpp
-  light_directed.cpp
-  radiosity.cpp
   memory_estimate.cpp
-  reflection_frustum.cpp
   render_stats.cpp
   shading.cpp
-  shaft_cache.cpp
 )
-target_link_libraries(hcrt_render PUBLIC hcrt_raster PRIVATE TBB::tbb PkgConfig::polyclipping)
+target_link_libraries(hcrt_render
+  PUBLIC hcrt_render_direct hcrt_render_indirect hcrt_render_output
+  PRIVATE TBB::tbb)
 
-# Renders spread over an MPI job: the MPI code is a plugin that hcrt loads only under mpirun
-# (render/mpi_plugin.h), so that MPI costs a plain render nothing.
-# HCRT_MPI: AUTO (default) builds it where MPI is found; ON requires it; OFF leaves it out.
-set(HCRT_MPI "AUTO" CACHE STRING "Build libhcrt_mpi.so, for mpirun -np K hcrt render: AUTO, ON, OFF")
-target_sources(hcrt_render PRIVATE distributed.cpp)
-if(HCRT_MPI)
-  enable_language(C)
-  find_package(MPI COMPONENTS C)
-  if(HCRT_MPI STREQUAL "AUTO")
-    set(_hcrt_mpi ${MPI_C_FOUND})
-  elseif(NOT MPI_C_FOUND)
-    message(FATAL_ERROR "HCRT_MPI is ON, but no MPI was found: install libopenmpi-dev")
-  else()
-    set(_hcrt_mpi ON)
-  endif()
-endif()
-if(_hcrt_mpi)
-  add_library(hcrt_mpi MODULE mpi_plugin.cpp)
-  target_include_directories(hcrt_mpi PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(hcrt_mpi PRIVATE MPI::MPI_C)
-  # The C API only: no MPI-2 C++ bindings (libmpi_cxx).
-  target_compile_definitions(hcrt_mpi PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
-  set_target_properties(hcrt_mpi PROPERTIES
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
-    CXX_VISIBILITY_PRESET hidden
-    VISIBILITY_INLINES_HIDDEN ON)
-  target_compile_definitions(hcrt_render PRIVATE HCRT_MPI_LIBRARY="$<TARGET_FILE:hcrt_mpi>")
-  add_dependencies(hcrt_render hcrt_mpi)
-endif()
+add_subdirectory(distributed)

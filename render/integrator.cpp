@@ -14,8 +14,8 @@
 
 #include "core/check.h"
 #include "core/random.h"
-#include "render/box_queue.h"
 #include "render/item_buffer_box.h"
+#include "render/output/box_queue.h"
 
 namespace hcrt {
 namespace {

@@ -2,7 +2,7 @@
 // The integrator: a scene to an image with the paper's method.
 //
 // The image is rendered in item-buffer boxes of render.box x render.box pixels, handed to the
-// render's threads in row-major order by a BoxQueue (render/box_queue.h), which gives the
+// render's threads in row-major order by a BoxQueue (render/output/box_queue.h), which gives the
 // finished pixels to the caller whole, in bands or in tiles (ImageStream). A box's item
 // buffer (polygon IDs and depth, from the visible-surface processor) is rasterized at the
 // finest sample resolution of the box; then each pixel's samples are evaluated: primary
@@ -27,16 +27,16 @@
 #include <string>
 #include <vector>
 
-#include "core/image.h"
-#include "core/scene.h"
-#include "render/box_queue.h"
-#include "render/cancelled.h"
-#include "render/pixel_rect.h"
+#include "core/cancelled.h"
+#include "core/image/image.h"
+#include "core/scene/scene.h"
+#include "render/output/box_queue.h"
+#include "render/output/pixel_rect.h"
 #include "render/render_stats.h"
 
 namespace hcrt {
 
-// How the image leaves the render (render/box_queue.h).
+// How the image leaves the render (render/output/box_queue.h).
 struct ImageStream {
     // whole: RenderResult::image holds the image. bands or tiles: `write` receives them as they
     // are finished (from the render's threads, never two at once) and RenderResult::image is
@@ -47,8 +47,8 @@ struct ImageStream {
     int threads_elsewhere = 0;
 };
 
-// A render that is one process of several (render/distributed.h) takes its boxes from, and
-// hands their pixels to, the process that holds the queue.
+// A render that is one process of several (render/distributed/distributed.h) takes its boxes from,
+// and hands their pixels to, the process that holds the queue.
 class BoxExchange {
   public:
     virtual ~BoxExchange() = default;

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
+#include "render/direct/shaft_cache.h"
+#include "render/indirect/radiosity.h"
 #include "render/integrator.h"
-#include "render/radiosity.h"
-#include "render/shaft_cache.h"
 
 namespace hcrt {
 

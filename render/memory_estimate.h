@@ -12,8 +12,8 @@
 #include <cstdint>
 #include <optional>
 
-#include "core/scene.h"
-#include "render/pixel_rect.h"
+#include "core/scene/scene.h"
+#include "render/output/pixel_rect.h"
 
 namespace hcrt {
 

@@ -11,14 +11,14 @@
 #include <vector>
 
 #include "core/camera.h"
-#include "core/ray_caster.h"
+#include "core/scene/ray_caster.h"
 #include "raster/visible_surface_processor.h"
-#include "render/hemicube.h"
-#include "render/light_directed.h"
-#include "render/radiosity.h"
-#include "render/reflection_frustum.h"
+#include "render/direct/hemicube.h"
+#include "render/direct/light_directed.h"
+#include "render/direct/reflection_frustum.h"
+#include "render/direct/shaft_cache.h"
+#include "render/indirect/radiosity.h"
 #include "render/render_stats.h"
-#include "render/shaft_cache.h"
 
 namespace hcrt {
 

@@ -7,19 +7,11 @@
 #include <cstdint>
 
 #include "raster/stats.h"
+#include "render/indirect/radiosity_stats.h"
 
 namespace hcrt {
 
 enum class VspKind { raster, embree };
-
-// The radiosity pre-pass (render/radiosity.h), once per render.
-struct RadiosityStats {
-    size_t patches = 0;       // each with two sides
-    size_t form_factors = 0;  // non-zero entries of F
-    int iterations = 0;
-    double residual = 0;  // the last iteration's largest change, over the largest reflected B
-    double seconds = 0;
-};
 
 struct RenderStats {
     double wall_seconds = 0;
@@ -38,7 +30,7 @@ struct RenderStats {
     // (ShaftCache::settle())
     uint64_t windows_outline_clear = 0;
     uint64_t windows_umbra = 0;
-    // The shaft cache (render/shaft_cache.h) at the end, once per render: (cube, emitter)
+    // The shaft cache (render/direct/shaft_cache.h) at the end, once per render: (cube, emitter)
     // entries kept, and their bytes (in an MPI job, summed over its ranks' own caches).
     uint64_t shaft_cubes = 0;
     uint64_t shaft_bytes = 0;

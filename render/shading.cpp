@@ -3,7 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include "core/random.h"
-#include "render/exact_direct_light.h"
+#include "render/direct/exact_direct_light.h"
 
 namespace hcrt {
 

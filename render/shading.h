@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "core/surface.h"
+#include "core/scene/surface.h"
 #include "render/render_context.h"
 
 namespace hcrt {

@@ -66,3 +66,7 @@ if(TARGET hcrt_mpi AND HCRT_MPIRUN)
   set_tests_properties("${_mpi_test}" PROPERTIES RUN_SERIAL TRUE
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()
+
+# The layering rule (CONTRIBUTING.md): no include points up a layer or across folders.
+add_test(NAME "layers: no include points up a layer"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layers.sh ${PROJECT_SOURCE_DIR})

@@ -8,8 +8,8 @@
 
 #include "core/bvh.h"
 #include "core/random.h"
-#include "core/ray_caster.h"
-#include "core/scene.h"
+#include "core/scene/ray_caster.h"
+#include "core/scene/scene.h"
 
 using namespace hcrt;
 

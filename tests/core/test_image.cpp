@@ -18,7 +18,7 @@
 
 #include "core/error.h"
 #include "core/file_read.h"
-#include "core/image.h"
+#include "core/image/image.h"
 
 using namespace hcrt;
 namespace fs = std::filesystem;

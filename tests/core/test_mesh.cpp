@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
-#include "core/mesh.h"
+#include "core/mesh/mesh.h"
 #include "core/polygon.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 
 using namespace hcrt;
 using nlohmann::json;

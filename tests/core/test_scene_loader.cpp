@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 #include "core/polygon.h"
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 
 using namespace hcrt;
 using nlohmann::json;

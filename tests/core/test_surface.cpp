@@ -1,8 +1,8 @@
 #include <doctest/doctest.h>
 
-#include "core/ray_caster.h"
-#include "core/scene_loader.h"
-#include "core/surface.h"
+#include "core/scene/ray_caster.h"
+#include "core/scene/scene_loader.h"
+#include "core/scene/surface.h"
 
 using namespace hcrt;
 

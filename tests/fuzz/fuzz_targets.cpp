@@ -9,9 +9,9 @@
 #include <string>
 
 #include "core/error.h"
-#include "core/image_png.h"
-#include "core/mesh.h"
-#include "core/scene_loader.h"
+#include "core/image/image_png.h"
+#include "core/mesh/mesh.h"
+#include "core/scene/scene_loader.h"
 
 namespace {
 

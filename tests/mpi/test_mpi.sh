@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Renders spread over an MPI job (render/distributed.h), run by CTest where libhcrt_mpi.so is
+# Renders spread over an MPI job (render/distributed/distributed.h), run by CTest where libhcrt_mpi.so is
 # built:  tests/mpi/test_mpi.sh HCRT SCENES_DIR
 #   - 2 ranks give the same bytes as one process, streamed in tiles (EXR) and in bands (PNG),
 #     for a whole frame and for a crop, and with the radiosity pre-pass split over 2 and 3;

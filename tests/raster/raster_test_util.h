@@ -4,8 +4,8 @@
 
 #include <vector>
 
-#include "core/procedural.h"
 #include "core/random.h"
+#include "core/scene/procedural.h"
 #include "raster/raster_scene.h"
 #include "raster/rasterizer.h"
 

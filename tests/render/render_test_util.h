@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "render/shading.h"
 
 namespace hcrt::test {
@@ -50,7 +50,7 @@ struct HemicubeProbe {
 };
 
 // The light-directed sum at p with normal n, with emitter resolution k, through `shafts` if
-// given (render/shaft_cache.h), else the whole scene; counted over all calls.
+// given (render/direct/shaft_cache.h), else the whole scene; counted over all calls.
 struct WindowProbe {
     explicit WindowProbe(const Scene& s, int k, bool exact_outline = true)
         : scene(s), ctx(make_render_context(s, VspKind::raster)) {

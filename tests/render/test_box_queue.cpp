@@ -5,8 +5,8 @@
 
 #include <thread>
 
-#include "render/box_queue.h"
 #include "render/integrator.h"
+#include "render/output/box_queue.h"
 #include "render_test_util.h"
 
 using namespace hcrt;

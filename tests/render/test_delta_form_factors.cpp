@@ -2,7 +2,7 @@
 
 #include <doctest/doctest.h>
 
-#include "render/delta_form_factors.h"
+#include "render/direct/delta_form_factors.h"
 
 using namespace hcrt;
 

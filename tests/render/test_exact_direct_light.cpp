@@ -6,9 +6,9 @@
 
 #include "core/form_factor.h"
 #include "core/random.h"
-#include "core/ray_caster.h"
-#include "render/delta_form_factors.h"
-#include "render/exact_direct_light.h"
+#include "core/scene/ray_caster.h"
+#include "render/direct/delta_form_factors.h"
+#include "render/direct/exact_direct_light.h"
 #include "render_test_util.h"
 
 using namespace hcrt;

@@ -1,4 +1,4 @@
-// Light-directed hemi-cubes (render/light_directed.h) against the full hemi-cube, the closed
+// Light-directed hemi-cubes (render/direct/light_directed.h) against the full hemi-cube, the closed
 // form of a rectangle's form factor, and the exact integrator (docs/rendering.md).
 
 #include <doctest/doctest.h>
@@ -6,9 +6,9 @@
 #include <filesystem>
 
 #include "core/random.h"
-#include "core/scene_loader.h"
-#include "render/exact_direct_light.h"
-#include "render/light_directed.h"
+#include "core/scene/scene_loader.h"
+#include "render/direct/exact_direct_light.h"
+#include "render/direct/light_directed.h"
 #include "render_test_util.h"
 
 using namespace hcrt;

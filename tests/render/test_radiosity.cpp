@@ -1,5 +1,5 @@
-// Interreflection: the radiosity pre-pass and the final gather (render/radiosity.h), against
-// closed forms: a furnace, two parallel squares, and the same image at any thread count.
+// Interreflection: the radiosity pre-pass and the final gather (render/indirect/radiosity.h),
+// against closed forms: a furnace, two parallel squares, and the same image at any thread count.
 
 #include <doctest/doctest.h>
 
@@ -9,10 +9,10 @@
 #include <atomic>
 #include <cmath>
 
-#include "render/exact_direct_light.h"
+#include "render/direct/exact_direct_light.h"
+#include "render/indirect/radiosity.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
-#include "render/radiosity.h"
 #include "render/render_context.h"
 #include "render_test_util.h"
 

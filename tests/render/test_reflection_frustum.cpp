@@ -2,9 +2,9 @@
 
 #include <doctest/doctest.h>
 
+#include "render/direct/reflection_frustum.h"
 #include "render/integrator.h"
 #include "render/item_buffer_box.h"
-#include "render/reflection_frustum.h"
 #include "render_test_util.h"
 
 using namespace hcrt;

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <set>
 
-#include "core/scene_loader.h"
+#include "core/scene/scene_loader.h"
 #include "render/integrator.h"
 #include "render/shading.h"
 

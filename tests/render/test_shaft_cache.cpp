@@ -1,14 +1,14 @@
-// Shafts (render/shaft_cache.h): every triangle a ray from a cube to its emitter can meet is in
-// the cube's shaft, and light-directed windows through shafts give the whole scene's sums.
+// Shafts (render/direct/shaft_cache.h): every triangle a ray from a cube to its emitter can meet is
+// in the cube's shaft, and light-directed windows through shafts give the whole scene's sums.
 
 #include <doctest/doctest.h>
 
 #include <filesystem>
 
 #include "core/random.h"
-#include "core/scene_loader.h"
-#include "render/light_directed.h"
-#include "render/shaft_cache.h"
+#include "core/scene/scene_loader.h"
+#include "render/direct/light_directed.h"
+#include "render/direct/shaft_cache.h"
 #include "render_test_util.h"
 
 using namespace hcrt;
