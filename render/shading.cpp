@@ -65,9 +65,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         params.rule = scene.render.form_factors;
         params.progress = hooks.progress;
         params.cancel = hooks.cancel;
-        params.part = hooks.part;
-        params.parts = hooks.parts;
-        params.share = hooks.share;
+        params.split = RowSplit{hooks.part, hooks.parts, hooks.share};
         // The patches' direct light as the render's: a hemi-cube of n = 32 resolves a small
         // emitter into a few pixels, and the light bounced from each patch would carry that
         // aliasing (docs/rendering.md, "Interreflection").

@@ -33,7 +33,9 @@
 #include "render/direct/delta_form_factors.h"
 #include "render/direct/emitters.h"
 #include "render/direct/hemicube.h"
+#include "render/indirect/patch_grid.h"
 #include "render/indirect/radiosity_stats.h"
+#include "render/indirect/row_partition.h"
 
 namespace hcrt {
 
@@ -53,13 +55,10 @@ struct RadiosityParams {
     std::function<void(double)> progress;
     // Once it is true the pre-pass stops and solve_radiosity throws RenderCancelled.
     const std::atomic<bool>* cancel = nullptr;
-    // Split over `parts` processes (an MPI job): this one, `part`, builds and iterates only its
-    // share of the rows (runs of 64 patch sides, dealt round robin), and `share`, which every
-    // part calls at the same points, gives every part every part's block of values (each part
-    // passes its own block in place; `counts` are the blocks' sizes in part order). Each part
-    // then holds the whole solution, the same bits as one process, but only its own rows of F.
-    int part = 0, parts = 1;
-    std::function<void(std::vector<double>& values, const std::vector<int>& counts)> share;
+    // Split over the processes of an MPI job (render/indirect/row_partition.h): this one
+    // builds and iterates only its share of the rows, and then holds the whole solution, the
+    // same bits as one process, but only its own rows of F.
+    RowSplit split;
 };
 
 // Each hemi-cube pixel's seen point, per unit of its depth's reciprocal: the local point is
@@ -91,8 +90,35 @@ struct GatherMaps {
     Frame frame;
 };
 
+// Per patch side (2 patch + side): emission E, reflectance rho and the solved radiosity B.
+struct PatchSides {
+    std::vector<Rgb> e, rho, b;
+};
+
+// Rows of the form-factor matrix F as (column, form factor), each its own exact-size array:
+// built in parallel and used as they are, so that they are never held twice. In a split
+// pre-pass (RowPartition) a part holds only its own rows; `direct` and `enclosed` are per
+// patch side.
+struct FormFactorEntry {
+    uint32_t col;
+    float value;
+};
+struct FormFactorRows {
+    std::vector<std::vector<FormFactorEntry>> rows;
+    // The light arriving straight from the emitters (RadiosityParams::direct): D of the row.
+    std::vector<Rgb> direct;
+    // Whether the side's hemi-cube sees only back faces: it is enclosed by a solid.
+    std::vector<char> enclosed;  // (char: written from several threads)
+    size_t entries = 0;          // non-zero entries, over all parts
+};
+
 class Radiosity {
   public:
+    // The solution: `corner_value` holds the interpolated reflected radiosity per welded
+    // corner and side (2 corner + side).
+    Radiosity(const Scene& scene, PatchGrid grid, PatchSides sides, FormFactorRows rows,
+              std::vector<Rgb> corner_value, RadiosityStats stats);
+
     // The reflected radiosity (B - E) of `side` of polygon `polygon` at x, a point on it.
     Rgb reflected(int polygon, int side, const Vec3& x) const;
     // The final gather's sum over hemi-cube faces already rasterized from maps.eye in
@@ -101,22 +127,23 @@ class Radiosity {
     // weights in float, so within float rounding of reflected().
     Rgb gathered(const std::array<RasterTarget, kHemicubeFaces>& faces, const DeltaFormFactors& dff,
                  const HemicubePoints& points, GatherMaps& maps) const;
-    size_t triangle_count() const { return m_barycentric.size(); }
+    size_t triangle_count() const { return m_grid.barycentric.size(); }
+    const PatchGrid& grid() const { return m_grid; }
 
     // The patch of polygon `polygon` that holds x, a point on it.
     size_t patch_at(int polygon, const Vec3& x) const {
         std::array<uint32_t, 3> corners;
         std::array<double, 3> weights;
-        return locate(polygon, x, corners, weights);
+        return m_grid.locate(*m_scene, polygon, x, corners, weights);
     }
     // Per patch side (2 patch + side): emission, reflectance and the solved radiosity.
-    size_t patch_count() const { return m_polygon.size(); }
-    int patch_polygon(size_t patch) const { return m_polygon[patch]; }
-    Vec3 patch_centre(size_t patch) const { return m_centre[patch]; }
-    double patch_area(size_t patch) const { return m_area[patch]; }
-    Rgb radiosity(size_t patch, int side) const { return m_b[2 * patch + side]; }
-    Rgb emission(size_t patch, int side) const { return m_e[2 * patch + side]; }
-    Rgb reflectance(size_t patch, int side) const { return m_rho[2 * patch + side]; }
+    size_t patch_count() const { return m_grid.patch_count(); }
+    int patch_polygon(size_t patch) const { return m_grid.polygon[patch]; }
+    Vec3 patch_centre(size_t patch) const { return m_grid.centre[patch]; }
+    double patch_area(size_t patch) const { return m_grid.area[patch]; }
+    Rgb radiosity(size_t patch, int side) const { return m_sides.b[2 * patch + side]; }
+    Rgb emission(size_t patch, int side) const { return m_sides.e[2 * patch + side]; }
+    Rgb reflectance(size_t patch, int side) const { return m_sides.rho[2 * patch + side]; }
     // The light arriving, H = D + F (B - E) of the row (D: straight from the emitters):
     // B = E + rho H. This and the two below read the row, so in a split pre-pass they hold
     // for the rows of this part only.
@@ -128,50 +155,17 @@ class Radiosity {
     const RadiosityStats& stats() const { return m_stats; }
 
   private:
-    friend Radiosity solve_radiosity(const Scene&, const VisibleSurfaceProcessor&,
-                                     const EmitterTable&, const RadiosityParams&);
-    // The patch at x on polygon `polygon`, and x's barycentric weights at its three corners
-    // (indices into m_corner_value's corners).
-    size_t locate(int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
-                  std::array<double, 3>& weights) const;
-    // The same for barycentric coordinates (b1, b2) on scene triangle `triangle`.
-    size_t cell(int triangle, double b1, double b2, std::array<uint32_t, 3>& corners,
-                std::array<double, 3>& weights) const;
-    // Triangle `triangle`'s map in the current gather, made on first use.
-    const GatherMaps::Map& mapped(uint32_t triangle, GatherMaps& maps) const;
-
     const Scene* m_scene = nullptr;
-    // Per scene triangle: its subdivision, first patch and first grid corner.
-    std::vector<int> m_k;
-    std::vector<uint32_t> m_first_patch, m_first_grid;
-    std::vector<uint32_t> m_grid_corner;  // triangle grid corner -> welded corner
-    // Per scene triangle: x's barycentric coordinates are dot(x - origin, u) and (.., v).
-    struct BarycentricMap {
-        Vec3 origin{0.0}, u{0.0}, v{0.0};
-        bool valid = false;  // false for a triangle of no area
-    };
-    std::vector<BarycentricMap> m_barycentric;
-    // Per side and triangle grid corner (m_first_grid order): its welded corner's
+    PatchGrid m_grid;
+    PatchSides m_sides;
+    FormFactorRows m_rows;
+    // Per welded corner and side: the interpolated reflected radiosity.
+    std::vector<Rgb> m_corner_value;
+    // Per side and triangle grid corner (first_grid order): its welded corner's
     // m_corner_value in float, for gathered(): channel c of side s at grid corner g is
     // m_grid_float[3 (s G + g) + c], G the grid corners of all triangles.
     std::vector<float> m_grid_float;
     std::vector<uint32_t> m_area_mask;  // per scene triangle: all ones where it has area
-    // Per patch.
-    std::vector<int> m_polygon;
-    std::vector<Vec3> m_centre;
-    std::vector<double> m_area;
-    // Per patch side: emission, reflectance, radiosity, and the light arriving straight from
-    // the emitters (RadiosityParams::direct).
-    std::vector<Rgb> m_e, m_rho, m_b, m_direct;
-    // Rows of F as (column, form factor), each its own exact-size array: built in parallel
-    // and used as they are, so that they are never held twice.
-    struct Entry {
-        uint32_t col;
-        float value;
-    };
-    std::vector<std::vector<Entry>> m_rows;
-    // Per welded corner and side: the interpolated reflected radiosity.
-    std::vector<Rgb> m_corner_value;
     RadiosityStats m_stats;
 };
 
