@@ -39,7 +39,8 @@ struct InfoArgs {
 
 struct CompareArgs {
     std::string a, b;
-    std::string mask;  // an object index as typed; empty: every pixel
+    std::string mask;       // an object index as typed; empty: every pixel
+    bool interior = false;  // only pixels inside one polygon, not lights (compare_images)
     std::string error_image;
     bool csv = false;
 };

@@ -26,7 +26,7 @@ std::array<int, 3> rgb_channels(const Image& image, const std::string& file) {
 
 }  // namespace
 
-ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
+ImageErrors compare_images(const Image& a, const Image& b, int mask_object, bool interior,
                            const std::string& a_name, const std::string& b_name,
                            Image* error_image) {
     if (a.width != b.width || a.height != b.height) {
@@ -46,6 +46,30 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
         for (size_t p = 0; p < pixels; ++p)
             in[p] = a.pixels[p * a.channels.size() + id] == float(mask_object + 1);
     }
+    if (interior) {
+        const int id = a.channel_index("polygonID");
+        if (id < 0)
+            throw InputError(a_name, "",
+                             "--interior needs the polygonID AOV: render A with --aov to an .exr");
+        const size_t stride = a.channels.size();
+        std::vector<char> kept(pixels, 0);
+        for (int y = 1; y + 1 < a.height; ++y) {
+            for (int x = 1; x + 1 < a.width; ++x) {
+                const size_t p = static_cast<size_t>(y) * a.width + x;
+                const float polygon = a.pixels[p * stride + id];
+                bool same = polygon > 0.0f;
+                for (int dy = -1; dy <= 1 && same; ++dy) {
+                    for (int dx = -1; dx <= 1 && same; ++dx)
+                        same = a.pixels[(p + dy * a.width + dx) * stride + id] == polygon;
+                }
+                const float* ref = &b.pixels[p * b.channels.size()];
+                const bool light = std::max({ref[cb[0]], ref[cb[1]], ref[cb[2]]}) > 1.0f;
+                kept[p] = same && !light;
+            }
+        }
+        for (size_t p = 0; p < pixels; ++p)
+            in[p] = in[p] && kept[p];
+    }
     ImageErrors e;
     auto finite = [](const Image& im, const std::array<int, 3>& ch, size_t p) {
         const float* v = &im.pixels[p * im.channels.size()];
@@ -61,6 +85,8 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
     for (size_t p = 0; p < pixels; ++p)
         e.pixels += in[p];
     if (e.pixels == 0 && e.nonfinite_a + e.nonfinite_b == 0) {
+        if (mask_object < 0)
+            throw InputError(a_name, "--interior", "no pixel of A is inside a polygon");
         throw InputError("", "--mask " + std::to_string(mask_object),
                          "no pixel of A shows object " + std::to_string(mask_object));
     }
@@ -94,6 +120,16 @@ ImageErrors compare_images(const Image& a, const Image& b, int mask_object,
     double sum_rel = 0;
     for (size_t p = 0; p < pixels; ++p) {
         if (!in[p]) continue;
+        float largest = floor_value, worst = 0.0f;
+        for (int c = 0; c < 3; ++c) {
+            largest = std::max(largest, std::abs(value(b, p, cb[c])));
+            worst = std::max(worst, std::abs(value(a, p, ca[c]) - value(b, p, cb[c])));
+        }
+        if (worst / largest > e.max_pixel_rel) {
+            e.max_pixel_rel = worst / largest;
+            e.max_pixel_x = static_cast<int>(p % a.width);
+            e.max_pixel_y = static_cast<int>(p / a.width);
+        }
         for (int c = 0; c < 3; ++c) {
             const float d = std::abs(value(a, p, ca[c]) - value(b, p, cb[c]));
             const float rel = d / std::max(std::abs(value(b, p, cb[c])), floor_value);
@@ -118,14 +154,15 @@ int run_compare(const CompareArgs& args) {
     const Image a = read_image(args.a);
     const Image b = read_image(args.b);
     Image err;
-    const ImageErrors e =
-        compare_images(a, b, mask, args.a, args.b, args.error_image.empty() ? nullptr : &err);
+    const ImageErrors e = compare_images(a, b, mask, args.interior, args.a, args.b,
+                                         args.error_image.empty() ? nullptr : &err);
     if (args.csv) {
         std::printf(
-            "rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,nonfinite_b\n"
-            "%.9g,%.9g,%.9g,%.9g,%.9g,%.0f,%.0f,%.0f\n",
+            "rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,nonfinite_b,mean_ref,"
+            "max_pixel_rel\n"
+            "%.9g,%.9g,%.9g,%.9g,%.9g,%.0f,%.0f,%.0f,%.9g,%.9g\n",
             e.rmse, e.mean_abs, e.max_abs, e.mean_rel, e.max_rel, e.pixels, e.nonfinite_a,
-            e.nonfinite_b);
+            e.nonfinite_b, e.mean_reference, e.max_pixel_rel);
     } else {
         std::printf("pixels compared   %.0f\n", e.pixels);
         std::printf("RMSE              %.6g\n", e.rmse);
@@ -134,6 +171,10 @@ int run_compare(const CompareArgs& args) {
         std::printf("mean relative     %.6g\n", e.mean_rel);
         std::printf("max relative      %.6g\n", e.max_rel);
         std::printf("mean |B|          %.6g\n", e.mean_reference);
+        std::printf("RMSE / mean |B|   %.6g\n",
+                    e.mean_reference > 0 ? e.rmse / e.mean_reference : 0.0);
+        std::printf("max pixel rel.    %.6g at (%d, %d)\n", e.max_pixel_rel, e.max_pixel_x,
+                    e.max_pixel_y);
         std::printf("non-finite        %.0f pixels in A, %.0f in B\n", e.nonfinite_a,
                     e.nonfinite_b);
     }

@@ -166,7 +166,7 @@ int run_plate2(const Plate2Args& args) {
             write_image(out / (name + ".png"), result.image);
             // Errors on the grey polygon (object 0), away from its outline.
             const ImageErrors e = compare_images(interior_of(result.image, 0), exact[c.large_light],
-                                                 0, name, "exact");
+                                                 0, false, name, "exact");
             char line[512];
             const std::string resolution_column =
                 c.light_directed ? "K = " + std::to_string(r.emitter_resolution)

@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
         ->required();
     compare_cmd->add_option("--mask", compare.mask,
                             "Only pixels whose objectID AOV (in A) is this object index");
+    compare_cmd->add_flag("--interior", compare.interior,
+                          "Only pixels whose 3x3 neighbourhood is one polygon (polygonID AOV in "
+                          "A) and not a light");
     compare_cmd->add_option("--error-image", compare.error_image, "Write |A - B| to this image");
     compare_cmd->add_flag("--csv", compare.csv, "One line of comma-separated values");
 

@@ -164,7 +164,7 @@ TEST_CASE("good input renders, describes and reports its version") {
     const Run floor = hcrt("compare quiet.exr exact.exr --mask 0 --csv --error-image err.exr");
     CHECK(floor.status == 0);
     REQUIRE(floor.out.rfind("rmse,mean_abs,max_abs,mean_rel,max_rel,pixels,nonfinite_a,"
-                            "nonfinite_b\n",
+                            "nonfinite_b,mean_ref,max_pixel_rel\n",
                             0) == 0);
     const double rmse = std::stod(floor.out.substr(floor.out.find('\n') + 1));
     // The floor's mean under the exact integrator: the plain report's "mean |B|".
@@ -284,7 +284,8 @@ TEST_CASE("compare: NaN and infinite pixels fail it, and a PFM header must match
         CHECK(r.err.find("the comparison fails") != std::string::npos);
         const Run csv = hcrt(std::string("compare ") + bad + " finite.pfm --csv");
         CHECK(csv.status == 1);
-        CHECK(csv.out.find(",1,0\n") != std::string::npos);
+        // pixels, nonfinite_a, nonfinite_b: 1 compared, 1 non-finite in A, 0 in B.
+        CHECK(csv.out.find(",1,1,0,") != std::string::npos);
     }
     write("huge.pfm", "PF\n100000 100000\n-1.0\n");
     const Run huge = hcrt("compare huge.pfm finite.pfm");
