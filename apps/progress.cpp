@@ -10,7 +10,9 @@ namespace hcrt::app {
 std::string format_duration(double seconds) {
     char buf[64];
     if (!std::isfinite(seconds) || seconds < 0) return "?";
-    if (seconds < 60) {
+    if (seconds < 10) {
+        std::snprintf(buf, sizeof buf, "%.2fs", seconds);
+    } else if (seconds < 60) {
         std::snprintf(buf, sizeof buf, "%.1fs", seconds);
     } else if (seconds < 3600) {
         std::snprintf(buf, sizeof buf, "%dm%02ds", int(seconds) / 60, int(seconds) % 60);

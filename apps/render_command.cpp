@@ -100,6 +100,16 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      s.radiosity.residual, format_duration(s.radiosity.seconds).c_str(),
                      static_cast<unsigned long long>(s.gathers), scene.render.gather_hemicube);
     }
+    if (s.irradiance.records > 0) {
+        const double points = double(s.gathers + s.interpolated);
+        std::fprintf(stderr,
+                     "  irradiance     %zu records (of %zu lattice points, %d levels), %s; "
+                     "%.1f%% of %llu points interpolated\n",
+                     s.irradiance.records, s.irradiance.candidates, s.irradiance.levels,
+                     format_duration(s.irradiance.seconds).c_str(),
+                     points > 0 ? 100.0 * double(s.interpolated) / points : 0.0,
+                     static_cast<unsigned long long>(s.gathers + s.interpolated));
+    }
     std::fprintf(stderr, "  frusta         %llu\n", static_cast<unsigned long long>(s.frusta));
     std::fprintf(stderr, "  samples        %llu (%.2f per pixel), %llu adaptive subdivisions\n",
                  static_cast<unsigned long long>(s.samples),

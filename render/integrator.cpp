@@ -379,6 +379,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
         result.stats += ts.stats;
     result.stats.threads = threads;
     if (ctx->radiosity) result.stats.radiosity = ctx->radiosity->stats();
+    if (ctx->irradiance) result.stats.irradiance = ctx->irradiance->stats;
     if (ctx->shafts) {
         result.stats.shaft_cubes = ctx->shafts->entries();
         result.stats.shaft_bytes = ctx->shafts->bytes();

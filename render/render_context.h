@@ -17,6 +17,7 @@
 #include "render/direct/light_directed.h"
 #include "render/direct/reflection_frustum.h"
 #include "render/direct/shaft_cache.h"
+#include "render/indirect/irradiance_cache.h"
 #include "render/indirect/radiosity.h"
 #include "render/render_stats.h"
 
@@ -50,6 +51,8 @@ struct RenderContext {
     HemicubeParams gather;
     const DeltaFormFactors* gather_dff = nullptr;
     HemicubePoints gather_points;
+    // Set for render.irradiance_cache (with radiosity): the final gather's records.
+    std::unique_ptr<IrradianceCache> irradiance;
 };
 
 // The pre-pass's progress callback, cancel flag and split (see RenderOptions); the first two

@@ -21,6 +21,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
     primary_ray_cast += o.primary_ray_cast;
     exact_evaluations += o.exact_evaluations;
     gathers += o.gathers;
+    interpolated += o.interpolated;
     raster += o.raster;
     return *this;
 }

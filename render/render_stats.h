@@ -7,7 +7,7 @@
 #include <cstdint>
 
 #include "raster/stats.h"
-#include "render/indirect/radiosity_stats.h"
+#include "render/indirect/indirect_stats.h"
 
 namespace hcrt {
 
@@ -40,7 +40,9 @@ struct RenderStats {
     uint64_t primary_ray_cast = 0;     // jittered: needed an exact ray cast
     uint64_t exact_evaluations = 0;    // exact-integrator point evaluations
     uint64_t gathers = 0;              // final-gather hemi-cubes of indirect light
+    uint64_t interpolated = 0;         // indirect light from the irradiance cache's records
     RadiosityStats radiosity;          // the pre-pass (render.indirect = radiosity)
+    IrradianceCacheStats irradiance;   // the records' placement (render.irradiance_cache)
     RasterStats raster;
 
     RenderStats& operator+=(const RenderStats& o);

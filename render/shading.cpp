@@ -6,6 +6,12 @@
 #include "render/direct/exact_direct_light.h"
 
 namespace hcrt {
+namespace {
+
+// With the irradiance cache, the share of the pre-pass's progress that is radiosity's.
+constexpr double kRadiosityShare = 0.7;
+
+}  // namespace
 
 RenderContext::RenderContext(const Scene& s) : scene(s), caster(s) {}
 RenderContext::~RenderContext() = default;
@@ -74,6 +80,11 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         params.direct = [&c, &states](const Vec3& p, const Vec3& n) {
             return gather_direct_light(c, states.local(), p, n, 0.0);
         };
+        // With the cache, the records' placement takes the last part of the pre-pass's
+        // progress.
+        const bool cache = scene.render.irradiance_cache;
+        const double share = cache ? kRadiosityShare : 1.0;
+        if (hooks.progress) params.progress = [&](double f) { hooks.progress(share * f); };
         ctx->radiosity = std::make_unique<Radiosity>(
             solve_radiosity(scene, *ctx->gather_vsp, ctx->emitters, params));
         ctx->gather = ctx->hemicube;
@@ -81,6 +92,21 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         ctx->gather_dff =
             &shared_delta_form_factors(scene.render.gather_hemicube, scene.render.form_factors);
         ctx->gather_points = make_hemicube_points(scene.render.gather_hemicube);
+        if (cache) {
+            IrradianceCacheParams ic;
+            ic.accuracy = scene.render.irradiance_accuracy;
+            ic.min_spacing = scene.render.irradiance_min_spacing;
+            ic.max_spacing = scene.render.irradiance_max_spacing;
+            ic.hemicube = scene.render.irradiance_hemicube;
+            ic.offsets = ctx->hemicube;
+            ic.rule = scene.render.form_factors;
+            if (hooks.progress)
+                ic.progress = [&](double f) { hooks.progress(share + (1.0 - share) * f); };
+            ic.cancel = hooks.cancel;
+            ic.split = params.split;
+            ctx->irradiance = std::make_unique<IrradianceCache>(place_irradiance_records(
+                scene, ctx->camera, ctx->caster, *ctx->radiosity, *ctx->gather_vsp, ic));
+        }
     }
     return ctx;
 }
@@ -155,6 +181,21 @@ Rgb gather_direct_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p
 
 namespace {
 
+// The light bounced off other surfaces: from the irradiance cache's records where they cover
+// the point, else a full final gather.
+Rgb indirect_light(const RenderContext& ctx, ThreadState& ts, const Vec3& p, const Vec3& n,
+                   double angle) {
+    Rgb value;
+    if (ctx.irradiance && ctx.irradiance->interpolate(p, n, value)) {
+        ++ts.stats.interpolated;
+        return value;
+    }
+    ++ts.stats.gathers;
+    return gather_reflected_radiosity(*ctx.radiosity, *ctx.gather_vsp, *ctx.gather_dff,
+                                      ctx.gather_points, ctx.gather, p, n, angle, ts.hemicube,
+                                      ts.gather_maps, ts.stats.raster);
+}
+
 // Eq. (5): the weighted sum over the reflection frustum's pixels, each a ray shaded in turn.
 Rgb reflect(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, const Vec3& n,
             const Vec3& ray_dir, int depth, uint64_t key, const ReflectionFrustum& frustum) {
@@ -212,12 +253,7 @@ Rgb shade(const RenderContext& ctx, ThreadState& ts, const SurfaceHit& hit, cons
                 ? 2.0 * kPi * random01(ctx.settings.seed, key, depth, kDimOrientation)
                 : 0.0;
         Rgb arriving = gather_direct_light(ctx, ts, hit.position, n, angle);
-        if (ctx.radiosity) {
-            ++ts.stats.gathers;
-            arriving += gather_reflected_radiosity(
-                *ctx.radiosity, *ctx.gather_vsp, *ctx.gather_dff, ctx.gather_points, ctx.gather,
-                hit.position, n, angle, ts.hemicube, ts.gather_maps, ts.stats.raster);
-        }
+        if (ctx.radiosity) arriving += indirect_light(ctx, ts, hit.position, n, angle);
         radiance += m.diffuse * arriving;
     }
     const ReflectionFrustum& frustum = ctx.frusta[poly.material];

@@ -43,6 +43,7 @@ hcrt_add_test_program(test_render
     render/test_exact_direct_light.cpp
     render/test_hemicube.cpp
     render/test_integrator.cpp
+    render/test_irradiance_cache.cpp
     render/test_light_directed.cpp
     render/test_radiosity.cpp
     render/test_reflection_frustum.cpp

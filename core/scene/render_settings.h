@@ -51,7 +51,15 @@ struct RenderSettings {
     double patch_size = 0.0;            // radiosity patches' edge, scene units; 0: diagonal / 20
     double radiosity_tolerance = 1e-3;  // pre-pass: stop when B changes by less (relative)
     int gather_hemicube = 12;           // n of the final gather's hemi-cube
-    double offset = 1e-6;               // hemi-cube offset along the normal, x scene diagonal
+    // Radiosity's final gather interpolated between sparse records (an irradiance cache):
+    // their accuracy a, the spacing of the lattices they are placed on, in image pixels, and
+    // the n of their hemi-cubes.
+    bool irradiance_cache = true;
+    double irradiance_accuracy = 0.15;
+    int irradiance_min_spacing = 2;
+    int irradiance_max_spacing = 32;
+    int irradiance_hemicube = 48;
+    double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal
 };
 
 }  // namespace hcrt

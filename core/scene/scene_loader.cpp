@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -100,6 +101,28 @@ constexpr RenderKey kRenderKeyTable[] = {
      [](const JsonReader& v, RenderSettings& s) {
          s.gather_hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
          if (s.gather_hemicube % 2 != 0) v.fail("the gather hemi-cube's resolution must be even");
+     }},
+    {"irradiance_cache",
+     [](const JsonReader& v, RenderSettings& s) { s.irradiance_cache = v.boolean(); }},
+    {"irradiance_accuracy",
+     [](const JsonReader& v, RenderSettings& s) { s.irradiance_accuracy = v.number(0.01, 1.0); }},
+    {"irradiance_hemicube",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.irradiance_hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         if (s.irradiance_hemicube % 2 != 0)
+             v.fail("the records' hemi-cube resolution must be even");
+     }},
+    {"irradiance_min_spacing",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.irradiance_min_spacing = static_cast<int>(v.integer(1, 256));
+         if (!std::has_single_bit(static_cast<unsigned>(s.irradiance_min_spacing)))
+             v.fail("the spacing must be a power of two");
+     }},
+    {"irradiance_max_spacing",
+     [](const JsonReader& v, RenderSettings& s) {
+         s.irradiance_max_spacing = static_cast<int>(v.integer(1, 256));
+         if (!std::has_single_bit(static_cast<unsigned>(s.irradiance_max_spacing)))
+             v.fail("the spacing must be a power of two");
      }},
 };
 
@@ -280,6 +303,14 @@ class Loader {
         r.expect_keys(kRenderKeys);
         for (const RenderKey& key : kRenderKeyTable) {
             if (r.has(std::string(key.name))) key.read(r.at(std::string(key.name)), m_scene.render);
+        }
+        const RenderSettings& s = m_scene.render;
+        if (s.irradiance_min_spacing > s.irradiance_max_spacing) {
+            r.at(r.has("irradiance_min_spacing") ? "irradiance_min_spacing"
+                                                 : "irradiance_max_spacing")
+                .fail("the irradiance cache's minimum spacing (" +
+                      std::to_string(s.irradiance_min_spacing) + ") is above its maximum (" +
+                      std::to_string(s.irradiance_max_spacing) + ")");
         }
     }
 
@@ -727,6 +758,10 @@ Scene load_scene_from_text(const std::string& text, const std::string& file_name
                            const std::filesystem::path& base_folder,
                            std::span<const SceneOverride> overrides) {
     return load_with_overrides(text, file_name, base_folder, overrides);
+}
+
+std::span<const std::string_view> render_keys() {
+    return kRenderKeys;
 }
 
 }  // namespace hcrt

@@ -31,6 +31,9 @@ Scene load_scene_from_text(const std::string& text, const std::string& file_name
                            const std::filesystem::path& base_folder,
                            std::span<const SceneOverride> overrides = {});
 
+// The keys of a scene's `render` block, in the order the loader reads them.
+std::span<const std::string_view> render_keys();
+
 // Limits the loader enforces, for messages and tests.
 inline constexpr int kMaxImageSide = 16384;
 inline constexpr int kMaxHemicube = 512;

@@ -87,6 +87,7 @@ std::vector<double> flatten(const RenderStats& s) {
             double(s.primary_ray_cast),
             double(s.exact_evaluations),
             double(s.gathers),
+            double(s.interpolated),
             double(s.raster.triangles_submitted),
             double(s.raster.triangles_setup),
             double(s.raster.pixels_written)};
@@ -209,6 +210,7 @@ RenderStats Distributed::sum_to_root(const RenderStats& stats) {
                                   &s.primary_ray_cast,
                                   &s.exact_evaluations,
                                   &s.gathers,
+                                  &s.interpolated,
                                   &s.raster.triangles_submitted,
                                   &s.raster.triangles_setup,
                                   &s.raster.pixels_written};
@@ -272,6 +274,11 @@ uint64_t scene_fingerprint(const Scene& scene) {
                      r.patch_size,
                      r.radiosity_tolerance,
                      double(r.gather_hemicube),
+                     double(r.irradiance_cache),
+                     r.irradiance_accuracy,
+                     double(r.irradiance_min_spacing),
+                     double(r.irradiance_max_spacing),
+                     double(r.irradiance_hemicube),
                      r.offset}) {
         add(v);
     }

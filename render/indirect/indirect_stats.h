@@ -1,5 +1,6 @@
 #pragma once
-// What the radiosity pre-pass counts; part of RenderStats (render/render_stats.h).
+// What bounced light's passes before shading count: the radiosity pre-pass and the
+// irradiance cache's records; part of RenderStats (render/render_stats.h).
 
 #include <cstddef>
 
@@ -11,6 +12,14 @@ struct RadiosityStats {
     size_t form_factors = 0;  // non-zero entries of F
     int iterations = 0;
     double residual = 0;  // the last iteration's largest change, over the largest reflected B
+    double seconds = 0;
+};
+
+// The irradiance cache's placement (render/indirect/irradiance_cache.h), once per render.
+struct IrradianceCacheStats {
+    size_t records = 0;
+    size_t candidates = 0;  // lattice points tried
+    int levels = 0;
     double seconds = 0;
 };
 

@@ -140,26 +140,24 @@ const GatherMaps::Map& map_triangle(const std::vector<PatchGrid::BarycentricMap>
 
 }  // namespace
 
-Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
-                        const DeltaFormFactors& dff, const HemicubePoints& points,
-                        GatherMaps& maps) const {
+template <typename Sink>
+void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                           const HemicubePoints& points, GatherMaps& maps, Sink&& sink) const {
     // reflected() with float barycentric coordinates and corner values, on the triangle the
     // pixel sees: the same cell and corners but where a coordinate lies within rounding of a
     // cell's or the triangle's edge (the corners are shared, so the value is continuous there).
-    // kLanes pixels at a time, in tile-major order (a target's size is a multiple of it); each
-    // lane sums its own pixels, in float, and the lanes are added in double at the end.
+    // kLanes pixels at a time, in tile-major order (a target's size is a multiple of it):
+    // sink(f, k, seen, w0, w1, w2, c0, c1, c2) gets lanes k .. k + kLanes of face f, their
+    // corners' offsets into m_grid_float and their weights.
     using simd::kLanes;
     using simd::vf;
     using simd::vi;
     using simd::vu;
-    using vd = double __attribute__((vector_size(8 * kLanes)));
     static_assert(kTilePixels % kLanes == 0);
     const vi grid_row = simd::splat(static_cast<int32_t>(m_grid.grid_corner.size()));
     const uint32_t* k_of = reinterpret_cast<const uint32_t*>(m_grid.k.data());
     const float* fm = maps.float_map.data();
-    const float* gv = m_grid_float.data();
     const vf zero = simd::splat(0.0f), one = simd::splat(1.0f);
-    vf sum_r = zero, sum_g = zero, sum_b = zero;
     for (int f = 0; f < kHemicubeFaces; ++f) {
         const RasterTarget& target = faces[f];
         const size_t n = target.id.size();
@@ -222,22 +220,66 @@ Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
             const vf w0 = upper ? fsum - one : one - fs - ft;
             const vf w1 = upper ? one - fs : fs;
             const vf w2 = upper ? one - ft : ft;
-            vd weight_d;
-            std::memcpy(&weight_d, dff.face[f].data() + k, sizeof weight_d);
-            const vf weight = seen ? __builtin_convertvector(weight_d, vf) : zero;
-            auto channel = [&](int c) {
-                return weight * (w0 * simd::gather(gv + c, c0) + w1 * simd::gather(gv + c, c1) +
-                                 w2 * simd::gather(gv + c, c2));
-            };
-            sum_r += channel(0);
-            sum_g += channel(1);
-            sum_b += channel(2);
+            sink(f, k, seen, w0, w1, w2, c0, c1, c2);
         }
     }
+}
+
+Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                        const DeltaFormFactors& dff, const HemicubePoints& points,
+                        GatherMaps& maps) const {
+    // Each lane sums its own pixels, in float, and the lanes are added in double at the end.
+    using simd::kLanes;
+    using simd::vf;
+    using simd::vi;
+    using vd = double __attribute__((vector_size(8 * kLanes)));
+    const float* gv = m_grid_float.data();
+    const vf zero = simd::splat(0.0f);
+    vf sum_r = zero, sum_g = zero, sum_b = zero;
+    seen_lanes(faces, points, maps,
+               [&](int f, size_t k, const vi& seen, const vf& w0, const vf& w1, const vf& w2,
+                   const vi& c0, const vi& c1, const vi& c2) {
+                   vd weight_d;
+                   std::memcpy(&weight_d, dff.face[f].data() + k, sizeof weight_d);
+                   const vf weight = seen ? __builtin_convertvector(weight_d, vf) : zero;
+                   auto channel = [&](int c) {
+                       return weight *
+                              (w0 * simd::gather(gv + c, c0) + w1 * simd::gather(gv + c, c1) +
+                               w2 * simd::gather(gv + c, c2));
+                   };
+                   sum_r += channel(0);
+                   sum_g += channel(1);
+                   sum_b += channel(2);
+               });
     Rgb sum(0.0);
     for (int l = 0; l < kLanes; ++l)
         sum += Rgb(sum_r[l], sum_g[l], sum_b[l]);
     return sum;
+}
+
+void Radiosity::seen_values(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                            const HemicubePoints& points, GatherMaps& maps,
+                            SeenRadiosity& out) const {
+    using simd::vf;
+    using simd::vi;
+    const float* gv = m_grid_float.data();
+    const vf zero = simd::splat(0.0f);
+    // (Only the pixels that see something are written: the others are left as they were.)
+    for (int f = 0; f < kHemicubeFaces; ++f) {
+        for (auto& channel : out.value[f])
+            channel.resize(faces[f].id.size());
+    }
+    seen_lanes(faces, points, maps,
+               [&](int f, size_t k, const vi& seen, const vf& w0, const vf& w1, const vf& w2,
+                   const vi& c0, const vi& c1, const vi& c2) {
+                   for (int c = 0; c < 3; ++c) {
+                       const vf v = seen ? w0 * simd::gather(gv + c, c0) +
+                                               w1 * simd::gather(gv + c, c1) +
+                                               w2 * simd::gather(gv + c, c2)
+                                         : zero;
+                       std::memcpy(out.value[f][c].data() + k, &v, sizeof v);
+                   }
+               });
 }
 
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
@@ -653,6 +695,18 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
     vsp.render(view, state.faces, state.scratch, stats);
     begin_gather(maps, radiosity.triangle_count(), eye, frame);
     return radiosity.gathered(state.faces, dff, points, maps);
+}
+
+void seen_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
+                              const HemicubePoints& points, const HemicubeParams& params,
+                              const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
+                              GatherMaps& maps, RasterStats& stats, SeenRadiosity& out) {
+    const Frame frame = rotate_about_normal(make_frame(n), angle);
+    const Vec3 eye = p + params.offset * n;
+    const MultiView view = make_hemicube_view(eye, frame, params.n, params.near);
+    vsp.render(view, state.faces, state.scratch, stats);
+    begin_gather(maps, radiosity.triangle_count(), eye, frame);
+    radiosity.seen_values(state.faces, points, maps, out);
 }
 
 }  // namespace hcrt

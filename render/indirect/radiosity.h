@@ -33,8 +33,8 @@
 #include "render/direct/delta_form_factors.h"
 #include "render/direct/emitters.h"
 #include "render/direct/hemicube.h"
+#include "render/indirect/indirect_stats.h"
 #include "render/indirect/patch_grid.h"
-#include "render/indirect/radiosity_stats.h"
 #include "render/indirect/row_partition.h"
 
 namespace hcrt {
@@ -90,6 +90,12 @@ struct GatherMaps {
     Frame frame;
 };
 
+// The reflected radiosity each pixel of a hemi-cube sees, per face and channel, laid out as
+// the faces' targets (tile-major).
+struct SeenRadiosity {
+    std::array<std::array<std::vector<float>, 3>, kHemicubeFaces> value;
+};
+
 // Per patch side (2 patch + side): emission E, reflectance rho and the solved radiosity B.
 struct PatchSides {
     std::vector<Rgb> e, rho, b;
@@ -127,6 +133,10 @@ class Radiosity {
     // weights in float, so within float rounding of reflected().
     Rgb gathered(const std::array<RasterTarget, kHemicubeFaces>& faces, const DeltaFormFactors& dff,
                  const HemicubePoints& points, GatherMaps& maps) const;
+    // The same values pixel by pixel, unweighted: what each pixel that sees something sees
+    // (the others are left undefined).
+    void seen_values(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                     const HemicubePoints& points, GatherMaps& maps, SeenRadiosity& out) const;
     size_t triangle_count() const { return m_grid.barycentric.size(); }
     const PatchGrid& grid() const { return m_grid; }
 
@@ -155,6 +165,10 @@ class Radiosity {
     const RadiosityStats& stats() const { return m_stats; }
 
   private:
+    template <typename Sink>
+    void seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces,
+                    const HemicubePoints& points, GatherMaps& maps, Sink&& sink) const;
+
     const Scene* m_scene = nullptr;
     PatchGrid m_grid;
     PatchSides m_sides;
@@ -193,5 +207,12 @@ Rgb gather_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceP
                                const HemicubeParams& params, const Vec3& p, const Vec3& n,
                                double angle, HemicubeState& state, GatherMaps& maps,
                                RasterStats& stats);
+
+// The same hemi-cube's pixels one by one: what each sees (Radiosity::seen_values()); the
+// faces are left in state.faces.
+void seen_reflected_radiosity(const Radiosity& radiosity, const VisibleSurfaceProcessor& vsp,
+                              const HemicubePoints& points, const HemicubeParams& params,
+                              const Vec3& p, const Vec3& n, double angle, HemicubeState& state,
+                              GatherMaps& maps, RasterStats& stats, SeenRadiosity& out);
 
 }  // namespace hcrt

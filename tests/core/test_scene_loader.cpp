@@ -68,35 +68,77 @@ TEST_CASE("a minimal scene loads with its defaults") {
 }
 
 TEST_CASE("every render key is read and can be overridden") {
+    // Every key of the loader's table, each set to a value other than its default.
     json j = minimal_scene();
-    j["render"] = json::parse(R"({"integrator": "exact", "hemicube": 64, "form_factors": "centre",
+    j["render"] = json::parse(R"({"integrator": "exact", "hemicube": 64, "light_directed": false,
+        "emitter_resolution": 24, "emitter_outline": "sampled", "form_factors": "centre",
         "xy_jitter": true, "orientation_jitter": true, "adaptive_depth": 2,
-        "adaptive_threshold": 0.02, "grid": 2, "reflection_depth": 3, "clip": 1.5, "seed": 9,
-        "box": 32, "offset": 1e-5})");
+        "adaptive_threshold": 0.02, "adaptive_measure": "linear", "grid": 2,
+        "reflection_depth": 3, "clip": 1.5, "seed": 9, "box": 32, "offset": 1e-5,
+        "indirect": "radiosity", "patch_size": 0.25, "radiosity_tolerance": 1e-4,
+        "gather_hemicube": 16, "irradiance_cache": false, "irradiance_accuracy": 0.3,
+        "irradiance_hemicube": 24, "irradiance_min_spacing": 4, "irradiance_max_spacing": 64})");
+    for (const std::string_view key : render_keys())
+        CHECK_MESSAGE(j["render"].contains(std::string(key)), "the test sets no '" << key << "'");
+    CHECK(j["render"].size() == render_keys().size());
     const Scene s = load(j);
+    const RenderSettings d;
     CHECK(s.render.integrator == IntegratorKind::exact);
     CHECK(s.render.hemicube == 64);
+    CHECK(s.render.light_directed != d.light_directed);
+    CHECK(s.render.emitter_resolution == 24);
+    CHECK(s.render.exact_outline != d.exact_outline);
     CHECK(s.render.form_factors == FormFactorRule::centre);
     CHECK(s.render.xy_jitter);
     CHECK(s.render.orientation_jitter);
     CHECK(s.render.adaptive_depth == 2);
     CHECK(s.render.adaptive_threshold == 0.02);
+    CHECK(s.render.adaptive_measure == AdaptiveMeasure::linear);
     CHECK(s.render.grid == 2);
     CHECK(s.render.reflection_depth == 3);
     CHECK(s.render.clip == 1.5);
     CHECK(s.render.seed == 9);
     CHECK(s.render.box == 32);
     CHECK(s.render.offset == 1e-5);
+    CHECK(s.render.indirect == IndirectKind::radiosity);
+    CHECK(s.render.patch_size == 0.25);
+    CHECK(s.render.radiosity_tolerance == 1e-4);
+    CHECK(s.render.gather_hemicube == 16);
+    CHECK(s.render.irradiance_cache != d.irradiance_cache);
+    CHECK(s.render.irradiance_accuracy == 0.3);
+    CHECK(s.render.irradiance_hemicube == 24);
+    CHECK(s.render.irradiance_min_spacing == 4);
+    CHECK(s.render.irradiance_max_spacing == 64);
 
     const std::vector<SceneOverride> o = {{"render.hemicube", "16"},
                                           {"render.integrator", "hemicube"},
                                           {"render.xy_jitter", "false"},
+                                          {"render.irradiance_accuracy", "0.05"},
                                           {"camera.fov", "60"}};
     const Scene t = load(j, o);
     CHECK(t.render.hemicube == 16);
     CHECK(t.render.integrator == IntegratorKind::hemicube);
     CHECK_FALSE(t.render.xy_jitter);
+    CHECK(t.render.irradiance_accuracy == 0.05);
     CHECK(t.camera.fov_deg == 60.0);
+}
+
+TEST_CASE("the irradiance cache's spacings are powers of two, the minimum at most the maximum") {
+    json j = minimal_scene();
+    j["render"] = json::parse(R"({"irradiance_min_spacing": 3})");
+    CHECK_THROWS_WITH(
+        load(j),
+        doctest::Contains("render.irradiance_min_spacing: the spacing must be a power of two"));
+    j["render"] = json::parse(R"({"irradiance_min_spacing": 8, "irradiance_max_spacing": 4})");
+    CHECK_THROWS_WITH(load(j),
+                      doctest::Contains("render.irradiance_min_spacing: the irradiance cache's "
+                                        "minimum spacing (8) is above its maximum (4)"));
+    j["render"] = json::parse(R"({"irradiance_max_spacing": 1})");
+    CHECK_THROWS_WITH(load(j),
+                      doctest::Contains("render.irradiance_max_spacing: the irradiance cache's "
+                                        "minimum spacing (2) is above its maximum (1)"));
+    j["render"] = json::parse(R"({"irradiance_hemicube": 13})");
+    CHECK_THROWS_WITH(load(j), doctest::Contains("must be even"));
 }
 
 TEST_CASE("materials: gloss and frustum map to each other") {
