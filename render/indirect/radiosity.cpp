@@ -154,6 +154,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
     using simd::vi;
     using simd::vu;
     static_assert(kTilePixels % kLanes == 0);
+    constexpr uint32_t kAllLanes = kLanes == 32 ? ~0u : (1u << kLanes) - 1;
     const vi grid_row = simd::splat(static_cast<int32_t>(m_grid.grid_corner.size()));
     const uint32_t* k_of = reinterpret_cast<const uint32_t*>(m_grid.k.data());
     const float* fm = maps.float_map.data();
@@ -169,14 +170,31 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             if (seen_bits == 0) continue;
             const vi tri = seen ? simd::bits_as<vi>(simd::bits_as<vu>(id) >> 1) : simd::splat(0);
             const vi side = id & 1;
-            // The maps of triangles first seen in this gather.
-            const vi stamp = simd::gather(maps.stamp.data(), tri);
-            for (uint32_t fresh =
-                     simd::bitmask(stamp != simd::splat(static_cast<int32_t>(maps.gather))) &
-                     seen_bits;
-                 fresh != 0; fresh &= fresh - 1)
-                map_triangle(m_grid.barycentric,
-                             static_cast<uint32_t>(tri[std::countr_zero(fresh)]), maps);
+            // Where every lane sees the same triangle (most of a hemi-cube, most of the time),
+            // its values are read once and spread over the lanes: the same values the gathers
+            // would give.
+            const bool one_triangle =
+                seen_bits == kAllLanes && simd::bitmask(tri == simd::splat(tri[0])) == kAllLanes;
+            if (one_triangle) {
+                if (maps.stamp[tri[0]] != maps.gather)
+                    map_triangle(m_grid.barycentric, static_cast<uint32_t>(tri[0]), maps);
+            } else {
+                // The maps of triangles first seen in this gather.
+                const vi stamp = simd::gather(maps.stamp.data(), tri);
+                for (uint32_t fresh =
+                         simd::bitmask(stamp != simd::splat(static_cast<int32_t>(maps.gather))) &
+                         seen_bits;
+                     fresh != 0; fresh &= fresh - 1)
+                    map_triangle(m_grid.barycentric,
+                                 static_cast<uint32_t>(tri[std::countr_zero(fresh)]), maps);
+            }
+            auto per_triangle = [&](const uint32_t* base, const vi& index) {
+                return one_triangle ? simd::splat(static_cast<int32_t>(base[index[0]]))
+                                    : simd::gather(base, index);
+            };
+            auto per_triangle_f = [&](const float* base, const vi& index) {
+                return one_triangle ? simd::splat(base[index[0]]) : simd::gather(base, index);
+            };
             vf dx, dy, dz, depth;
             std::memcpy(&dx, points.unit_float[f][0].data() + k, sizeof dx);
             std::memcpy(&dy, points.unit_float[f][1].data() + k, sizeof dy);
@@ -184,8 +202,8 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             std::memcpy(&depth, target.depth.data() + k, sizeof depth);
             const vf w = seen ? one / depth : zero;
             const vi at = tri * GatherMaps::kFloatMap;
-            auto map = [&](int i) { return simd::gather(fm + i, at); };
-            const vi area = simd::gather(m_area_mask.data(), tri);
+            auto map = [&](int i) { return per_triangle_f(fm + i, at); };
+            const vi area = per_triangle(m_area_mask.data(), tri);
             vf b1 = map(0) + w * (dx * map(2) + dy * map(3) + dz * map(4));
             vf b2 = map(1) + w * (dx * map(5) + dy * map(6) + dz * map(7));
             // (A triangle of no area takes its first corner, as locate() does; a NaN counts
@@ -194,7 +212,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             const vf rest = one - b1;
             b2 = (area != 0) & (b2 > zero) ? (b2 < rest ? b2 : rest) : zero;
             // cell_index() and Radiosity::cell(), lane by lane.
-            const vi kk = simd::gather(k_of, tri);
+            const vi kk = per_triangle(k_of, tri);
             const vf kf = __builtin_convertvector(kk, vf);
             const vf s = b1 * kf, t = b2 * kf;
             vi i = __builtin_convertvector(s, vi);
@@ -213,7 +231,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             ft = folded ? ft / fsum : ft;
             const vi ij = j * (kk + 1) - ((j * (j - 1)) >> 1) + i;
             const vi ij1 = ij + (kk + 1 - j);
-            const vi row = side * grid_row + simd::gather(m_grid.first_grid.data(), tri);
+            const vi row = side * grid_row + per_triangle(m_grid.first_grid.data(), tri);
             const vi c0 = 3 * (row + (upper ? ij1 + 1 : ij));
             const vi c1 = 3 * (row + (upper ? ij1 : ij + 1));
             const vi c2 = 3 * (row + (upper ? ij + 1 : ij1));
