@@ -408,19 +408,45 @@ PatchSides make_patch_sides(const Scene& scene, const PatchGrid& grid,
     return ps;
 }
 
+// Per polygon side (2 polygon + side): whether some of the scene may lie in front of it, by
+// more than half the hemi-cube's offset (a corner of the scene's bounds does). A side with
+// nothing in front, such as the outside of a room's walls or the underside of a floor at the
+// scene's edge, sees nothing: its row is empty and no light reaches it, so its hemi-cube need
+// not be rasterized.
+std::vector<char> sides_facing_scene(const Scene& scene, double offset) {
+    std::vector<char> facing(2 * scene.polygons.size(), 0);
+    const Aabb& b = scene.bounds;
+    for (size_t p = 0; p < scene.polygons.size(); ++p) {
+        const Vec3& n = scene.polygons[p].normal;
+        const double d = glm::dot(n, scene.polygon_vertex(static_cast<int>(p), 0));
+        double lo = kInfinity, hi = -kInfinity;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 corner((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y,
+                              (c & 4) ? b.hi.z : b.lo.z);
+            const double h = glm::dot(n, corner) - d;
+            lo = std::min(lo, h);
+            hi = std::max(hi, h);
+        }
+        facing[2 * p] = hi > 0.5 * offset;
+        facing[2 * p + 1] = -lo > 0.5 * offset;
+    }
+    return facing;
+}
+
 // One thread's rows of F: a full hemi-cube at each patch side's centre, each pixel's delta
 // form factor summed into the patch side it sees.
 class RowBuilder {
   public:
     RowBuilder(const Scene& scene, const VisibleSurfaceProcessor& vsp, const PatchGrid& grid,
                const RadiosityParams& params, const DeltaFormFactors& dff,
-               const HemicubePoints& points)
+               const HemicubePoints& points, const std::vector<char>& facing)
         : m_scene(scene),
           m_vsp(vsp),
           m_grid(grid),
           m_params(params),
           m_dff(dff),
-          m_points(points) {}
+          m_points(points),
+          m_facing(facing) {}
 
     // Row `row` (patch side) into `rows`, with its direct light and whether it is enclosed.
     void build(size_t row, FormFactorRows& rows);
@@ -439,6 +465,7 @@ class RowBuilder {
     const RadiosityParams& m_params;
     const DeltaFormFactors& m_dff;
     const HemicubePoints& m_points;
+    const std::vector<char>& m_facing;  // sides_facing_scene()
     HemicubeState m_hemicube;
     std::vector<double> m_sum;
     std::vector<uint32_t> m_touched;
@@ -453,6 +480,7 @@ void RowBuilder::build(size_t row, FormFactorRows& rows) {
         m_touched_bits.assign((sides + 63) / 64, 0);
     }
     const size_t i = row / 2;
+    if (!m_facing[2 * size_t(m_grid.polygon[i]) + row % 2]) return;  // it sees nothing
     const Vec3 normal = m_scene.polygons[m_grid.polygon[i]].normal * (row % 2 ? -1.0 : 1.0);
     const Vec3 eye = m_grid.centre[i] + m_params.offsets.offset * normal;
     const Frame frame = make_frame(normal);
@@ -545,8 +573,9 @@ FormFactorRows build_form_factor_rows(const Scene& scene, const VisibleSurfacePr
     rows.rows.resize(sides);
     rows.direct.assign(sides, Rgb(0.0));
     rows.enclosed.assign(sides, 0);
+    const std::vector<char> facing = sides_facing_scene(scene, params.offsets.offset);
     tbb::enumerable_thread_specific<RowBuilder> builders(
-        [&] { return RowBuilder(scene, vsp, grid, params, dff, points); });
+        [&] { return RowBuilder(scene, vsp, grid, params, dff, points, facing); });
     const std::span<const uint32_t> own = partition.own();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, own.size(), 16), [&](const auto& range) {
         if (progress.stopped()) return;
