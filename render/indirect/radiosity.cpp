@@ -138,25 +138,41 @@ const GatherMaps::Map& map_triangle(const std::vector<PatchGrid::BarycentricMap>
     return m;
 }
 
-}  // namespace
+// Per scene triangle: all ones where it has area.
+std::vector<uint32_t> make_area_mask(const PatchGrid& grid) {
+    std::vector<uint32_t> mask(grid.barycentric.size());
+    for (size_t t = 0; t < mask.size(); ++t)
+        mask[t] = grid.barycentric[t].valid ? ~0u : 0u;
+    return mask;
+}
 
+// What a SIMD vector of hemi-cube pixels sees: the triangle, side and patch cell of each
+// lane, and its weights at the cell's three corners with their offsets into a solution's
+// float corner values (Radiosity::m_grid_float).
+struct SeenLanes {
+    simd::vi seen, tri, side, i, j, upper;
+    simd::vf w0, w1, w2;
+    simd::vi c0, c1, c2;
+};
+
+// For each SIMD vector of pixels of `faces` that sees something: sink(f, k, lanes), for lanes
+// k .. k + kLanes of face f. `area_mask` is all ones for each triangle of the grid with area.
 template <typename Sink>
-void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces,
-                           const HemicubePoints& points, GatherMaps& maps, Sink&& sink) const {
+void for_each_seen_lanes(const PatchGrid& grid, const std::vector<uint32_t>& area_mask,
+                         const std::array<RasterTarget, kHemicubeFaces>& faces,
+                         const HemicubePoints& points, GatherMaps& maps, Sink&& sink) {
     // reflected() with float barycentric coordinates and corner values, on the triangle the
     // pixel sees: the same cell and corners but where a coordinate lies within rounding of a
     // cell's or the triangle's edge (the corners are shared, so the value is continuous there).
     // kLanes pixels at a time, in tile-major order (a target's size is a multiple of it):
-    // sink(f, k, seen, w0, w1, w2, c0, c1, c2) gets lanes k .. k + kLanes of face f, their
-    // corners' offsets into m_grid_float and their weights.
     using simd::kLanes;
     using simd::vf;
     using simd::vi;
     using simd::vu;
     static_assert(kTilePixels % kLanes == 0);
     constexpr uint32_t kAllLanes = kLanes == 32 ? ~0u : (1u << kLanes) - 1;
-    const vi grid_row = simd::splat(static_cast<int32_t>(m_grid.grid_corner.size()));
-    const uint32_t* k_of = reinterpret_cast<const uint32_t*>(m_grid.k.data());
+    const vi grid_row = simd::splat(static_cast<int32_t>(grid.grid_corner.size()));
+    const uint32_t* k_of = reinterpret_cast<const uint32_t*>(grid.k.data());
     const float* fm = maps.float_map.data();
     const vf zero = simd::splat(0.0f), one = simd::splat(1.0f);
     for (int f = 0; f < kHemicubeFaces; ++f) {
@@ -177,7 +193,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
                 seen_bits == kAllLanes && simd::bitmask(tri == simd::splat(tri[0])) == kAllLanes;
             if (one_triangle) {
                 if (maps.stamp[tri[0]] != maps.gather)
-                    map_triangle(m_grid.barycentric, static_cast<uint32_t>(tri[0]), maps);
+                    map_triangle(grid.barycentric, static_cast<uint32_t>(tri[0]), maps);
             } else {
                 // The maps of triangles first seen in this gather.
                 const vi stamp = simd::gather(maps.stamp.data(), tri);
@@ -185,7 +201,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
                          simd::bitmask(stamp != simd::splat(static_cast<int32_t>(maps.gather))) &
                          seen_bits;
                      fresh != 0; fresh &= fresh - 1)
-                    map_triangle(m_grid.barycentric,
+                    map_triangle(grid.barycentric,
                                  static_cast<uint32_t>(tri[std::countr_zero(fresh)]), maps);
             }
             auto per_triangle = [&](const uint32_t* base, const vi& index) {
@@ -203,7 +219,7 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             const vf w = seen ? one / depth : zero;
             const vi at = tri * GatherMaps::kFloatMap;
             auto map = [&](int i) { return per_triangle_f(fm + i, at); };
-            const vi area = per_triangle(m_area_mask.data(), tri);
+            const vi area = per_triangle(area_mask.data(), tri);
             vf b1 = map(0) + w * (dx * map(2) + dy * map(3) + dz * map(4));
             vf b2 = map(1) + w * (dx * map(5) + dy * map(6) + dz * map(7));
             // (A triangle of no area takes its first corner, as locate() does; a NaN counts
@@ -231,17 +247,19 @@ void Radiosity::seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces
             ft = folded ? ft / fsum : ft;
             const vi ij = j * (kk + 1) - ((j * (j - 1)) >> 1) + i;
             const vi ij1 = ij + (kk + 1 - j);
-            const vi row = side * grid_row + per_triangle(m_grid.first_grid.data(), tri);
+            const vi row = side * grid_row + per_triangle(grid.first_grid.data(), tri);
             const vi c0 = 3 * (row + (upper ? ij1 + 1 : ij));
             const vi c1 = 3 * (row + (upper ? ij1 : ij + 1));
             const vi c2 = 3 * (row + (upper ? ij + 1 : ij1));
             const vf w0 = upper ? fsum - one : one - fs - ft;
             const vf w1 = upper ? one - fs : fs;
             const vf w2 = upper ? one - ft : ft;
-            sink(f, k, seen, w0, w1, w2, c0, c1, c2);
+            sink(f, k, SeenLanes{seen, tri, side, i, j, upper, w0, w1, w2, c0, c1, c2});
         }
     }
 }
+
+}  // namespace
 
 Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
                         const DeltaFormFactors& dff, const HemicubePoints& points,
@@ -254,21 +272,20 @@ Rgb Radiosity::gathered(const std::array<RasterTarget, kHemicubeFaces>& faces,
     const float* gv = m_grid_float.data();
     const vf zero = simd::splat(0.0f);
     vf sum_r = zero, sum_g = zero, sum_b = zero;
-    seen_lanes(faces, points, maps,
-               [&](int f, size_t k, const vi& seen, const vf& w0, const vf& w1, const vf& w2,
-                   const vi& c0, const vi& c1, const vi& c2) {
-                   vd weight_d;
-                   std::memcpy(&weight_d, dff.face[f].data() + k, sizeof weight_d);
-                   const vf weight = seen ? __builtin_convertvector(weight_d, vf) : zero;
-                   auto channel = [&](int c) {
-                       return weight *
-                              (w0 * simd::gather(gv + c, c0) + w1 * simd::gather(gv + c, c1) +
-                               w2 * simd::gather(gv + c, c2));
-                   };
-                   sum_r += channel(0);
-                   sum_g += channel(1);
-                   sum_b += channel(2);
-               });
+    for_each_seen_lanes(
+        m_grid, m_area_mask, faces, points, maps, [&](int f, size_t k, const SeenLanes& l) {
+            vd weight_d;
+            std::memcpy(&weight_d, dff.face[f].data() + k, sizeof weight_d);
+            const vf weight = l.seen ? __builtin_convertvector(weight_d, vf) : zero;
+            auto channel = [&](int c) {
+                return weight *
+                       (l.w0 * simd::gather(gv + c, l.c0) + l.w1 * simd::gather(gv + c, l.c1) +
+                        l.w2 * simd::gather(gv + c, l.c2));
+            };
+            sum_r += channel(0);
+            sum_g += channel(1);
+            sum_b += channel(2);
+        });
     Rgb sum(0.0);
     for (int l = 0; l < kLanes; ++l)
         sum += Rgb(sum_r[l], sum_g[l], sum_b[l]);
@@ -287,17 +304,16 @@ void Radiosity::seen_values(const std::array<RasterTarget, kHemicubeFaces>& face
         for (auto& channel : out.value[f])
             channel.resize(faces[f].id.size());
     }
-    seen_lanes(faces, points, maps,
-               [&](int f, size_t k, const vi& seen, const vf& w0, const vf& w1, const vf& w2,
-                   const vi& c0, const vi& c1, const vi& c2) {
-                   for (int c = 0; c < 3; ++c) {
-                       const vf v = seen ? w0 * simd::gather(gv + c, c0) +
-                                               w1 * simd::gather(gv + c, c1) +
-                                               w2 * simd::gather(gv + c, c2)
-                                         : zero;
-                       std::memcpy(out.value[f][c].data() + k, &v, sizeof v);
-                   }
-               });
+    for_each_seen_lanes(m_grid, m_area_mask, faces, points, maps,
+                        [&](int f, size_t k, const SeenLanes& l) {
+                            for (int c = 0; c < 3; ++c) {
+                                const vf v = l.seen ? l.w0 * simd::gather(gv + c, l.c0) +
+                                                          l.w1 * simd::gather(gv + c, l.c1) +
+                                                          l.w2 * simd::gather(gv + c, l.c2)
+                                                    : zero;
+                                std::memcpy(out.value[f][c].data() + k, &v, sizeof v);
+                            }
+                        });
 }
 
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
@@ -343,9 +359,7 @@ Radiosity::Radiosity(const Scene& scene, PatchGrid grid, PatchSides sides, FormF
                 m_grid_float[3 * (side * grid_corners + g) + a] = static_cast<float>(value[a]);
         }
     }
-    m_area_mask.resize(m_grid.barycentric.size());
-    for (size_t t = 0; t < m_area_mask.size(); ++t)
-        m_area_mask[t] = m_grid.barycentric[t].valid ? ~0u : 0u;
+    m_area_mask = make_area_mask(m_grid);
 }
 
 namespace {
@@ -439,14 +453,16 @@ class RowBuilder {
   public:
     RowBuilder(const Scene& scene, const VisibleSurfaceProcessor& vsp, const PatchGrid& grid,
                const RadiosityParams& params, const DeltaFormFactors& dff,
-               const HemicubePoints& points, const std::vector<char>& facing)
+               const HemicubePoints& points, const std::vector<char>& facing,
+               const std::vector<uint32_t>& area_mask)
         : m_scene(scene),
           m_vsp(vsp),
           m_grid(grid),
           m_params(params),
           m_dff(dff),
           m_points(points),
-          m_facing(facing) {}
+          m_facing(facing),
+          m_area_mask(area_mask) {}
 
     // Row `row` (patch side) into `rows`, with its direct light and whether it is enclosed.
     void build(size_t row, FormFactorRows& rows);
@@ -466,6 +482,7 @@ class RowBuilder {
     const DeltaFormFactors& m_dff;
     const HemicubePoints& m_points;
     const std::vector<char>& m_facing;  // sides_facing_scene()
+    const std::vector<uint32_t>& m_area_mask;
     HemicubeState m_hemicube;
     std::vector<double> m_sum;
     std::vector<uint32_t> m_touched;
@@ -496,44 +513,28 @@ double RowBuilder::sum_pixels(const Vec3& eye, const Frame& frame) {
     m_touched.clear();
     double back_share = 0.0;
     // Each pixel's patch: the cell its point falls in on the triangle it sees, found as the
-    // final gather finds it (in double).
+    // final gather finds it, a SIMD vector of pixels at a time; the form factors are summed
+    // pixel by pixel in order, in double.
     begin_gather(m_maps, m_grid.barycentric.size(), eye, frame);
-    uint32_t run_stored = kNoId;
-    const GatherMaps::Map* map = nullptr;
-    bool area = false;
-    int k_run = 1;
-    uint32_t first_patch = 0;
-    for (int f = 0; f < kHemicubeFaces; ++f) {
-        const RasterTarget& target = m_hemicube.faces[f];
-        for (size_t k = 0; k < target.id.size(); ++k) {
-            const uint32_t stored = target.id[k];
-            if (stored == kNoId) continue;
-            if (seen_from_back(stored)) back_share += m_dff.face[f][k];
-            if (stored != run_stored) {
-                run_stored = stored;
-                const uint32_t t = decoded_id(stored);
-                map = &map_triangle(m_grid.barycentric, t, m_maps);
-                area = m_grid.barycentric[t].valid;
-                k_run = m_grid.k[t];
-                first_patch = m_grid.first_patch[t];
+    for_each_seen_lanes(
+        m_grid, m_area_mask, m_hemicube.faces, m_points, m_maps,
+        [&](int f, size_t k, const SeenLanes& l) {
+            const double* dff = m_dff.face[f].data() + k;
+            for (uint32_t bits = simd::bitmask(l.seen); bits != 0; bits &= bits - 1) {
+                const int lane = std::countr_zero(bits);
+                const uint32_t t = static_cast<uint32_t>(l.tri[lane]);
+                const size_t j = m_grid.first_patch[t] +
+                                 patch_index(m_grid.k[t], l.i[lane], l.j[lane], l.upper[lane] != 0);
+                const bool back = l.side[lane] != 0;
+                if (back) back_share += dff[lane];
+                const uint32_t col = static_cast<uint32_t>(2 * j + (back ? 1 : 0));
+                if (m_sum[col] == 0.0) {
+                    m_touched.push_back(col);
+                    m_touched_bits[col / 64] |= uint64_t{1} << (col % 64);
+                }
+                m_sum[col] += dff[lane];
             }
-            double b1 = 0.0, b2 = 0.0;
-            if (area) {
-                const Vec3& d = m_points.unit_point[f][k];
-                const double w = 1.0 / double(target.depth[k]);
-                b1 = map->a_u + w * glm::dot(d, map->b_u);
-                b2 = map->a_v + w * glm::dot(d, map->b_v);
-            }
-            const CellIndex c = cell_index(k_run, b1, b2);
-            const size_t j = first_patch + patch_index(k_run, c.i, c.j, c.upper);
-            const uint32_t col = static_cast<uint32_t>(2 * j + (seen_from_back(stored) ? 1 : 0));
-            if (m_sum[col] == 0.0) {
-                m_touched.push_back(col);
-                m_touched_bits[col / 64] |= uint64_t{1} << (col % 64);
-            }
-            m_sum[col] += m_dff.face[f][k];
-        }
-    }
+        });
     return back_share;
 }
 
@@ -574,8 +575,9 @@ FormFactorRows build_form_factor_rows(const Scene& scene, const VisibleSurfacePr
     rows.direct.assign(sides, Rgb(0.0));
     rows.enclosed.assign(sides, 0);
     const std::vector<char> facing = sides_facing_scene(scene, params.offsets.offset);
+    const std::vector<uint32_t> area_mask = make_area_mask(grid);
     tbb::enumerable_thread_specific<RowBuilder> builders(
-        [&] { return RowBuilder(scene, vsp, grid, params, dff, points, facing); });
+        [&] { return RowBuilder(scene, vsp, grid, params, dff, points, facing, area_mask); });
     const std::span<const uint32_t> own = partition.own();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, own.size(), 16), [&](const auto& range) {
         if (progress.stopped()) return;

@@ -165,10 +165,6 @@ class Radiosity {
     const RadiosityStats& stats() const { return m_stats; }
 
   private:
-    template <typename Sink>
-    void seen_lanes(const std::array<RasterTarget, kHemicubeFaces>& faces,
-                    const HemicubePoints& points, GatherMaps& maps, Sink&& sink) const;
-
     const Scene* m_scene = nullptr;
     PatchGrid m_grid;
     PatchSides m_sides;
