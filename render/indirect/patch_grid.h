@@ -9,6 +9,15 @@
 // holds 2 (k - j) - 1 of them, the lower ones of cells (i, j) at 2 i and the upper ones at
 // 2 i + 1. Corners at the same place on the same polygon are welded into one, which the
 // corner values of the solution are kept by.
+//
+// Small polygons (a mesh's triangles, the facets of a sphere) are grouped instead: a polygon
+// whose longest edge is under the patch size and whose area is under kGroupArea of a patch's
+// joins the group of its object, material, cell of a grid of the patch size (by its centroid)
+// and the axis its normal is nearest; each group is one patch (k = 1 for its triangles), whose
+// hemi-cube stands at the centroid of the member nearest the group's centroid. A group's
+// corners are welded over the group's object and normal axis, so the radiosity of a mesh is
+// interpolated across its triangles, and a mesh of 70,000 triangles takes a few thousand
+// patches, not 70,000.
 
 #include <array>
 #include <cstdint>
@@ -20,6 +29,13 @@ namespace hcrt {
 
 // The most patches along a triangle's edge: k x k patches a triangle.
 inline constexpr int kMaxSubdivision = 64;
+// Polygons smaller than this share of a patch's area (patch_size^2) are grouped.
+inline constexpr double kGroupArea = 0.125;
+// Groups are cells of a grid of this share of the patch size: about the area of a patch
+// (patch_size^2 / 2).
+inline constexpr double kGroupCell = 0.7;
+// A group's direct light is the mean over this many of its members at most.
+inline constexpr int kGroupSamples = 16;
 
 // Corners of a triangle's k x k grid: (s, t), s + t <= k, row by row in t.
 inline uint32_t grid_index(int k, int s, int t) {
@@ -63,10 +79,25 @@ struct PatchGrid {
         bool valid = false;  // false for a triangle of no area
     };
     std::vector<BarycentricMap> barycentric;
-    // Per patch.
+    // Per patch: the polygon whose plane its hemi-cube stands on (a group's member nearest
+    // its centroid), the hemi-cube's place and the patch's area.
     std::vector<int> polygon;
     std::vector<Vec3> centre;
     std::vector<double> area;
+    // Per scene triangle: its area over its k x k cells' (a group's patch has several
+    // triangles, each weighing its own area at its corners).
+    std::vector<double> cell_area;
+    // Where a patch's direct light is sampled: a group's at up to kGroupSamples of its members
+    // (their centroids, spread through the group), each weighing the area of the members it
+    // stands for; any other patch's at its centre alone (no entries). Patch i's samples are
+    // samples[sample_first[i] .. sample_first[i + 1]).
+    struct Sample {
+        int polygon;
+        Vec3 point;
+        double weight;
+    };
+    std::vector<uint32_t> sample_first;
+    std::vector<Sample> samples;
 
     size_t patch_count() const { return polygon.size(); }
     // The patch of scene triangle `triangle` that holds barycentric (b1, b2), and the point's
@@ -76,12 +107,15 @@ struct PatchGrid {
     // The same for x, a point on polygon `polygon`, on the polygon's triangle that holds it.
     size_t locate(const Scene& scene, int polygon, const Vec3& x, std::array<uint32_t, 3>& corners,
                   std::array<double, 3>& weights) const;
-    // visit(patch, welded corners) for every patch, triangle by triangle, in patch order.
+    // visit(patch, welded corners, area) for every cell of every triangle's grid, triangle by
+    // triangle: its patch, its corners and its area.
     template <typename Visit>
     void for_each_patch(Visit&& visit) const;
 };
 
 PatchGrid make_patch_grid(const Scene& scene, double patch_size);
+// The patches make_patch_grid() would make, counted without making them.
+size_t patch_grid_size(const Scene& scene, double patch_size);
 
 template <typename Visit>
 void PatchGrid::for_each_patch(Visit&& visit) const {
@@ -95,7 +129,8 @@ void PatchGrid::for_each_patch(Visit&& visit) const {
                     int n = 0;
                     for (const auto& [s, u] : patch_corners(i, j, upper))
                         corners[n++] = grid_corner[first_grid[t] + grid_index(kt, s, u)];
-                    visit(size_t{first_patch[t] + patch_index(kt, i, j, upper)}, corners);
+                    visit(size_t{first_patch[t] + patch_index(kt, i, j, upper)}, corners,
+                          cell_area[t]);
                 }
             }
         }

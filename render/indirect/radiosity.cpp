@@ -53,12 +53,7 @@ double radiosity_patch_size(const Scene& scene) {
 }
 
 size_t radiosity_patch_count(const Scene& scene, double patch_size) {
-    size_t patches = 0;
-    for (int p = 0; p < static_cast<int>(scene.polygons.size()); ++p) {
-        const size_t k = static_cast<size_t>(polygon_subdivision(scene, p, patch_size));
-        patches += k * k * static_cast<size_t>(scene.polygons[p].triangle_count);
-    }
-    return patches;
+    return patch_grid_size(scene, patch_size);
 }
 
 double radiosity_bytes_bound(size_t patches, int hemicube) {
@@ -469,6 +464,9 @@ class RowBuilder {
     RasterStats stats;
 
   private:
+    // The light arriving straight from the emitters at side `side` of patch i: at its centre,
+    // or a group's mean over its samples.
+    Rgb direct_light(size_t i, int side) const;
     // Sums the pixels' form factors into m_sum by the patch side each sees; returns the share
     // of the hemi-cube that sees back sides.
     double sum_pixels(const Vec3& eye, const Frame& frame);
@@ -502,9 +500,25 @@ void RowBuilder::build(size_t row, FormFactorRows& rows) {
     const Vec3 eye = m_grid.centre[i] + m_params.offsets.offset * normal;
     const Frame frame = make_frame(normal);
     const double back_share = sum_pixels(eye, frame);
-    if (m_params.direct) rows.direct[row] = m_params.direct(m_grid.centre[i], normal);
+    if (m_params.direct) rows.direct[row] = direct_light(i, row % 2);
     rows.enclosed[row] = back_share >= kEnclosedShare;
     take_row(rows.rows[row]);
+}
+
+Rgb RowBuilder::direct_light(size_t i, int side) const {
+    const double sign = side ? -1.0 : 1.0;
+    const uint32_t first = m_grid.sample_first[i], end = m_grid.sample_first[i + 1];
+    if (first == end)
+        return m_params.direct(m_grid.centre[i], sign * m_scene.polygons[m_grid.polygon[i]].normal);
+    Rgb sum(0.0);
+    double weight = 0.0;
+    for (uint32_t s = first; s < end; ++s) {
+        const PatchGrid::Sample& sample = m_grid.samples[s];
+        sum += sample.weight *
+               m_params.direct(sample.point, sign * m_scene.polygons[sample.polygon].normal);
+        weight += sample.weight;
+    }
+    return weight > 0.0 ? sum / weight : Rgb(0.0);
 }
 
 double RowBuilder::sum_pixels(const Vec3& eye, const Frame& frame) {
@@ -669,16 +683,16 @@ std::vector<Rgb> average_corners(const PatchGrid& grid, const PatchSides& ps,
     std::vector<double> open_weight(corner_sides, 0.0), enclosed_weight(corner_sides, 0.0);
     std::vector<Rgb> enclosed_value(corner_sides, Rgb(0.0));
     std::vector<Rgb> value_of(corner_sides, Rgb(0.0));
-    grid.for_each_patch([&](size_t patch, const std::array<uint32_t, 3>& corners) {
+    grid.for_each_patch([&](size_t patch, const std::array<uint32_t, 3>& corners, double area) {
         for (int side = 0; side < 2; ++side) {
             const size_t row = 2 * patch + side;
-            const Rgb value = grid.area[patch] * (ps.b[row] - ps.e[row]);
+            const Rgb value = area * (ps.b[row] - ps.e[row]);
             for (const uint32_t c : corners) {
                 if (enclosed[row]) {
-                    enclosed_weight[2 * c + side] += grid.area[patch];
+                    enclosed_weight[2 * c + side] += area;
                     enclosed_value[2 * c + side] += value;
                 } else {
-                    open_weight[2 * c + side] += grid.area[patch];
+                    open_weight[2 * c + side] += area;
                     value_of[2 * c + side] += value;
                 }
             }
@@ -689,7 +703,7 @@ std::vector<Rgb> average_corners(const PatchGrid& grid, const PatchSides& ps,
     }
     std::vector<Rgb> borrowed(corner_sides, Rgb(0.0));
     std::vector<int> lenders(corner_sides, 0);
-    grid.for_each_patch([&](size_t, const std::array<uint32_t, 3>& corners) {
+    grid.for_each_patch([&](size_t, const std::array<uint32_t, 3>& corners, double) {
         for (int side = 0; side < 2; ++side) {
             for (const uint32_t c : corners) {
                 if (open_weight[2 * c + side] > 0.0) continue;

@@ -386,3 +386,71 @@ TEST_CASE("radiosity's triangle-ID scene is the render's own under other IDs") {
     direct.render.indirect = IndirectKind::none;
     CHECK_FALSE(make_render_context(direct, VspKind::raster)->gather_vsp);
 }
+
+TEST_CASE("a mesh's small polygons are grouped into patches, and bounce as fine patches do") {
+    // A floor of 10 x 10 quads (a mesh) under a lamp that shines down, with a ceiling that only
+    // the floor's bounced light reaches. With patches of 0.8, each quad (0.2 x 0.2) is under
+    // kGroupArea of a patch: the quads join the groups of the grid cells (of 0.7 x 0.8) their
+    // centres fall in, 4 x 4 over the floor, not 100 patches of their own. The ceiling's light
+    // is measured against the same floor as one polygon with patches of 0.1, and against that
+    // polygon with patches of 0.8, the same patch size: measured, the grouped floor is off by
+    // 1.3% on average and 12.8% at its worst point, the polygon at 0.8 by 0.5% and 13.7%. The
+    // test asks 2x the grouped mean, and a worst point within 1.25x the polygon's. (Groups
+    // of whole 0.8 cells, 3 x 3, were off by 4.0% and 20%.)
+    const std::string lamp = polygon_json(
+        "lamp", {{-0.2, 1.0, -0.2}, {0.2, 1.0, -0.2}, {0.2, 1.0, 0.2}, {-0.2, 1.0, 0.2}});
+    const std::string ceiling =
+        polygon_json("grey", {{-1, 2, -1}, {1, 2, -1}, {1, 2, 1}, {-1, 2, 1}});
+    auto render = [](double patch) {
+        return R"({"indirect": "radiosity", "integrator": "exact", "patch_size": )" +
+               std::to_string(patch) + "}";
+    };
+    const Scene mesh = load_scene_from_text(
+        scene_json(R"({"type": "mesh", "file": "grid_floor.obj", "material": "grey"},)" + ceiling +
+                       "," + lamp,
+                   render(0.8)),
+        "test.json", HCRT_TEST_DATA_DIR);
+    auto plain = [&](double patch) {
+        return scene_from_json(scene_json(
+            polygon_json("grey", {{-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}}) + "," +
+                ceiling + "," + lamp,
+            render(patch)));
+    };
+    const Scene coarse = plain(0.8), fine = plain(0.1);
+    const auto a = make_render_context(mesh, VspKind::raster);
+    const auto b = make_render_context(coarse, VspKind::raster);
+    const auto c = make_render_context(fine, VspKind::raster);
+    const Radiosity& ra = *a->radiosity;
+    REQUIRE(mesh.polygons.size() == 102);
+    size_t floor_patches = 0;
+    double floor_area = 0.0;
+    for (size_t i = 0; i < ra.patch_count(); ++i) {
+        if (ra.patch_polygon(i) >= 100) continue;
+        ++floor_patches;
+        floor_area += ra.patch_area(i);
+    }
+    CHECK(floor_patches == 16);
+    CHECK(floor_area == doctest::Approx(4.0).epsilon(1e-12));
+    CHECK(ra.stats().patches == radiosity_patch_count(mesh, 0.8));
+    // The ceiling faces down: its front (side 0) looks at the floor.
+    auto errors = [&](const Radiosity& r, int polygon) {
+        double worst = 0.0, sum = 0.0, sum_ref = 0.0;
+        for (double x = -0.9; x < 1.0; x += 0.3) {
+            for (double z = -0.9; z < 1.0; z += 0.3) {
+                const Vec3 p(x, 2.0, z);
+                const double v = r.reflected(polygon, 0, p).g;
+                const double ref = c->radiosity->reflected(1, 0, p).g;
+                REQUIRE(ref > 0.0);
+                worst = std::max(worst, std::abs(v / ref - 1.0));
+                sum += v;
+                sum_ref += ref;
+            }
+        }
+        return std::array<double, 2>{std::abs(sum / sum_ref - 1.0), worst};
+    };
+    const auto grouped = errors(ra, 100), polygon = errors(*b->radiosity, 1);
+    MESSAGE("grouped: mean ", grouped[0], ", worst ", grouped[1], "; one polygon at 0.8: ",
+            polygon[0], ", ", polygon[1]);
+    CHECK(grouped[0] < 0.026);
+    CHECK(grouped[1] < 1.25 * polygon[1]);
+}
