@@ -14,7 +14,7 @@ images=("$@")
 [ ${#images[@]} -gt 0 ] || images=(default cornell-box room rock sierpinski-room
   cornell-box-radiosity=cornell-box:render.indirect=radiosity
   room-radiosity=room:render.indirect=radiosity
-  default-radiosity=default:render.indirect=radiosity)
+  default-direct=default:render.indirect=none)
 for image in "${images[@]}"; do
   name=${image%%=*} scene=$name extra=()
   if [[ $image == *=* ]]; then
@@ -23,6 +23,6 @@ for image in "${images[@]}"; do
     extra=(--set "${spec#*:}")
   fi
   log=$("$hcrt" render "scenes/$scene.json" -o "docs/images/$name.png" "${extra[@]}" 2>&1 |
-        grep -E "wall time|hemi-cubes|radiosity")
+        grep -E "wall time|hemi-cubes|radiosity|irradiance")
   echo "$name: $(echo "$log" | tr -s ' ' | tr '\n' ';')"
 done
