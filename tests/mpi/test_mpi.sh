@@ -2,7 +2,8 @@
 # Renders spread over an MPI job (render/distributed/distributed.h), run by CTest where libhcrt_mpi.so is
 # built:  tests/mpi/test_mpi.sh HCRT SCENES_DIR
 #   - 2 ranks give the same bytes as one process, streamed in tiles (EXR) and in bands (PNG),
-#     for a whole frame and for a crop, and with the radiosity pre-pass split over 2 and 3;
+#     for a whole frame and for a crop, and with the radiosity pre-pass and the irradiance
+#     cache's records split over 2 and 3;
 #   - input that is bad on one rank only, and ranks that loaded different settings, end the
 #     job with one message and exit status 2;
 #   - a rank killed in the middle of a render, and an interrupted mpirun, leave no file.
@@ -45,7 +46,9 @@ grep -q "with 2 threads" <<<"$stats" || fail "the statistics do not count both r
 [ "$(grep -c '^wrote' <<<"$stats")" = 1 ] || fail "more than one rank reported"
 
 # The radiosity pre-pass is split over the ranks (each builds part of the rows and they
-# share the iterations' values): still the same bytes, and the form factors counted once.
+# share the iterations' values), and so are the irradiance cache's records (each makes part of
+# a level's and they share them): still the same bytes, and the form factors and the records
+# counted once.
 box="$scenes/cornell-box.json"
 rad=(--resolution 48x48 --set render.indirect=radiosity)
 one=$("$hcrt" render "$box" -o "$work/rad-one.exr" "${rad[@]}" --threads 2 2>&1)
@@ -55,6 +58,9 @@ for np in 2 3; do
   cmp -s "$work/rad-one.exr" "$work/rad-two.exr" || fail "radiosity at $np ranks differs from one process's"
   [ "$(grep -o '[0-9]* form factors' <<<"$one")" = "$(grep -o '[0-9]* form factors' <<<"$two")" ] ||
     fail "radiosity at $np ranks: the form factors are not counted once: $two"
+  grep -q '[0-9]* records' <<<"$one" || fail "no irradiance-cache records: $one"
+  [ "$(grep -o '[0-9]* records' <<<"$one")" = "$(grep -o '[0-9]* records' <<<"$two")" ] ||
+    fail "radiosity at $np ranks: the records are not the one process's: $two"
 done
 
 # 2. Bad input on one rank only (MPMD: rank 1 gets its own arguments), and a mismatch.
