@@ -33,7 +33,6 @@ double max_channel(const Rgb& c) {
 void begin_gather(GatherMaps& maps, size_t triangles, const Vec3& eye, const Frame& frame) {
     if (maps.stamp.size() != triangles) {
         maps.stamp.assign(triangles, 0);
-        maps.map.resize(triangles);
         maps.float_map.resize(triangles * GatherMaps::kFloatMap);
     }
     // (From 1: a stamp of 0 is no gather's. When the count wraps, every stamp is cleared.)
@@ -111,26 +110,19 @@ Rgb Radiosity::reflected(int polygon, int side, const Vec3& x) const {
 namespace {
 
 // Triangle `triangle`'s map in the current gather, made on first use.
-const GatherMaps::Map& map_triangle(const std::vector<PatchGrid::BarycentricMap>& barycentric,
-                                    uint32_t triangle, GatherMaps& maps) {
-    GatherMaps::Map& m = maps.map[triangle];
-    if (maps.stamp[triangle] != maps.gather) {
-        const PatchGrid::BarycentricMap& b = barycentric[triangle];
-        const Vec3 e = maps.eye - b.origin;
-        m.a_u = glm::dot(e, b.u);
-        m.a_v = glm::dot(e, b.v);
-        m.b_u = Vec3(glm::dot(maps.frame.t, b.u), glm::dot(maps.frame.b, b.u),
-                     glm::dot(maps.frame.n, b.u));
-        m.b_v = Vec3(glm::dot(maps.frame.t, b.v), glm::dot(maps.frame.b, b.v),
-                     glm::dot(maps.frame.n, b.v));
-        float* fm = maps.float_map.data() + size_t{triangle} * GatherMaps::kFloatMap;
-        const double values[GatherMaps::kFloatMap] = {m.a_u,   m.a_v,   m.b_u.x, m.b_u.y,
-                                                      m.b_u.z, m.b_v.x, m.b_v.y, m.b_v.z};
-        for (int i = 0; i < GatherMaps::kFloatMap; ++i)
-            fm[i] = static_cast<float>(values[i]);
-        maps.stamp[triangle] = maps.gather;
-    }
-    return m;
+void map_triangle(const std::vector<PatchGrid::BarycentricMap>& barycentric, uint32_t triangle,
+                  GatherMaps& maps) {
+    if (maps.stamp[triangle] == maps.gather) return;
+    const PatchGrid::BarycentricMap& b = barycentric[triangle];
+    const Vec3 e = maps.eye - b.origin;
+    const Frame& f = maps.frame;
+    const double values[GatherMaps::kFloatMap] = {
+        glm::dot(e, b.u),   glm::dot(e, b.v),   glm::dot(f.t, b.u), glm::dot(f.b, b.u),
+        glm::dot(f.n, b.u), glm::dot(f.t, b.v), glm::dot(f.b, b.v), glm::dot(f.n, b.v)};
+    float* fm = maps.float_map.data() + size_t{triangle} * GatherMaps::kFloatMap;
+    for (int i = 0; i < GatherMaps::kFloatMap; ++i)
+        fm[i] = static_cast<float>(values[i]);
+    maps.stamp[triangle] = maps.gather;
 }
 
 // Per scene triangle: all ones where it has area.

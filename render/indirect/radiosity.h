@@ -76,13 +76,9 @@ HemicubePoints make_hemicube_points(int n);
 // pixels first see each triangle. A pixel's point is eye + frame (d w), its unit point d times
 // W = 1 / depth, so its barycentric coordinates are a + w (d . b) for each triangle's a and b.
 struct GatherMaps {
-    struct Map {
-        double a_u = 0.0, a_v = 0.0;
-        Vec3 b_u{0.0}, b_v{0.0};
-    };
     std::vector<uint32_t> stamp;  // per scene triangle: the gather its map was made for
-    std::vector<Map> map;
-    // The maps in float, kFloatMap floats a triangle: a_u, a_v, b_u, b_v.
+    // The maps, in float (computed in double), kFloatMap floats a triangle: a_u, a_v, b_u,
+    // b_v.
     static constexpr int kFloatMap = 8;
     std::vector<float> float_map;
     uint32_t gather = 0;
