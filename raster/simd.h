@@ -297,4 +297,40 @@ inline constexpr int group_row(int g) {
     return (g * kLanes) / kTileSize;
 }
 
+// A tile's row: kTileSize = 8 lanes, whatever the native width (two halves with SSE2).
+using v8f = float __attribute__((vector_size(32)));
+using v8i = int32_t __attribute__((vector_size(32)));
+static_assert(kTileSize == 8);
+
+// Bit l is set where lane l of `m` (all ones or all zeros per lane) is true.
+inline uint32_t bitmask8(const v8i& m) {
+#if defined(__AVX2__)
+    return static_cast<uint32_t>(_mm256_movemask_ps(bits_as<__m256>(m)));
+#elif defined(__SSE2__)
+    __m128 lo, hi;
+    std::memcpy(&lo, &m, sizeof lo);
+    std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof lo, sizeof hi);
+    return static_cast<uint32_t>(_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4));
+#else
+    uint32_t bits = 0;
+    for (int l = 0; l < 8; ++l)
+        bits |= (m[l] != 0 ? 1u : 0u) << l;
+    return bits;
+#endif
+}
+
+// Bit i set where pixel i of a tile's row (ids, depths: 8 stored pixels) sees an occluder of
+// an emitter: a stored ID that is neither `back` (the emitter's back side's, which its front
+// side's is with the side bit set) nor `none`, at a depth (1 / W) above `plane`.
+inline uint32_t occluder_row_bits(const uint32_t* ids, const float* depths, uint32_t back,
+                                  uint32_t none, float plane) {
+    v8i id;
+    v8f depth;
+    std::memcpy(&id, ids, sizeof id);
+    std::memcpy(&depth, depths, sizeof depth);
+    const v8i occluder = ((id | 1) != static_cast<int32_t>(back)) &
+                         (id != static_cast<int32_t>(none)) & (depth > plane);
+    return bitmask8(occluder);
+}
+
 }  // namespace hcrt::simd

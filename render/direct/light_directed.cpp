@@ -5,43 +5,41 @@
 #include <cmath>
 #include <span>
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
 #include "core/check.h"
 #include "core/form_factor.h"
 #include "raster/rasterizer.h"
+#include "raster/simd.h"
 #include "render/direct/shaft_cache.h"
 
 namespace hcrt {
 namespace {
 
-// Keeps the part of `in` where f(v) = dot(plane, v) >= 0 (Sutherland-Hodgman), into `out`.
-void clip_polygon(const std::vector<Vec3>& in, const Vec3& plane, std::vector<Vec3>& out) {
+// Keeps the part of convex polygon `in` where side(v) >= 0 (Sutherland-Hodgman), into `out`;
+// side() is linear, so an edge that crosses meets the boundary at fa / (fa - fb) of its length.
+template <typename Point, typename Side>
+void clip_convex(std::span<const Point> in, Side&& side, std::vector<Point>& out) {
     out.clear();
     const size_t count = in.size();
     for (size_t i = 0; i < count; ++i) {
-        const Vec3& a = in[i];
-        const Vec3& b = in[(i + 1) % count];
-        const double fa = glm::dot(plane, a), fb = glm::dot(plane, b);
+        const Point& a = in[i];
+        const Point& b = in[(i + 1) % count];
+        const double fa = side(a), fb = side(b);
         if (fa >= 0.0) out.push_back(a);
         if ((fa >= 0.0) != (fb >= 0.0)) out.push_back(a + (fa / (fa - fb)) * (b - a));
     }
 }
 
-// Keeps the part of `in` where s * (p[axis] - bound) >= 0, into `out`.
+// The part of `in` where dot(plane, v) >= 0.
+void clip_polygon(std::span<const Vec3> in, const Vec3& plane, std::vector<Vec3>& out) {
+    clip_convex(
+        in, [&](const Vec3& v) { return glm::dot(plane, v); }, out);
+}
+
+// The part of `in` where s * (p[axis] - bound) >= 0.
 void clip_outline(std::span<const Vec2> in, int axis, double bound, double s,
                   std::vector<Vec2>& out) {
-    out.clear();
-    const size_t count = in.size();
-    for (size_t i = 0; i < count; ++i) {
-        const Vec2& a = in[i];
-        const Vec2& b = in[(i + 1) % count];
-        const double fa = s * (a[axis] - bound), fb = s * (b[axis] - bound);
-        if (fa >= 0.0) out.push_back(a);
-        if ((fa >= 0.0) != (fb >= 0.0)) out.push_back(a + (fa / (fa - fb)) * (b - a));
-    }
+    clip_convex(
+        in, [&](const Vec2& v) { return s * (v[axis] - bound); }, out);
 }
 
 // The unit face's map from local directions to (X, Y, W) (raster/view.h), and its inverse:
@@ -68,33 +66,6 @@ const UnitFace& unit_face(int f) {
 
 // How far a pixel that straddles an emitter's outline looks for pixels inside it.
 constexpr int kVoteRadius = 4;
-
-// Bit i set where pixel i of a tile's row sees an occluder: a stored ID that is neither the
-// emitter's (`back`, its back side's, or the front's) nor empty, nearer than the emitter's
-// `plane` (a depth, 1 / W). (GCC leaves the scalar loop scalar.)
-inline uint32_t occluder_bits(const uint32_t* ids, const float* depths, uint32_t back,
-                              float plane) {
-    static_assert(kTileSize == 8);
-#if defined(__AVX2__)
-    const __m256i id = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ids));
-    const __m256 depth = _mm256_loadu_ps(depths);
-    const __m256i emitter =
-        _mm256_cmpeq_epi32(_mm256_or_si256(id, _mm256_set1_epi32(1)), _mm256_set1_epi32(back));
-    const __m256i none = _mm256_cmpeq_epi32(id, _mm256_set1_epi32(static_cast<int>(kNoId)));
-    const __m256 nearer = _mm256_cmp_ps(depth, _mm256_set1_ps(plane), _CMP_GT_OQ);
-    return static_cast<uint32_t>(_mm256_movemask_ps(nearer) &
-                                 ~_mm256_movemask_ps(_mm256_castsi256_ps(emitter)) &
-                                 ~_mm256_movemask_ps(_mm256_castsi256_ps(none)));
-#else
-    uint32_t bits = 0;
-    for (int i = 0; i < kTileSize; ++i) {
-        const uint32_t stored = ids[i];
-        bits |= static_cast<uint32_t>((stored | 1u) != back && stored != kNoId && depths[i] > plane)
-                << i;
-    }
-    return bits;
-#endif
-}
 
 // Whether emitter e gets a window at `eye`: the caller has not summed it itself, and the eye
 // sees its emitting side (see emitter_side_seen()).
@@ -333,97 +304,69 @@ void find_plane_windows(const Scene& scene, const EmitterTable& emitters,
     return w.form_factor * emitters.intensity[w.stored];
 }
 
-// The exact outline's sum over a plane window (see the header).
-Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
-                     const EmitterTable& emitters, LightDirectedState& state) {
-    const uint32_t front = w.stored & ~1u, back = front + 1;
-    const std::span<const Vec2> outline(state.outline.data() + w.first_vertex,
-                                        static_cast<size_t>(w.vertex_count));
-    // Occluded: the pixel sees a surface nearer than the hide distance (depth 1 / W larger than
-    // its reciprocal; none where it is 0).
-    const float plane = w.hide_distance > 0.0 ? 1.0f / static_cast<float>(w.hide_distance)
-                                              : std::numeric_limits<float>::infinity();
-    // Most windows have no occluded pixel: one pass over the whole target's depths (its
-    // padding holds 0) says so. Depths are 0 or positive, so their bits compare as integers
-    // (a reduction the compiler vectorizes).
-    {
-        const float* depth = target.depth.data();
-        const size_t n = target.depth.size();
-        int32_t nearest = 0;
-        for (size_t i = 0; i < n; ++i)
-            nearest = std::max(nearest, std::bit_cast<int32_t>(depth[i]));
-        if (nearest <= std::bit_cast<int32_t>(plane)) return unoccluded_light(w, emitters);
+// Whether any pixel of the target sees a surface nearer than `plane` (a depth 1 / W; its
+// padding holds 0). Depths are 0 or positive, so their bits compare as integers (a reduction
+// the compiler vectorizes).
+bool any_nearer(const RasterTarget& target, float plane) {
+    const float* depth = target.depth.data();
+    const size_t n = target.depth.size();
+    int32_t nearest = 0;
+    for (size_t i = 0; i < n; ++i)
+        nearest = std::max(nearest, std::bit_cast<int32_t>(depth[i]));
+    return nearest > std::bit_cast<int32_t>(plane);
+}
+
+// Bits [x0, x1) of row `r`.
+void set_bits(uint64_t* r, int x0, int x1) {
+    while (x0 < x1) {
+        const int b = x0 & 63, n = std::min(64 - b, x1 - x0);
+        r[x0 >> 6] |= (n == 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1) << b;
+        x0 += n;
     }
-    double summed = 0.0;
-    // The form factor of the part of the emitter's outline under pixels [s, e) x [y0, y1).
-    // (A side on the window's edge clips nothing: the outline lies inside the window.)
-    auto under = [&](const OccludedBlock& b, int y1) {
-        std::span<const Vec2> piece = outline;
-        std::vector<Vec2>* into = &state.piece;
-        auto clip = [&](int axis, int bound, double s) {
-            clip_outline(piece, axis, bound, s, *into);
-            piece = *into;
-            into = into == &state.piece ? &state.piece2 : &state.piece;
-        };
-        if (b.s > w.x0) clip(0, b.s, 1.0);
-        if (b.e < w.x1) clip(0, b.e, -1.0);
-        if (b.y0 > w.y0) clip(1, b.y0, 1.0);
-        if (y1 < w.y1) clip(1, y1, -1.0);
-        if (piece.size() < 3) return;
-        state.lifted.clear();
-        for (const Vec2& q : piece)
-            state.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
-        summed += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), state.lifted));
-    };
-    // Per pixel, one bit each, rows of `words` 64-bit words: whether it sees an occluder, and
-    // whether its centre lies inside the outline (even-odd, from the outline's crossings of the
-    // row's centre line); per row, the outline's extent across the row's band [y, y + 1]
-    // (pixels beyond it do not touch the outline, and whether they are hidden does not matter).
-    // Bits past a row's width stay clear.
-    const int width = w.x1 - w.x0, height = w.y1 - w.y0;
-    const int words = (width + 63) / 64;
-    const size_t total = static_cast<size_t>(words) * height;
-    const uint64_t last_word = width % 64 == 0 ? ~uint64_t{0} : (uint64_t{1} << (width % 64)) - 1;
-    state.occluded.assign(total, 0);
-    state.inside.assign(total, 0);
-    state.band.assign(total, 0);
-    state.hidden.resize(total);
-    state.band_lo.assign(height, width);
-    state.band_hi.assign(height, -1);
-    // (Local pointers: the compiler cannot tell these vectors' data from each other's.)
-    uint64_t* const occluded = state.occluded.data();
-    uint64_t* const inside = state.inside.data();
-    uint64_t* const band = state.band.data();
-    uint64_t* const hidden = state.hidden.data();
-    // Bits [x0, x1) of row `r`.
-    auto set_bits = [](uint64_t* r, int x0, int x1) {
-        while (x0 < x1) {
-            const int b = x0 & 63, n = std::min(64 - b, x1 - x0);
-            r[x0 >> 6] |= (n == 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1) << b;
-            x0 += n;
-        }
-    };
-    {
-        // A tile's row of pixels at a time: plane windows start on a tile's corner (x0 = 0),
-        // so a tile's row is eight stored pixels in a row, and eight bits of one word.
-        const uint32_t* const ids = target.id.data();
-        const float* const depths = target.depth.data();
-        for (int y = 0; y < height; ++y) {
-            uint64_t* row = occluded + static_cast<size_t>(y) * words;
-            for (int x = 0; x < width; x += kTileSize) {
-                const size_t base = target.index(w.x0 + x, w.y0 + y);
-                const uint32_t bits = occluder_bits(ids + base, depths + base, back, plane);
-                const int count = std::min(kTileSize, width - x);
-                row[x >> 6] |= static_cast<uint64_t>(bits & ((1u << count) - 1)) << (x & 63);
-            }
+}
+
+// Sizes the masks for window w and sets the pixels that see an occluder: a surface other than
+// the emitter (`back`, its back side's stored ID) nearer than `plane`.
+void mark_occluded(const EmitterWindow& w, const RasterTarget& target, uint32_t back, float plane,
+                   WindowMasks& m) {
+    m.width = w.x1 - w.x0;
+    m.height = w.y1 - w.y0;
+    m.words = (m.width + 63) / 64;
+    const size_t total = static_cast<size_t>(m.words) * m.height;
+    m.occluded.assign(total, 0);
+    m.inside.assign(total, 0);
+    m.band.assign(total, 0);
+    m.hidden.resize(total);
+    m.band_lo.assign(m.height, m.width);
+    m.band_hi.assign(m.height, -1);
+    // A tile's row of pixels at a time: plane windows start on a tile's corner (x0 = 0), so a
+    // tile's row is eight stored pixels in a row, and eight bits of one word.
+    const uint32_t* const ids = target.id.data();
+    const float* const depths = target.depth.data();
+    for (int y = 0; y < m.height; ++y) {
+        uint64_t* row = m.occluded.data() + static_cast<size_t>(y) * m.words;
+        for (int x = 0; x < m.width; x += kTileSize) {
+            const size_t base = target.index(w.x0 + x, w.y0 + y);
+            const uint32_t bits =
+                simd::occluder_row_bits(ids + base, depths + base, back, kNoId, plane);
+            const int count = std::min(kTileSize, m.width - x);
+            row[x >> 6] |= static_cast<uint64_t>(bits & ((1u << count) - 1)) << (x & 63);
         }
     }
+}
+
+// Sets the pixels whose centres lie inside the outline, and those within its extent across
+// their row's band.
+void mark_outline(std::span<const Vec2> outline, WindowMasks& m) {
+    const int width = m.width, height = m.height, words = m.words;
+    int* const band_lo = m.band_lo.data();
+    int* const band_hi = m.band_hi.data();
     auto extend_band = [&](int row, double x) {
         if (row < 0 || row >= height) return;
-        state.band_lo[row] = std::min(state.band_lo[row], static_cast<int>(std::floor(x)));
-        state.band_hi[row] = std::max(state.band_hi[row], static_cast<int>(std::ceil(x)));
+        band_lo[row] = std::min(band_lo[row], static_cast<int>(std::floor(x)));
+        band_hi[row] = std::max(band_hi[row], static_cast<int>(std::ceil(x)));
     };
-    state.crossings.clear();
+    m.crossings.clear();
     for (size_t i = 0; i < outline.size(); ++i) {
         const Vec2& a = outline[i];
         const Vec2& b = outline[(i + 1) % outline.size()];
@@ -441,32 +384,30 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         // Centre lines v = r + 0.5 in [y0, y1).
         for (int r = std::max(0, static_cast<int>(std::ceil(y0 - 0.5))); r < height && r + 0.5 < y1;
              ++r) {
-            state.crossings.push_back({r, x_at(r + 0.5)});
+            m.crossings.push_back({r, x_at(r + 0.5)});
         }
     }
     // Sorted by row (counting), then along each row (a few each: insertion).
-    {
-        std::vector<int>& first = state.row_first;
-        first.assign(height + 1, 0);
-        for (const LightDirectedState::Crossing& c : state.crossings)
-            ++first[c.row + 1];
-        for (int r = 0; r < height; ++r)
-            first[r + 1] += first[r];
-        state.sorted.resize(state.crossings.size());
-        for (const LightDirectedState::Crossing& c : state.crossings)
-            state.sorted[first[c.row]++] = c;
-        for (size_t i = 1; i < state.sorted.size(); ++i) {
-            const LightDirectedState::Crossing c = state.sorted[i];
-            size_t j = i;
-            for (; j > 0 && state.sorted[j - 1].row == c.row && state.sorted[j - 1].x > c.x; --j)
-                state.sorted[j] = state.sorted[j - 1];
-            state.sorted[j] = c;
-        }
+    std::vector<int>& first = m.row_first;
+    first.assign(height + 1, 0);
+    for (const WindowMasks::Crossing& c : m.crossings)
+        ++first[c.row + 1];
+    for (int r = 0; r < height; ++r)
+        first[r + 1] += first[r];
+    m.sorted.resize(m.crossings.size());
+    for (const WindowMasks::Crossing& c : m.crossings)
+        m.sorted[first[c.row]++] = c;
+    for (size_t i = 1; i < m.sorted.size(); ++i) {
+        const WindowMasks::Crossing c = m.sorted[i];
+        size_t j = i;
+        for (; j > 0 && m.sorted[j - 1].row == c.row && m.sorted[j - 1].x > c.x; --j)
+            m.sorted[j] = m.sorted[j - 1];
+        m.sorted[j] = c;
     }
-    const std::vector<LightDirectedState::Crossing>& crossings = state.sorted;
+    const std::vector<WindowMasks::Crossing>& crossings = m.sorted;
     for (size_t i = 0; i + 1 < crossings.size(); i += 2) {
-        const LightDirectedState::Crossing& c0 = crossings[i];
-        const LightDirectedState::Crossing& c1 = crossings[i + 1];
+        const WindowMasks::Crossing& c0 = crossings[i];
+        const WindowMasks::Crossing& c1 = crossings[i + 1];
         if (c0.row != c1.row) {  // (rounding at a vertex: resynchronize)
             --i;
             continue;
@@ -474,22 +415,75 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         // Centres x + 0.5 in [c0, c1).
         const int x0 = std::max(0, static_cast<int>(std::ceil(c0.x - 0.5)));
         const int x1 = std::min(width, static_cast<int>(std::ceil(c1.x - 0.5)));
-        set_bits(inside + static_cast<size_t>(c0.row) * words, x0, x1);
+        set_bits(m.inside.data() + static_cast<size_t>(c0.row) * words, x0, x1);
     }
     for (int y = 0; y < height; ++y)
-        set_bits(band + static_cast<size_t>(y) * words, std::max(state.band_lo[y], 0),
-                 std::min(state.band_hi[y], width));
-    // Hidden: a pixel whose centre sees an occluder through the emitter. One whose centre lies
-    // outside the outline (it straddles the outline) says nothing about the emitter's part of
-    // it: a wall the emitter is set against is nearer than its plane there. It takes the word
-    // of its nearest neighbours whose centres lie inside (4-neighbours, else diagonal ones,
-    // else the rings out to kVoteRadius pixels), and its own only when it has none; but where
-    // its centre looks below the tangent plane (the plane cuts the emitter) its own is not
-    // defined (FaceView::keep), and with no neighbours to vote it is not hidden.
-    auto at = [&](const uint64_t* a, int x, int y) {
+        set_bits(m.band.data() + static_cast<size_t>(y) * words, std::max(m.band_lo[y], 0),
+                 std::min(m.band_hi[y], width));
+}
+
+// Two of a window's masks, for reading pixel by pixel.
+struct MaskPixels {
+    const uint64_t* inside;
+    const uint64_t* occluded;
+    int width, height, words;
+    // Pixel (x, y)'s bit in mask a (false outside the window).
+    bool at(const uint64_t* a, int x, int y) const {
         return x >= 0 && y >= 0 && x < width && y < height &&
                ((a[static_cast<size_t>(y) * words + (x >> 6)] >> (x & 63)) & 1u) != 0;
-    };
+    }
+};
+
+// How many of pixel (x, y)'s nearest neighbours inside the outline vote (4-neighbours, else
+// diagonal ones, else the rings out to kVoteRadius pixels), and whether any sees an occluder.
+std::pair<int, bool> vote(const MaskPixels& m, int x, int y) {
+    int voters = 0, votes = 0;
+    for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        if (m.at(m.inside, x + dx, y + dy)) {
+            ++voters;
+            votes += m.at(m.occluded, x + dx, y + dy);
+        }
+    }
+    if (voters == 0) {
+        for (const auto& [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
+            if (m.at(m.inside, x + dx, y + dy)) {
+                ++voters;
+                votes += m.at(m.occluded, x + dx, y + dy);
+            }
+        }
+    }
+    for (int r = 2; r <= kVoteRadius && voters == 0; ++r) {
+        for (int dy = -r; dy <= r; ++dy) {
+            for (int dx = -r; dx <= r; ++dx) {
+                if ((std::abs(dx) == r || std::abs(dy) == r) && m.at(m.inside, x + dx, y + dy)) {
+                    ++voters;
+                    votes += m.at(m.occluded, x + dx, y + dy);
+                }
+            }
+        }
+    }
+    return {voters, votes > 0};
+}
+
+struct RunCounts {
+    size_t hidden = 0, visible = 0;
+};
+
+// Sets the hidden pixels: those whose centres see an occluder through the emitter. One whose
+// centre lies outside the outline (it straddles the outline) says nothing about the emitter's
+// part of it: a wall the emitter is set against is nearer than its plane there. It takes the
+// word of its nearest neighbours whose centres lie inside (vote()), and its own only when it
+// has none; but where its centre looks below the tangent plane (the plane cuts the emitter)
+// its own is not defined (FaceView::keep), and with no neighbours to vote it is not hidden.
+// Returns the runs along rows of hidden and of visible pixels.
+RunCounts mark_hidden(const EmitterWindow& w, WindowMasks& m) {
+    const int width = m.width, height = m.height, words = m.words;
+    const uint64_t last_word = width % 64 == 0 ? ~uint64_t{0} : (uint64_t{1} << (width % 64)) - 1;
+    // (Local pointers: the compiler cannot tell these vectors' data from each other's.)
+    const uint64_t* const occluded = m.occluded.data();
+    const uint64_t* const inside = m.inside.data();
+    const uint64_t* const band = m.band.data();
+    uint64_t* const hidden = m.hidden.data();
     // Whether pixel (x, y)'s centre lies below the tangent plane (its local z below the eye's),
     // or within a sixteenth of a pixel above it, closer than rasterization can tell sides apart
     // (vertices snap to 1/256 pixel).
@@ -497,40 +491,8 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
     const double rise0 = w.corner.z + 0.5 * (rise_s + rise_t);
     const double rounding = (std::abs(rise_s) + std::abs(rise_t)) / 16.0;
     auto below = [&](int x, int y) { return rise0 + x * rise_s + y * rise_t < rounding; };
-    // How many of the pixel's nearest neighbours inside vote, and whether any says hidden.
-    auto vote = [&](int x, int y) {
-        int voters = 0, votes = 0;
-        for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-            if (at(inside, x + dx, y + dy)) {
-                ++voters;
-                votes += at(occluded, x + dx, y + dy);
-            }
-        }
-        if (voters == 0) {
-            for (const auto& [dx, dy] : {std::pair{1, 1}, {-1, 1}, {1, -1}, {-1, -1}}) {
-                if (at(inside, x + dx, y + dy)) {
-                    ++voters;
-                    votes += at(occluded, x + dx, y + dy);
-                }
-            }
-        }
-        for (int r = 2; r <= kVoteRadius && voters == 0; ++r) {
-            for (int dy = -r; dy <= r; ++dy) {
-                for (int dx = -r; dx <= r; ++dx) {
-                    if ((std::abs(dx) == r || std::abs(dy) == r) && at(inside, x + dx, y + dy)) {
-                        ++voters;
-                        votes += at(occluded, x + dx, y + dy);
-                    }
-                }
-            }
-        }
-        return std::pair{voters, votes > 0};
-    };
-    // The pixels of the band partition the outline (those beyond it hold none of it), so the
-    // emitter's visible form factor is its exact one less that of its part under the hidden
-    // pixels, or the sum of that of its part under the others: whichever takes fewer runs
-    // along rows. Both are exact up to rounding, and in umbra the second is exactly zero.
-    size_t hidden_runs = 0, visible_runs = 0;
+    const MaskPixels pixels{inside, occluded, width, height, words};
+    RunCounts runs;
     for (int y = 0; y < height; ++y) {
         uint64_t hidden_before = 0, visible_before = 0;  // the bit before each word's first
         for (int k = 0; k < words; ++k) {
@@ -556,28 +518,58 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
                 h |= voted & neighbours(true);
                 straddling &= ~voted;
             }
-            for (uint64_t m = straddling; m != 0; m &= m - 1)
+            for (uint64_t b = straddling; b != 0; b &= b - 1)
                 [[unlikely]] {
-                    const int x = k * 64 + std::countr_zero(m);
-                    const bool own = (occluded[i] & m & -m) != 0;
+                    const int x = k * 64 + std::countr_zero(b);
+                    const bool own = (occluded[i] & b & -b) != 0;
                     if (w.cut && below(x, y)) {
-                        const auto [voters, hides] = vote(x, y);
-                        if (voters > 0 && hides) h |= m & -m;
+                        const auto [voters, hides] = vote(pixels, x, y);
+                        if (voters > 0 && hides) h |= b & -b;
                     } else if (own) {
-                        const auto [voters, hides] = vote(x, y);
-                        if (voters == 0 || hides) h |= m & -m;
+                        const auto [voters, hides] = vote(pixels, x, y);
+                        if (voters == 0 || hides) h |= b & -b;
                     }
                 }
             hidden[i] = h;
             const uint64_t v = ~h & (k + 1 == words ? last_word : ~uint64_t{0});
-            hidden_runs += static_cast<size_t>(std::popcount(h & ~((h << 1) | hidden_before)));
-            visible_runs += static_cast<size_t>(std::popcount(v & ~((v << 1) | visible_before)));
+            runs.hidden += static_cast<size_t>(std::popcount(h & ~((h << 1) | hidden_before)));
+            runs.visible += static_cast<size_t>(std::popcount(v & ~((v << 1) | visible_before)));
             hidden_before = h >> 63;
             visible_before = v >> 63;
         }
     }
-    if (hidden_runs == 0) return unoccluded_light(w, emitters);
-    const bool counted = hidden_runs <= visible_runs;
+    return runs;
+}
+
+// The form factor of the part of the outline under the hidden pixels (`counted`) or under the
+// others. Runs of counted pixels along each row; a run with the same ends as one in the row
+// above extends it into a block, so that each block is clipped once. Pixels beyond the row's
+// band hold none of the outline: a run that reaches past the band's end extends to the
+// window's edge there (so that more runs share their ends), and one beyond it is dropped.
+double counted_form_factor(const EmitterWindow& w, std::span<const Vec2> outline,
+                           const WindowMasks& m, bool counted, WindowBlocks& scratch) {
+    const int width = m.width, height = m.height, words = m.words;
+    double summed = 0.0;
+    // The form factor of the part of the outline under pixels [s, e) x [y0, y1). (A side on
+    // the window's edge clips nothing: the outline lies inside the window.)
+    auto under = [&](const OccludedBlock& b, int y1) {
+        std::span<const Vec2> piece = outline;
+        std::vector<Vec2>* into = &scratch.piece;
+        auto clip = [&](int axis, int bound, double s) {
+            clip_outline(piece, axis, bound, s, *into);
+            piece = *into;
+            into = into == &scratch.piece ? &scratch.piece2 : &scratch.piece;
+        };
+        if (b.s > w.x0) clip(0, b.s, 1.0);
+        if (b.e < w.x1) clip(0, b.e, -1.0);
+        if (b.y0 > w.y0) clip(1, b.y0, 1.0);
+        if (y1 < w.y1) clip(1, y1, -1.0);
+        if (piece.size() < 3) return;
+        scratch.lifted.clear();
+        for (const Vec2& q : piece)
+            scratch.lifted.push_back(w.corner + q.x * w.step_s + q.y * w.step_t);
+        summed += std::abs(polygon_form_factor(Vec3(0.0), Vec3(0, 0, 1), scratch.lifted));
+    };
     // The row's first pixel at or after x whose bit is `want` (width: none).
     auto next_counted = [&](const uint64_t* r, int x, bool want) {
         for (int k = x >> 6; k < words; ++k) {
@@ -587,19 +579,15 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         }
         return width;
     };
-    // Runs of counted pixels along each row; a run with the same ends as one in the row above
-    // extends it into a block, so that each block is clipped once. Pixels beyond the row's band
-    // hold none of the outline: a run that reaches past the band's end extends to the
-    // window's edge there (so that more runs share their ends), and one beyond it is dropped.
-    std::vector<OccludedBlock>& open = state.blocks;
-    std::vector<OccludedBlock>& next = state.next_blocks;
+    std::vector<OccludedBlock>& open = scratch.open;
+    std::vector<OccludedBlock>& next = scratch.next;
     open.clear();
     for (int y = 0; y <= height; ++y) {
         next.clear();
         if (y < height) {
-            const uint64_t* row = hidden + static_cast<size_t>(y) * words;
-            const int band_begin = std::max(state.band_lo[y], 0);
-            const int band_end = std::min(state.band_hi[y], width);
+            const uint64_t* row = m.hidden.data() + static_cast<size_t>(y) * words;
+            const int band_begin = std::max(m.band_lo[y], 0);
+            const int band_end = std::min(m.band_hi[y], width);
             for (int x = next_counted(row, 0, counted); x < band_end;) {
                 const int e = next_counted(row, x, !counted);
                 if (e > band_begin)
@@ -623,6 +611,33 @@ Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
         }
         std::swap(open, next);
     }
+    return summed;
+}
+
+// The exact outline's sum over a plane window (see the header): its pixels that see occluders,
+// which of them hide the emitter, and the exact form factor of the outline's visible part.
+Rgb sum_plane_window(const EmitterWindow& w, const RasterTarget& target,
+                     const EmitterTable& emitters, LightDirectedState& state) {
+    const uint32_t back = (w.stored & ~1u) + 1;
+    const std::span<const Vec2> outline(state.outline.data() + w.first_vertex,
+                                        static_cast<size_t>(w.vertex_count));
+    // Occluded: the pixel sees a surface nearer than the hide distance (depth 1 / W larger than
+    // its reciprocal; none where it is 0). Most windows have no occluded pixel: one pass over
+    // the whole target's depths says so.
+    const float plane = w.hide_distance > 0.0 ? 1.0f / static_cast<float>(w.hide_distance)
+                                              : std::numeric_limits<float>::infinity();
+    if (!any_nearer(target, plane)) return unoccluded_light(w, emitters);
+    WindowMasks& masks = state.masks;
+    mark_occluded(w, target, back, plane, masks);
+    mark_outline(outline, masks);
+    const RunCounts runs = mark_hidden(w, masks);
+    if (runs.hidden == 0) return unoccluded_light(w, emitters);
+    // The pixels of the band partition the outline (those beyond it hold none of it), so the
+    // emitter's visible form factor is its exact one less that of its part under the hidden
+    // pixels, or the sum of that of its part under the others: whichever takes fewer runs
+    // along rows. Both are exact up to rounding, and in umbra the second is exactly zero.
+    const bool counted = runs.hidden <= runs.visible;
+    const double summed = counted_form_factor(w, outline, masks, counted, state.blocks);
     const double visible = counted ? w.form_factor - summed : summed;
     return (visible > 1e-12 * w.form_factor ? visible : 0.0) * emitters.intensity[w.stored];
 }
@@ -654,28 +669,28 @@ Rgb sum_window(const EmitterWindow& w, const RasterTarget& target, const Emitter
     const bool top = w.face == 0;
     const int cols = w.x1 - w.x0 + 1, rows = w.y1 - w.y0 + 1;
     // The window's grid lines: a = -1 + 2 i / nx; b = -1 + 2 j / ny (top) or 2 j / ny.
-    state.line_a.resize(cols);
-    state.line_qa.resize(cols);
-    state.line_b.resize(rows);
-    state.line_qb.resize(rows);
+    state.lines.a.resize(cols);
+    state.lines.qa.resize(cols);
+    state.lines.b.resize(rows);
+    state.lines.qb.resize(rows);
     for (int i = 0; i < cols; ++i) {
         const double a = -1.0 + 2.0 * (w.x0 + i) / w.nx;
-        state.line_a[i] = a;
-        state.line_qa[i] = 1.0 / std::sqrt(1.0 + a * a);
+        state.lines.a[i] = a;
+        state.lines.qa[i] = 1.0 / std::sqrt(1.0 + a * a);
     }
     for (int j = 0; j < rows; ++j) {
         const double b = (top ? -1.0 : 0.0) + 2.0 * (w.y0 + j) / w.ny;
-        state.line_b[j] = b;
-        state.line_qb[j] = 1.0 / std::sqrt(1.0 + b * b);
+        state.lines.b[j] = b;
+        state.lines.qb[j] = 1.0 / std::sqrt(1.0 + b * b);
     }
     // A run of pixels [s, e) (window-relative columns) of row j, times 2 pi: the corner terms
     // of rectangle_form_factor(), paired so that each pair of arc tangents along one grid line
     // is one, atan(x) - atan(y) = atan((x - y) / (1 + x y)) (here |x y| < 1), which also keeps
     // the small differences of neighbouring lines exact to rounding.
-    const double* la = state.line_a.data();
-    const double* qa = state.line_qa.data();
-    const double* lb = state.line_b.data();
-    const double* qb = state.line_qb.data();
+    const double* la = state.lines.a.data();
+    const double* qa = state.lines.qa.data();
+    const double* lb = state.lines.b.data();
+    const double* qb = state.lines.qb.data();
     auto datan = [](double x, double y) { return std::atan((x - y) / (1.0 + x * y)); };
     auto run_value = [&](int s, int e, int j) {
         if (top) {

@@ -100,6 +100,38 @@ struct OccludedBlock {
     int s = 0, e = 0, y0 = 0;
 };
 
+// A plane window's pixels as bits, one per pixel, rows of `words` 64-bit words (bits past a
+// row's width stay clear), made by sum_plane_window()'s first stages: whether a pixel sees an
+// occluder, whether its centre lies inside the outline (even-odd, from the outline's crossings
+// of the row's centre line), whether it lies within the outline's extent across the row's
+// band [y, y + 1] (band_lo, band_hi per row; pixels beyond it do not touch the outline), and
+// whether it is hidden.
+struct WindowMasks {
+    int width = 0, height = 0, words = 0;
+    std::vector<uint64_t> occluded, inside, band, hidden;
+    std::vector<int> band_lo, band_hi;
+    struct Crossing {
+        int row;
+        double x;
+    };
+    std::vector<Crossing> crossings, sorted;  // of the rows' centre lines
+    std::vector<int> row_first;
+};
+
+// The last stage of a plane window's sum: its counted pixels as blocks, and the outline
+// clipped to each.
+struct WindowBlocks {
+    std::vector<OccludedBlock> open, next;
+    std::vector<Vec2> piece, piece2;
+    std::vector<Vec3> lifted;
+};
+
+// A face window's grid lines: their coordinates and 1 / sqrt(1 + coordinate^2), across (a)
+// and up (b).
+struct WindowLines {
+    std::vector<double> a, qa, b, qb;
+};
+
 // Per-thread memory.
 struct LightDirectedState {
     std::array<RasterTarget, kWindowsPerView> targets;
@@ -107,20 +139,13 @@ struct LightDirectedState {
     // Emitters the caller has summed itself (render.integrator = auto), by emitter index;
     // empty: none.
     std::vector<uint8_t> skip;
+    // Finding windows: an emitter in the local frame, and its clipped copies.
     std::vector<Vec3> polygon, clipped, clipped2;
-    std::vector<Vec2> outline;        // per window, see EmitterWindow
-    std::vector<Vec2> piece, piece2;  // scratch of sum_window()
-    std::vector<Vec3> lifted;
-    std::vector<uint64_t> occluded, inside, hidden, band;  // bits per pixel (sum_window())
-    struct Crossing {
-        int row;
-        double x;
-    };
-    std::vector<Crossing> crossings, sorted;
-    std::vector<int> row_first;
-    std::vector<int> band_lo, band_hi;
-    std::vector<OccludedBlock> blocks, next_blocks;
-    std::vector<double> line_a, line_qa, line_b, line_qb;
+    std::vector<Vec2> outline;  // per window, see EmitterWindow
+    // Summing windows (sum_window()).
+    WindowMasks masks;
+    WindowBlocks blocks;
+    WindowLines lines;
 };
 
 struct LightDirectedCounts {
