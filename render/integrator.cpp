@@ -261,6 +261,131 @@ std::vector<std::string> image_channels(bool aovs) {
     return c;
 }
 
+namespace {
+
+// The crop the options ask for (the whole frame by default), clamped to the frame.
+PixelRect frame_crop(const RenderOptions& options, int width, int height) {
+    PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});
+    crop.x0 = std::clamp(crop.x0, 0, width);
+    crop.x1 = std::clamp(crop.x1, crop.x0, width);
+    crop.y0 = std::clamp(crop.y0, 0, height);
+    crop.y1 = std::clamp(crop.y1, crop.y0, height);
+    return crop;
+}
+
+// The render's threads taking boxes from the queue (or from another process) until none is
+// left, beside a server that hands boxes to other processes; stops them all when one fails,
+// is cancelled, or a progress callback says so.
+class BoxRun {
+  public:
+    BoxRun(const RenderContext& ctx, const RenderOptions& options, const PixelRect& crop,
+           BoxQueue& queue)
+        : m_ctx(ctx), m_options(options), m_crop(crop), m_queue(queue) {
+        queue.stop_on(options.cancel);
+        if (options.progress) {
+            queue.on_done([this](size_t done, size_t total) {
+                if (!m_options.progress(double(done) / double(total))) m_cancelled = true;
+                return !m_cancelled;
+            });
+        }
+    }
+
+    // Renders every box on `threads` threads of `arena`; throws what a thread or the server
+    // threw, or RenderCancelled.
+    void run(tbb::task_arena& arena, int threads);
+    tbb::enumerable_thread_specific<ThreadState> states;
+
+  private:
+    void stop() {
+        m_cancelled = true;
+        m_queue.stop();
+    }
+    bool cancel_asked() const {
+        return m_options.cancel && m_options.cancel->load(std::memory_order_relaxed);
+    }
+    long next_box();
+    // The boxes one thread renders: it takes them in order until none is left.
+    void render_boxes();
+
+    const RenderContext& m_ctx;
+    const RenderOptions& m_options;
+    PixelRect m_crop;
+    BoxQueue& m_queue;
+    std::atomic<bool> m_cancelled{false};
+    std::string m_server_error;
+    tbb::enumerable_thread_specific<Image> m_scratch;
+};
+
+long BoxRun::next_box() {
+    if (m_cancelled.load(std::memory_order_relaxed)) return -1;
+    if (cancel_asked()) {
+        stop();
+        return -1;
+    }
+    return m_options.exchange ? m_options.exchange->next() : m_queue.take();
+}
+
+void BoxRun::render_boxes() {
+    ThreadState& ts = states.local();
+    for (long i = next_box(); i >= 0; i = next_box()) {
+        Image& target = m_queue.target(static_cast<size_t>(i), m_scratch.local());
+        const PixelRect box = m_queue.box(i), kept = m_queue.kept(i);
+        BoxRenderer(m_ctx, ts, box, m_crop, target, m_options.cancel).render();
+        if (cancel_asked()) {
+            stop();
+            break;
+        }
+        if (m_options.aovs) {
+            for (int y = kept.y0; y < kept.y1; ++y) {
+                for (int x = kept.x0; x < kept.x1; ++x)
+                    write_aovs(m_ctx, x, y, target.at(x - target.x, y - target.y) + 3);
+            }
+        }
+        if (m_options.exchange)
+            m_options.exchange->done(static_cast<size_t>(i), target);
+        else
+            m_queue.done(static_cast<size_t>(i), target);
+    }
+}
+
+void BoxRun::run(tbb::task_arena& arena, int threads) {
+    // A server handing boxes to other processes runs beside the render's threads; one that
+    // fails (a rank failed, or writing what it sent) stops the render here too.
+    std::thread server;
+    if (m_options.serve) {
+        server = std::thread([&] {
+            m_server_error = m_options.serve(m_queue);
+            if (!m_server_error.empty()) stop();
+        });
+    }
+    try {
+        arena.execute([&] {
+            // One task per thread, each taking boxes in order until none is left.
+            tbb::parallel_for(0, threads, [&](int) {
+                // A thread that fails stops the queue first: TBB waits for the other threads
+                // before it passes the exception on, and they may wait in take() for a band
+                // that the failed thread would have completed.
+                try {
+                    render_boxes();
+                } catch (...) {
+                    stop();
+                    throw;
+                }
+            });
+        });
+    } catch (...) {
+        m_queue.stop();
+        if (server.joinable()) server.join();
+        throw;
+    }
+    if (m_cancelled) m_queue.stop();
+    if (server.joinable()) server.join();
+    if (!m_server_error.empty()) throw std::runtime_error(m_server_error);
+    if (m_cancelled || (m_options.cancel && m_options.cancel->load())) throw RenderCancelled();
+}
+
+}  // namespace
+
 RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     const Clock::time_point start = Clock::now();
     const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
@@ -278,104 +403,20 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
             PrepassHooks{options.prepass_progress, options.cancel, options.prepass_part,
                          options.prepass_parts, options.prepass_share});
     });
-    const int width = scene.camera.width, height = scene.camera.height;
-    PixelRect crop = options.crop.value_or(PixelRect{0, 0, width, height});
-    crop.x0 = std::clamp(crop.x0, 0, width);
-    crop.x1 = std::clamp(crop.x1, crop.x0, width);
-    crop.y0 = std::clamp(crop.y0, 0, height);
-    crop.y1 = std::clamp(crop.y1, crop.y0, height);
-
+    const PixelRect crop = frame_crop(options, scene.camera.width, scene.camera.height);
     // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
     const int b = item_buffer_box_size(scene.render);
     const ImageDelivery delivery =
         options.exchange ? ImageDelivery::tiles : options.stream.delivery;
-    std::atomic<bool> cancelled{false};
-    BoxQueue queue(crop, width, height, b, image_channels(options.aovs), delivery,
-                   bands_held(crop, b, threads + options.stream.threads_elsewhere),
+    BoxQueue queue(crop, scene.camera.width, scene.camera.height, b, image_channels(options.aovs),
+                   delivery, bands_held(crop, b, threads + options.stream.threads_elsewhere),
                    options.stream.write);
-    queue.stop_on(options.cancel);
-    if (options.progress) {
-        queue.on_done([&](size_t done, size_t total) {
-            if (!options.progress(double(done) / double(total))) cancelled = true;
-            return !cancelled;
-        });
-    }
-
-    // A server handing boxes to other processes runs beside the render's threads.
-    std::thread server;
-    std::string server_error;
-    const auto stop = [&] {
-        cancelled = true;
-        queue.stop();
-    };
-    // A server that fails (a rank failed, or writing what it sent) stops the render here too.
-    if (options.serve) {
-        server = std::thread([&] {
-            server_error = options.serve(queue);
-            if (!server_error.empty()) stop();
-        });
-    }
-    const auto next_box = [&]() -> long {
-        if (cancelled.load(std::memory_order_relaxed)) return -1;
-        if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
-            stop();
-            return -1;
-        }
-        return options.exchange ? options.exchange->next() : queue.take();
-    };
-    tbb::enumerable_thread_specific<ThreadState> states;
-    tbb::enumerable_thread_specific<Image> scratch;
-    // The boxes one thread renders: it takes them in order until none is left.
-    const auto render_boxes = [&] {
-        ThreadState& ts = states.local();
-        for (long i = next_box(); i >= 0; i = next_box()) {
-            Image& target = queue.target(static_cast<size_t>(i), scratch.local());
-            const PixelRect box = queue.box(i), kept = queue.kept(i);
-            BoxRenderer(*ctx, ts, box, crop, target, options.cancel).render();
-            if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
-                stop();
-                break;
-            }
-            if (options.aovs) {
-                for (int y = kept.y0; y < kept.y1; ++y) {
-                    for (int x = kept.x0; x < kept.x1; ++x)
-                        write_aovs(*ctx, x, y, target.at(x - target.x, y - target.y) + 3);
-                }
-            }
-            if (options.exchange)
-                options.exchange->done(static_cast<size_t>(i), target);
-            else
-                queue.done(static_cast<size_t>(i), target);
-        }
-    };
-    try {
-        arena.execute([&] {
-            // One task per thread, each taking boxes in order until none is left.
-            tbb::parallel_for(0, threads, [&](int) {
-                // A thread that fails stops the queue first: TBB waits for the other threads
-                // before it passes the exception on, and they may wait in take() for a band
-                // that the failed thread would have completed.
-                try {
-                    render_boxes();
-                } catch (...) {
-                    stop();
-                    throw;
-                }
-            });
-        });
-    } catch (...) {
-        queue.stop();
-        if (server.joinable()) server.join();
-        throw;
-    }
-    if (cancelled) queue.stop();
-    if (server.joinable()) server.join();
-    if (!server_error.empty()) throw std::runtime_error(server_error);
-    if (cancelled || (options.cancel && options.cancel->load())) throw RenderCancelled();
+    BoxRun run(*ctx, options, crop, queue);
+    run.run(arena, threads);
 
     RenderResult result;
     if (delivery == ImageDelivery::whole) result.image = std::move(queue.whole());
-    for (const ThreadState& ts : states)
+    for (const ThreadState& ts : run.states)
         result.stats += ts.stats;
     result.stats.threads = threads;
     if (ctx->radiosity) result.stats.radiosity = ctx->radiosity->stats();
