@@ -153,6 +153,197 @@ void print_warnings(const std::vector<std::string>& warnings) {
 
 namespace {
 
+// --crop as a rectangle of the frame, checked.
+std::optional<PixelRect> crop_of(const RenderArgs& args, const Scene& scene) {
+    if (args.crop.empty()) return std::nullopt;
+    const auto& c = args.crop;
+    if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
+        c[0] >= c[2] || c[1] >= c[3]) {
+        throw InputError(
+            "", "--crop",
+            "expected X0,Y0,X1,Y1 with 0 <= X0 < X1 <= " + std::to_string(scene.camera.width) +
+                " and 0 <= Y0 < Y1 <= " + std::to_string(scene.camera.height));
+    }
+    return PixelRect{c[0], c[1], c[2], c[3]};
+}
+
+// --scanline's row, inside the image and the crop.
+void check_scanline(const Scanline& scanline, const std::optional<PixelRect>& crop,
+                    const Scene& scene) {
+    if (crop && (scanline.row < crop->y0 || scanline.row >= crop->y1)) {
+        throw InputError("", "--scanline",
+                         "row " + std::to_string(scanline.row) + " is outside the crop (rows " +
+                             std::to_string(crop->y0) + " to " + std::to_string(crop->y1 - 1) +
+                             ")");
+    }
+    if (scanline.row >= scene.camera.height) {
+        throw InputError("", "--scanline",
+                         "row " + std::to_string(scanline.row) + " is outside the image (height " +
+                             std::to_string(scene.camera.height) + ")");
+    }
+}
+
+// Refuses, before any long work, a render whose radiosity or whole could not fit in this
+// machine's memory, and says the size of a huge one.
+void check_memory(const RenderArgs& args, const Scene& scene, int threads,
+                  const std::optional<PixelRect>& crop, bool quiet) {
+    if (scene.render.indirect == IndirectKind::radiosity) {
+        const size_t patches = radiosity_patch_count(scene, radiosity_patch_size(scene));
+        const double bytes = radiosity_bytes_bound(patches, RadiosityParams{}.hemicube);
+        if (bytes > kMaxRadiosityBytes) {
+            char text[320];
+            std::snprintf(text, sizeof text,
+                          "radiosity over %zu patches (at least one a triangle) could need up "
+                          "to %.1f GB for its form factors, more than %.0f GB: raise "
+                          "render.patch_size, or render this scene without it",
+                          patches, bytes / 1e9, kMaxRadiosityBytes / 1e9);
+            throw InputError(args.scene, "render.indirect", text);
+        }
+    }
+    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, crop);
+    const double physical = physical_memory_bytes();
+    if (physical > 0 && memory.total > physical) {
+        throw InputError(args.scene, "",
+                         "the render would take about " + format_bytes(memory.total) +
+                             " of memory (" + std::to_string(scene.triangles.size()) +
+                             " triangles), more than this machine's " + format_bytes(physical));
+    }
+    if (!quiet && (scene.triangles.size() >= kManyTriangles || memory.total >= kMuchMemory)) {
+        std::fprintf(stderr, "hcrt: %s: %zu triangles; the render will take about %s of memory\n",
+                     args.scene.c_str(), scene.triangles.size(),
+                     format_bytes(memory.total).c_str());
+    }
+}
+
+// An MPI job's ranks agree that they loaded the same scene, then each takes its part: rank 0
+// serves boxes, the others take them; the pre-passes are split over all. Returns an exit
+// status when the job ends here (a rank's bad input, or scenes that differ).
+std::optional<int> join_job(Distributed& job, const Scene& scene, int threads,
+                            RenderOptions& options, bool& agreed) {
+    // Every rank has its input checked, and the same scene, before any renders.
+    const std::string verdict = job.agree("", scene_fingerprint(scene));
+    agreed = true;
+    if (!verdict.empty()) {
+        if (verdict != "-") std::fprintf(stderr, "hcrt: %s\n", verdict.c_str());
+        end_silently_on_signals();
+        return kExitBadInput;
+    }
+    const int all_threads = job.sum_to_root(threads);
+    if (job.root()) {
+        options.serve = job.server();
+        options.stream.threads_elsewhere = all_threads - threads;
+    } else {
+        options.exchange = &job.exchange();
+    }
+    // The radiosity pre-pass's rows and the irradiance cache's records are split over the
+    // ranks.
+    options.prepass_part = job.rank();
+    options.prepass_parts = job.size();
+    Distributed* j = &job;
+    options.prepass_share = [j](std::vector<double>& values, const std::vector<int>& counts) {
+        j->all_gather(values, counts);
+    };
+    return std::nullopt;
+}
+
+// Where the image goes as it is rendered: to its file (rank 0), tile by tile or band by band,
+// and --scanline's row gathered from the parts that hold it.
+struct ImageOutput {
+    Image layout;
+    std::optional<ImageFileStream> file;
+    Image row;
+};
+
+void open_output(const RenderArgs& args, const Scene& scene, const std::optional<Scanline>& line,
+                 bool root, RenderOptions& options, ImageOutput& out) {
+    const PixelRect kept =
+        options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
+    Image& layout = out.layout;
+    layout.width = kept.x1 - kept.x0;
+    layout.height = kept.y1 - kept.y0;
+    layout.x = kept.x0;
+    layout.y = kept.y0;
+    layout.full_width = scene.camera.width;
+    layout.full_height = scene.camera.height;
+    layout.channels = image_channels(args.aovs);
+    const int box = item_buffer_box_size(scene.render);
+    const bool tiled = tiled_for(image_format_for(args.output), layout, box);
+    if (root) out.file.emplace(args.output, layout, tiled ? box : 0);
+    if (line) {
+        out.row = make_image(layout.width, 1, layout.channels);
+        out.row.x = layout.x;
+        out.row.y = line->row;
+    }
+    options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
+    if (!root) return;
+    const std::optional<int> row = line ? std::optional<int>(line->row) : std::nullopt;
+    options.stream.write = [&out, row](const Image& part) {
+        out.file->write(part);
+        if (row && *row >= part.y && *row < part.y + part.height) {
+            for (int x = 0; x < part.width; ++x) {
+                std::copy_n(part.at(x, *row - part.y), part.channel_count(),
+                            out.row.at(part.x - out.row.x + x, 0));
+            }
+        }
+    };
+}
+
+// A rank other than 0 whose render failed tells rank 0, which prints why and ends the job; it
+// waits for that (at most a minute, should rank 0 never do it).
+[[noreturn]] void end_failed_rank(Distributed& job, const std::string& why) {
+    job.failed(why);
+    std::this_thread::sleep_for(std::chrono::seconds(60));
+    std::_Exit(kExitFailure);
+}
+
+// Renders with progress bars, where signals stop the render within a pixel; outside it they
+// end hcrt at once. So they do in an MPI job throughout: a rank that has died leaves MPI calls
+// that never return, and mpirun, which ends the job on a signal, does not wait long. An
+// interrupted render, or a failed one in a job, leaves no file and ends the process here.
+RenderResult render_interruptibly(const RenderArgs& args, const Scene& scene,
+                                  RenderOptions& options, Distributed* job, bool quiet,
+                                  ImageOutput& out) {
+    const bool root = !job || job->root();
+    Progress prepass("radiosity pre-pass of " + args.scene, quiet);
+    Progress progress("rendering " + args.scene, quiet);
+    RenderResult result;
+    std::optional<PollInterrupts> polling;
+    if (!job) polling.emplace();
+    options.cancel = &interrupt_flag();
+    options.prepass_progress = [&](double fraction) {
+        prepass.update(fraction);
+        if (fraction >= 1.0) prepass.finish();
+    };
+    options.progress = [&](double fraction) {
+        progress.update(fraction);
+        return true;
+    };
+    bool cancelled = false;
+    try {
+        result = render_image(scene, options);
+    } catch (const RenderCancelled&) {
+        cancelled = true;
+    } catch (const std::exception& e) {
+        if (!job) throw;
+        // One rank's failure ends the job: rank 0 says why and leaves no image.
+        if (!root) end_failed_rank(*job, e.what());
+        out.file.reset();
+        std::fprintf(stderr, "hcrt: error: %s; no image written\n", e.what());
+        std::fflush(stderr);
+        job->abort(kExitFailure);
+    }
+    if (cancelled || interrupt_flag().load()) {
+        prepass.finish();
+        progress.finish();
+        out.file.reset();  // removes the partial file
+        if (root) std::fprintf(stderr, "hcrt: interrupted; no image written\n");
+        std::fflush(stderr);
+        std::_Exit(1);
+    }
+    progress.finish();
+    return result;
+}
+
 // The render, in this process alone (job null) or as one rank of an MPI job: rank 0 writes
 // the image and prints; the other ranks render the boxes it hands them, silently.
 int render(const RenderArgs& args, Distributed* job, bool& agreed) {
@@ -167,169 +358,25 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     if (!quiet) print_warnings(scene.warnings);
     RenderOptions options;
     options.threads = args.threads;
-    if (!args.crop.empty()) {
-        const auto& c = args.crop;
-        if (c[0] < 0 || c[1] < 0 || c[2] > scene.camera.width || c[3] > scene.camera.height ||
-            c[0] >= c[2] || c[1] >= c[3]) {
-            throw InputError(
-                "", "--crop",
-                "expected X0,Y0,X1,Y1 with 0 <= X0 < X1 <= " + std::to_string(scene.camera.width) +
-                    " and 0 <= Y0 < Y1 <= " + std::to_string(scene.camera.height));
-        }
-        options.crop = PixelRect{c[0], c[1], c[2], c[3]};
-    }
-    if (scene.render.indirect == IndirectKind::radiosity) {
-        const size_t patches = radiosity_patch_count(scene, radiosity_patch_size(scene));
-        const double bytes = radiosity_bytes_bound(patches, RadiosityParams{}.hemicube);
-        if (bytes > kMaxRadiosityBytes) {
-            char text[320];
-            std::snprintf(text, sizeof text,
-                          "radiosity over %zu patches (at least one a triangle) could need up "
-                          "to %.1f GB for its form factors, more than %.0f GB: raise "
-                          "render.patch_size, or render this scene without it",
-                          patches, bytes / 1e9, kMaxRadiosityBytes / 1e9);
-            throw InputError(args.scene, "render.indirect", text);
-        }
-    }
-    // A huge scene is said before any long work, and one that cannot fit is refused.
+    options.crop = crop_of(args, scene);
     const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-    const MemoryEstimate memory = estimate_memory(scene, args.aovs, threads, options.crop);
-    const double physical = physical_memory_bytes();
-    if (physical > 0 && memory.total > physical) {
-        throw InputError(args.scene, "",
-                         "the render would take about " + format_bytes(memory.total) +
-                             " of memory (" + std::to_string(scene.triangles.size()) +
-                             " triangles), more than this machine's " + format_bytes(physical));
-    }
-    if (!quiet && (scene.triangles.size() >= kManyTriangles || memory.total >= kMuchMemory)) {
-        std::fprintf(stderr, "hcrt: %s: %zu triangles; the render will take about %s of memory\n",
-                     args.scene.c_str(), scene.triangles.size(),
-                     format_bytes(memory.total).c_str());
-    }
+    check_memory(args, scene, threads, options.crop, quiet);
     options.aovs = args.aovs;
     options.vsp = args.vsp == "embree" ? VspKind::embree : VspKind::raster;
-    if (scanline && options.crop &&
-        (scanline->row < options.crop->y0 || scanline->row >= options.crop->y1)) {
-        throw InputError("", "--scanline",
-                         "row " + std::to_string(scanline->row) + " is outside the crop (rows " +
-                             std::to_string(options.crop->y0) + " to " +
-                             std::to_string(options.crop->y1 - 1) + ")");
-    }
-    if (scanline && scanline->row >= scene.camera.height) {
-        throw InputError("", "--scanline",
-                         "row " + std::to_string(scanline->row) + " is outside the image (height " +
-                             std::to_string(scene.camera.height) + ")");
-    }
+    if (scanline) check_scanline(*scanline, options.crop, scene);
     if (job) {
-        // Every rank has its input checked, and the same scene, before any renders.
-        const std::string verdict = job->agree("", scene_fingerprint(scene));
-        agreed = true;
-        if (!verdict.empty()) {
-            if (verdict != "-") std::fprintf(stderr, "hcrt: %s\n", verdict.c_str());
-            end_silently_on_signals();
-            return kExitBadInput;
-        }
-        const int all_threads = job->sum_to_root(threads);
-        if (root) {
-            options.serve = job->server();
-            options.stream.threads_elsewhere = all_threads - threads;
-        } else {
-            options.exchange = &job->exchange();
-        }
-        // The radiosity pre-pass's rows are split over the ranks.
-        options.prepass_part = job->rank();
-        options.prepass_parts = job->size();
-        options.prepass_share = [job](std::vector<double>& values, const std::vector<int>& counts) {
-            job->all_gather(values, counts);
-        };
+        if (const auto status = join_job(*job, scene, threads, options, agreed)) return *status;
     }
-    Progress prepass("radiosity pre-pass of " + args.scene, quiet);
-    Progress progress("rendering " + args.scene, quiet);
-
-    // The image goes to its file as it is rendered, tile by tile or band by band.
-    const PixelRect kept =
-        options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
-    Image layout;
-    layout.width = kept.x1 - kept.x0;
-    layout.height = kept.y1 - kept.y0;
-    layout.x = kept.x0;
-    layout.y = kept.y0;
-    layout.full_width = scene.camera.width;
-    layout.full_height = scene.camera.height;
-    layout.channels = image_channels(args.aovs);
-    const int box = item_buffer_box_size(scene.render);
-    const bool tiled = tiled_for(image_format_for(args.output), layout, box);
-    std::optional<ImageFileStream> file;
-    if (root) file.emplace(args.output, layout, tiled ? box : 0);
-    Image row;  // --scanline's row, gathered from the parts that hold it
-    if (scanline) {
-        row = make_image(layout.width, 1, layout.channels);
-        row.x = layout.x;
-        row.y = scanline->row;
-    }
-    options.stream.delivery = tiled ? ImageDelivery::tiles : ImageDelivery::bands;
-    if (root)
-        options.stream.write = [&](const Image& part) {
-            file->write(part);
-            if (scanline && scanline->row >= part.y && scanline->row < part.y + part.height) {
-                for (int x = 0; x < part.width; ++x) {
-                    std::copy_n(part.at(x, scanline->row - part.y), part.channel_count(),
-                                row.at(part.x - row.x + x, 0));
-                }
-            }
-        };
-    RenderResult result;
-    {
-        // Signals stop the render within a pixel; outside this block they end hcrt at once.
-        // So they do in an MPI job throughout: a rank that has died leaves MPI calls that
-        // never return, and mpirun, which ends the job on a signal, does not wait long.
-        std::optional<PollInterrupts> polling;
-        if (!job) polling.emplace();
-        options.cancel = &interrupt_flag();
-        options.prepass_progress = [&](double fraction) {
-            prepass.update(fraction);
-            if (fraction >= 1.0) prepass.finish();
-        };
-        options.progress = [&](double fraction) {
-            progress.update(fraction);
-            return true;
-        };
-        bool cancelled = false;
-        try {
-            result = render_image(scene, options);
-        } catch (const RenderCancelled&) {
-            cancelled = true;
-        } catch (const std::exception& e) {
-            if (!job) throw;
-            // One rank's failure ends the job: rank 0 says why and leaves no image; another
-            // rank tells rank 0, which ends it.
-            if (!root) {
-                job->failed(e.what());
-                std::this_thread::sleep_for(std::chrono::seconds(60));
-                std::_Exit(kExitFailure);
-            }
-            file.reset();
-            std::fprintf(stderr, "hcrt: error: %s; no image written\n", e.what());
-            std::fflush(stderr);
-            job->abort(kExitFailure);
-        }
-        if (cancelled || interrupt_flag().load()) {
-            prepass.finish();
-            progress.finish();
-            file.reset();  // removes the partial file
-            if (root) std::fprintf(stderr, "hcrt: interrupted; no image written\n");
-            std::fflush(stderr);
-            std::_Exit(1);
-        }
-    }
-    progress.finish();
+    ImageOutput out;
+    open_output(args, scene, scanline, root, options, out);
+    RenderResult result = render_interruptibly(args, scene, options, job, quiet, out);
     if (job) {
         if (!root) job->finished();
         result.stats = job->sum_to_root(result.stats);
         if (!root) return 0;
     }
-    file->finish();
-    if (scanline) write_scanline(*scanline, row, args.scene);
+    out.file->finish();
+    if (scanline) write_scanline(*scanline, out.row, args.scene);
     if (!quiet) print_stats(result.stats, scene, args.output);
     return 0;
 }
