@@ -253,17 +253,124 @@ bool ShaftCache::solid_apart(int object, const Vec3& lo, const Vec3& hi) const {
            (glm::any(glm::lessThan(box.hi, lo)) || glm::any(glm::greaterThan(box.lo, hi)));
 }
 
-Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) const {
-    const double diagonal = std::max(m_scene.bounds.diagonal(), 1e-300);
-    const double tolerance = 1e-9 * diagonal, slack = 1e-7 * diagonal;
+namespace {
+
+// The hull's supporting planes of the shaft's points (the cube's 8 corners, then the
+// emitter's rectangle's 4): the points' bounding box, the cube's faces, the emitter's plane,
+// and the planes through an edge of one and a corner of the other; each moved out by `slack`.
+Hull shaft_hull(const std::array<Vec3, 12>& points, const Vec3& normal, double tolerance,
+                double slack) {
+    Hull hull;
+    for (int a = 0; a < 3; ++a) {
+        Vec3 axis(0.0);
+        axis[a] = 1.0;
+        double top = -kInfinity, bottom = kInfinity;
+        for (const Vec3& p : points) {
+            top = std::max(top, p[a]);
+            bottom = std::min(bottom, p[a]);
+        }
+        hull.push_back({axis, top});
+        hull.push_back({-axis, -bottom});
+    }
+    for (int a = 0; a < 3; ++a) {
+        Vec3 axis(0.0);
+        axis[a] = 1.0;
+        add_if_supporting(axis, points[0], points, tolerance, hull);
+        add_if_supporting(axis, points[7], points, tolerance, hull);
+    }
+    add_if_supporting(normal, points[8], points, tolerance, hull);
+    for (int i = 0; i < 4; ++i) {
+        const Vec3& a = points[8 + i];
+        const Vec3& b = points[8 + (i + 1) % 4];
+        for (int c = 0; c < 8; ++c)
+            add_if_supporting(glm::cross(b - a, points[c] - a), a, points, tolerance, hull);
+    }
+    for (int c = 0; c < 8; ++c) {
+        for (int a = 0; a < 3; ++a) {
+            if (c & (1 << a)) continue;
+            const Vec3& p = points[c];
+            const Vec3& q = points[c | (1 << a)];
+            for (int b = 8; b < 12; ++b)
+                add_if_supporting(glm::cross(q - p, points[b] - p), p, points, tolerance, hull);
+        }
+    }
+    for (HalfSpace& h : hull)
+        h.c += slack;
+    return hull;
+}
+
+// What lies outside a shaft: beyond its hull, or on the far side of the emitter's plane from
+// the cube (or within half the windows' plane margin of it), where nothing is drawn for any
+// eye in the cube (FaceView::far_cull); or a triangle whose plane has every point of the
+// shaft on one side.
+struct ShaftTest {
+    ShaftTest(const std::array<Vec3, 12>& pts, const Vec3& n, double plane_offset, Hull h,
+              double slack_)
+        : points(pts), normal(n), plane(plane_offset), hull(h), slack(slack_) {
+        double near_side = kInfinity, far_side = -kInfinity;
+        for (int i = 0; i < 8; ++i) {
+            near_side = std::min(near_side, glm::dot(normal, points[i]) - plane);
+            far_side = std::max(far_side, glm::dot(normal, points[i]) - plane);
+        }
+        side = near_side > 0.0 ? 1.0 : far_side < 0.0 ? -1.0 : 0.0;
+        undrawn = side == 0.0
+                      ? -kInfinity
+                      : 0.5 * std::min(std::abs(near_side), std::abs(far_side)) * kPlaneMargin;
+    }
+    bool box_outside(const Vec3f& blo, const Vec3f& bhi) const {
+        const Vec3 c = 0.5 * (Vec3(blo) + Vec3(bhi)), r = 0.5 * (Vec3(bhi) - Vec3(blo));
+        for (const HalfSpace& h : hull) {
+            if (glm::dot(h.n, c) - glm::dot(glm::abs(h.n), r) > h.c) return true;
+        }
+        const double reach = side * (glm::dot(normal, c) - plane) + glm::dot(glm::abs(normal), r);
+        return reach < undrawn;
+    }
+    bool triangle_outside(const Vec3& a, const Vec3& b, const Vec3& c) const {
+        for (const HalfSpace& h : hull) {
+            if (glm::dot(h.n, a) > h.c && glm::dot(h.n, b) > h.c && glm::dot(h.n, c) > h.c)
+                return true;
+        }
+        if (side * (glm::dot(normal, a) - plane) < undrawn &&
+            side * (glm::dot(normal, b) - plane) < undrawn &&
+            side * (glm::dot(normal, c) - plane) < undrawn)
+            return true;
+        const Vec3 n = glm::cross(b - a, c - a);
+        const double length = glm::length(n);
+        if (!(length > 0.0)) return false;
+        const double reach = slack * length;
+        bool below = true, above = true;
+        for (const Vec3& p : points) {
+            const double d = glm::dot(n, p - a);
+            below = below && d < -reach;
+            above = above && d > reach;
+        }
+        return below || above;
+    }
+    // Whether triangle abc's plane has the whole cube behind it.
+    bool cube_behind(const Vec3& a, const Vec3& b, const Vec3& c) const {
+        const Vec3 n = glm::cross(b - a, c - a);
+        const double reach = slack * glm::length(n);
+        for (int i = 0; i < 8; ++i) {
+            if (!(glm::dot(n, points[i] - a) < -reach)) return false;
+        }
+        return true;
+    }
+
+    const std::array<Vec3, 12>& points;
+    Vec3 normal;
+    double plane;
+    Hull hull;
+    double slack;
+    double side = 0.0, undrawn = 0.0;
+};
+
+}  // namespace
+
+std::array<Vec3, 12> ShaftCache::shaft_points(uint32_t e, const Vec3& lo, const Vec3& hi) const {
     const Vec3 centre = m_raster.centre;
     const int poly = static_cast<int>(m_emitters.polygon_of[e]);
     const Polygon& pg = m_scene.polygons[poly];
-    // The cube, a little larger than the eyes it holds, and the emitter's bounding rectangle in
-    // its plane (along its longest edge) grown by the margin.
     std::array<Vec3, 12> points;
-    const double pad = 1e-6 * m_cube;
-    const Vec3 lo = lo_world - centre - pad, hi = lo_world - centre + m_cube + pad;
     for (int i = 0; i < 8; ++i)
         points[i] = Vec3(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
     Vec3 along(0.0);
@@ -287,96 +394,25 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
     points[9] = origin + (u1 + m) * u + (v0 - m) * v;
     points[10] = origin + (u1 + m) * u + (v1 + m) * v;
     points[11] = origin + (u0 - m) * u + (v1 + m) * v;
-    // The hull's supporting planes: the points' bounding box, the cube's faces, the emitter's
-    // plane, and the planes through an edge of one and a corner of the other.
-    Hull hull;
-    for (int a = 0; a < 3; ++a) {
-        Vec3 axis(0.0);
-        axis[a] = 1.0;
-        double top = -kInfinity, bottom = kInfinity;
-        for (const Vec3& p : points) {
-            top = std::max(top, p[a]);
-            bottom = std::min(bottom, p[a]);
-        }
-        hull.push_back({axis, top});
-        hull.push_back({-axis, -bottom});
-    }
-    for (int a = 0; a < 3; ++a) {
-        Vec3 axis(0.0);
-        axis[a] = 1.0;
-        add_if_supporting(axis, points[0], points, tolerance, hull);
-        add_if_supporting(axis, points[7], points, tolerance, hull);
-    }
-    add_if_supporting(pg.normal, points[8], points, tolerance, hull);
-    for (int i = 0; i < 4; ++i) {
-        const Vec3& a = points[8 + i];
-        const Vec3& b = points[8 + (i + 1) % 4];
-        for (int c = 0; c < 8; ++c)
-            add_if_supporting(glm::cross(b - a, points[c] - a), a, points, tolerance, hull);
-    }
-    for (int c = 0; c < 8; ++c) {
-        for (int a = 0; a < 3; ++a) {
-            if (c & (1 << a)) continue;
-            const Vec3& p = points[c];
-            const Vec3& q = points[c | (1 << a)];
-            for (int b = 8; b < 12; ++b)
-                add_if_supporting(glm::cross(q - p, points[b] - p), p, points, tolerance, hull);
-        }
-    }
-    for (HalfSpace& h : hull)
-        h.c += slack;
-    // Which side of the emitter's plane the cube lies on, if one: then nothing on the far side,
-    // nor within half the windows' plane margin of the plane, is drawn for any eye in it
-    // (FaceView::far_cull).
-    const double plane = glm::dot(pg.normal, origin);
-    double near_side = kInfinity, far_side = -kInfinity;
-    for (int i = 0; i < 8; ++i) {
-        near_side = std::min(near_side, glm::dot(pg.normal, points[i]) - plane);
-        far_side = std::max(far_side, glm::dot(pg.normal, points[i]) - plane);
-    }
-    const double side = near_side > 0.0 ? 1.0 : far_side < 0.0 ? -1.0 : 0.0;
-    const double undrawn =
-        side == 0.0 ? -kInfinity
-                    : 0.5 * std::min(std::abs(near_side), std::abs(far_side)) * kPlaneMargin;
-    auto box_outside = [&](const Vec3f& blo, const Vec3f& bhi) {
-        const Vec3 c = 0.5 * (Vec3(blo) + Vec3(bhi)), r = 0.5 * (Vec3(bhi) - Vec3(blo));
-        for (const HalfSpace& h : hull) {
-            if (glm::dot(h.n, c) - glm::dot(glm::abs(h.n), r) > h.c) return true;
-        }
-        const double reach =
-            side * (glm::dot(pg.normal, c) - plane) + glm::dot(glm::abs(pg.normal), r);
-        return reach < undrawn;
-    };
-    auto triangle_outside = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
-        for (const HalfSpace& h : hull) {
-            if (glm::dot(h.n, a) > h.c && glm::dot(h.n, b) > h.c && glm::dot(h.n, c) > h.c)
-                return true;
-        }
-        if (side * (glm::dot(pg.normal, a) - plane) < undrawn &&
-            side * (glm::dot(pg.normal, b) - plane) < undrawn &&
-            side * (glm::dot(pg.normal, c) - plane) < undrawn)
-            return true;
-        const Vec3 normal = glm::cross(b - a, c - a);
-        const double length = glm::length(normal);
-        if (!(length > 0.0)) return false;
-        const double reach = slack * length;
-        bool below = true, above = true;
-        for (const Vec3& p : points) {
-            const double d = glm::dot(normal, p - a);
-            below = below && d < -reach;
-            above = above && d > reach;
-        }
-        return below || above;
-    };
-    // A solid's triangle whose plane has the whole cube behind it (see the header).
-    auto faces_away = [&](const Vec3& a, const Vec3& b, const Vec3& c, uint32_t id) {
-        const Vec3 normal = glm::cross(b - a, c - a);
-        const double reach = slack * glm::length(normal);
-        for (int i = 0; i < 8; ++i) {
-            if (!(glm::dot(normal, points[i] - a) < -reach)) return false;
-        }
-        return solid_apart(m_object_of_id[id], lo, hi);
-    };
+    return points;
+}
+
+Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) const {
+    const double diagonal = std::max(m_scene.bounds.diagonal(), 1e-300);
+    const double tolerance = 1e-9 * diagonal, slack = 1e-7 * diagonal;
+    const Vec3 centre = m_raster.centre;
+    const int poly = static_cast<int>(m_emitters.polygon_of[e]);
+    const Polygon& pg = m_scene.polygons[poly];
+    // The cube, a little larger than the eyes it holds, and the emitter's bounding rectangle in
+    // its plane (along its longest edge) grown by the margin.
+    const double pad = 1e-6 * m_cube;
+    const Vec3 lo = lo_world - centre - pad, hi = lo_world - centre + m_cube + pad;
+    const std::array<Vec3, 12> points = shaft_points(e, lo, hi);
+    const Vec3 origin = m_scene.polygon_vertex(poly, 0) - centre;
+    const ShaftTest test(points, pg.normal, glm::dot(pg.normal, origin),
+                         shaft_hull(points, pg.normal, tolerance, slack), slack);
+    // The triangles inside the shaft; a solid's triangle whose plane has the whole cube
+    // behind it is not (see the header).
     Shaft shaft;
     std::vector<uint32_t>& triangles = scratch.triangles;
     std::vector<Vec3>& corners = scratch.corners;
@@ -388,7 +424,7 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
     walk_bvh(
         std::span<const RasterNode>(rs.nodes), [](const RasterNode& n) { return n.leaf; },
         [&](const RasterNode& node) {
-            if (box_outside(node.lo, node.hi)) return BvhDescend::none();
+            if (test.box_outside(node.lo, node.hi)) return BvhDescend::none();
             if (!node.leaf) return BvhDescend::both();
             const RasterCluster& cl = rs.clusters[node.first];
             for (uint32_t t = cl.first_triangle; t < cl.first_triangle + cl.triangle_count; ++t) {
@@ -397,7 +433,9 @@ Shaft ShaftCache::build(uint32_t e, const Vec3& lo_world, ShaftLookup& scratch) 
                     return Vec3(rs.vx[k], rs.vy[k], rs.vz[k]);
                 };
                 const Vec3 a = at(rs.i0[t]), b = at(rs.i1[t]), c = at(rs.i2[t]);
-                if (triangle_outside(a, b, c) || faces_away(a, b, c, rs.id[t])) continue;
+                if (test.triangle_outside(a, b, c)) continue;
+                if (test.cube_behind(a, b, c) && solid_apart(m_object_of_id[rs.id[t]], lo, hi))
+                    continue;
                 if (triangles.size() == kMaxShaftTriangles) {
                     shaft.whole_scene = true;
                     return BvhDescend::halt();
@@ -472,110 +510,160 @@ bool ShaftCache::reaches_above(const Shaft& shaft, const Vec3& eye, const Vec3& 
     return false;
 }
 
-ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
-                                std::span<const Vec2> outline, const Vec3& eye, const Frame& frame,
-                                ShaftSettleScratch& scratch) const {
-    if (w.cut || shaft.whole_scene || outline.size() < 3 || shaft.ids.size() > kMaxSettleTriangles)
-        return ShaftVerdict::rasterize;
-    // Everything below in world axes, relative to the eye (the window's local frame turned
-    // back once, rather than every vertex turned into it).
-    const double d = w.plane_distance;
+// A plane window seen from its eye, in world axes relative to the eye (the window's local
+// frame turned back once, rather than every vertex turned into it), with the margins the
+// outline tests keep above float rounding.
+struct SettleView {
+    SettleView(const EmitterWindow& w, const Frame& f, const Scene& scene) : frame(f) {
+        d = w.plane_distance;
+        project.g = frame.to_world(glm::normalize(glm::cross(w.step_s, w.step_t)));
+        project.corner = frame.to_world(w.corner);
+        project.s_axis = frame.to_world(w.step_s / glm::dot(w.step_s, w.step_s));
+        project.t_axis = frame.to_world(w.step_t / glm::dot(w.step_t, w.step_t));
+        project.d = d;
+        // A rasterized vertex lies within two float ulps of the largest coordinate of its
+        // exact position (relative to the raster scene's centre).
+        float_reach = 2.5e-7 * scene.bounds.diagonal();
+        // Only what lies nearer than the hide distance hides (sum_plane_window()); what lies
+        // beyond it by half its slack for float rounding (kPlaneSlack) cannot, and what lies
+        // nearer by as much surely does.
+        const double slack = 0.5 * kPlaneSlack * scene.bounds.diagonal();
+        far_reach = w.hide_distance + slack;
+        hides = std::min(w.hide_distance * (1.0 - 1e-4), w.hide_distance - slack);
+        cell = std::min(glm::length(w.step_s), glm::length(w.step_t));
+        corner_length = glm::length(w.corner);
+        step_s = frame.to_world(w.step_s);
+        step_t = frame.to_world(w.step_t);
+    }
+    // An outline point (grid units) on the plane.
+    Vec3 lift(const Vec2& q) const { return project.corner + q.x * step_s + q.y * step_t; }
+
+    const Frame& frame;
     PlaneProjection project;
-    project.g = frame.to_world(glm::normalize(glm::cross(w.step_s, w.step_t)));
-    project.corner = frame.to_world(w.corner);
-    project.s_axis = frame.to_world(w.step_s / glm::dot(w.step_s, w.step_s));
-    project.t_axis = frame.to_world(w.step_t / glm::dot(w.step_t, w.step_t));
-    project.d = d;
-    // A rasterized vertex lies within two float ulps of the largest coordinate of its exact
-    // position (relative to the raster scene's centre).
-    const double float_reach = 2.5e-7 * m_scene.bounds.diagonal();
-    // Only what lies nearer than the hide distance hides (sum_plane_window()); what lies beyond
-    // it by half its slack for float rounding (kPlaneSlack) cannot, and what lies nearer by as
-    // much surely does.
-    const double slack = 0.5 * kPlaneSlack * m_scene.bounds.diagonal();
-    const double far = w.hide_distance, far_reach = far + slack;
-    const double hides = std::min(far * (1.0 - 1e-4), far - slack);
-    const double cell = std::min(glm::length(w.step_s), glm::length(w.step_t));
-    const double corner_length = glm::length(w.corner);
-    const Vec3 step_s = frame.to_world(w.step_s), step_t = frame.to_world(w.step_t);
-    auto lift = [&](const Vec2& q) { return project.corner + q.x * step_s + q.y * step_t; };
-    // The pyramid from the eye over the outline's hull grown by 0.75 of a pixel: a pixel that
-    // counts has its centre within sqrt(2) / 2 of a pixel of the outline, and rasterization
-    // snaps vertices to 1/256 of one. Its side planes through the eye, normals outward, and its
-    // corners on the far plane.
+    double d = 0.0, float_reach = 0.0, far_reach = 0.0, hides = 0.0;
+    double cell = 0.0, corner_length = 0.0;
+    Vec3 step_s{0.0}, step_t{0.0};
+};
+
+namespace {
+
+// The pyramid from the eye over the outline's hull grown by 0.75 of a pixel: a pixel that
+// counts has its centre within sqrt(2) / 2 of a pixel of the outline, and rasterization snaps
+// vertices to 1/256 of one. Its side planes through the eye, normals outward, and its corners
+// on the far plane, into scratch.sides and scratch.far_corners; false if the hull has no area.
+bool outline_pyramid(std::span<const Vec2> outline, const SettleView& view,
+                     ShaftSettleScratch& scratch) {
     double orientation = 0.0;
     if (strictly_convex(outline, orientation)) {
         scratch.hull.assign(outline.begin(), outline.end());
         if (orientation < 0.0) std::reverse(scratch.hull.begin(), scratch.hull.end());
     } else {
         convex_hull(outline, scratch.sorted, scratch.hull);
-        if (scratch.hull.size() < 3) return ShaftVerdict::rasterize;
+        if (scratch.hull.size() < 3) return false;
     }
     grow_convex(scratch.hull, 0.75, scratch.grown);
     const size_t sides = scratch.grown.size();
     scratch.sides.clear();
     scratch.far_corners.clear();
-    const Vec3 inside = lift(scratch.hull[0]);  // inside the grown polygon
+    const Vec3 inside = view.lift(scratch.hull[0]);  // inside the grown polygon
     for (size_t i = 0; i < sides; ++i) {
-        const Vec3 a = lift(scratch.grown[i]), b = lift(scratch.grown[(i + 1) % sides]);
+        const Vec3 a = view.lift(scratch.grown[i]), b = view.lift(scratch.grown[(i + 1) % sides]);
         Vec3 normal = glm::cross(a, b);
         if (glm::dot(normal, inside) > 0.0) normal = -normal;
         scratch.sides.push_back(normal / glm::length(normal));
-        scratch.far_corners.push_back(a * (far_reach / d));
+        scratch.far_corners.push_back(a * (view.far_reach / view.d));
     }
-    // Whether polygon `poly` (flat and strictly convex) hides every pixel that counts.
-    std::vector<Vec2>& flat = scratch.flat;
-    auto covers_outline = [&](int poly) {
-        const Polygon& pg = m_scene.polygons[poly];
-        // Wholly between the tangent plane and the hide distance (by more than the rounding of
-        // the rasterizer's tests), and seen under a solid angle at least the outline's: at most
-        // its area over the square of its nearest vertex's W, against at least pi times the
-        // outline's form factor.
-        std::array<Vec3, kMaxOccluderVertices> offsets;
-        std::array<double, kMaxOccluderVertices> depths;
-        double nearest = kInfinity;
-        flat.clear();
-        for (int i = 0; i < pg.vertex_count; ++i) {
-            const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
-            const double wr = glm::dot(project.g, r);
-            if (!(glm::dot(frame.n, r) > 4.0 * float_reach && wr > 0.0 && wr <= hides))
-                return false;
-            nearest = std::min(nearest, wr);
-            offsets[i] = r;
-            depths[i] = wr;
-            flat.push_back(project(r, wr));
+    return true;
+}
+
+// Whether triangle v (relative to the eye) lies apart from the pyramid, with the vertices'
+// rounding to spare: outside one of its side planes, or with the whole pyramid on one side of
+// the triangle's plane.
+bool apart_from_pyramid(const std::array<Vec3, 3>& v, const ShaftSettleScratch& scratch,
+                        double float_reach) {
+    for (const Vec3& side : scratch.sides) {
+        if (glm::dot(side, v[0]) > float_reach && glm::dot(side, v[1]) > float_reach &&
+            glm::dot(side, v[2]) > float_reach)
+            return true;
+    }
+    const Vec3 normal = glm::cross(v[1] - v[0], v[2] - v[0]);
+    const double length = glm::length(normal);
+    if (!(length > 0.0)) return false;
+    const Vec3 unit = normal / length;
+    const double reach = 3.0 * float_reach;
+    const double at_eye = -glm::dot(unit, v[0]);
+    bool above = at_eye > reach, below = at_eye < -reach;
+    for (const Vec3& c : scratch.far_corners) {
+        const double s = glm::dot(unit, c - v[0]);
+        above = above && s > reach;
+        below = below && s < -reach;
+    }
+    return above || below;
+}
+
+}  // namespace
+
+bool ShaftCache::covers_outline(int poly, const EmitterWindow& w, std::span<const Vec2> outline,
+                                const Vec3& eye, const SettleView& view,
+                                std::vector<Vec2>& flat) const {
+    const Polygon& pg = m_scene.polygons[poly];
+    // Wholly between the tangent plane and the hide distance (by more than the rounding of the
+    // rasterizer's tests), and seen under a solid angle at least the outline's: at most its
+    // area over the square of its nearest vertex's W, against at least pi times the outline's
+    // form factor.
+    std::array<Vec3, kMaxOccluderVertices> offsets;
+    std::array<double, kMaxOccluderVertices> depths;
+    double nearest = kInfinity;
+    flat.clear();
+    for (int i = 0; i < pg.vertex_count; ++i) {
+        const Vec3 r = m_scene.polygon_vertex(poly, i) - eye;
+        const double wr = glm::dot(view.project.g, r);
+        if (!(glm::dot(view.frame.n, r) > 4.0 * view.float_reach && wr > 0.0 && wr <= view.hides))
+            return false;
+        nearest = std::min(nearest, wr);
+        offsets[i] = r;
+        depths[i] = wr;
+        flat.push_back(view.project(r, wr));
+    }
+    if (m_occluder_area[poly] < kPi * w.form_factor * nearest * nearest) return false;
+    // (Convex and wholly in front of the eye: so is its projection.) Every outline vertex at
+    // least 0.75 of a pixel inside every edge.
+    double area = 0.0;
+    for (size_t i = 0; i < flat.size(); ++i)
+        area += cross2(flat[0], flat[i], flat[(i + 1) % flat.size()]);
+    const double turn = area > 0.0 ? 1.0 : -1.0;
+    for (size_t i = 0; i < flat.size(); ++i) {
+        const Vec2& a = flat[i];
+        const Vec2& b = flat[(i + 1) % flat.size()];
+        const double length = glm::length(b - a);
+        for (const Vec2& q : outline) {
+            if (turn * cross2(a, b, q) < 0.75 * length) return false;
         }
-        if (m_occluder_area[poly] < kPi * w.form_factor * nearest * nearest) return false;
-        // (Convex and wholly in front of the eye: so is its projection.) Every outline vertex
-        // at least 0.75 of a pixel inside every edge.
-        double area = 0.0;
-        for (size_t i = 0; i < flat.size(); ++i)
-            area += cross2(flat[0], flat[i], flat[(i + 1) % flat.size()]);
-        const double turn = area > 0.0 ? 1.0 : -1.0;
-        for (size_t i = 0; i < flat.size(); ++i) {
-            const Vec2& a = flat[i];
-            const Vec2& b = flat[(i + 1) % flat.size()];
-            const double length = glm::length(b - a);
-            for (const Vec2& q : outline) {
-                if (turn * cross2(a, b, q) < 0.75 * length) return false;
-            }
-        }
-        // And far enough from the eye that float moves its projection by at most 1/50 of a
-        // pixel: the rounding of a vertex, moved along the ray's grazing angle, and that of its
-        // homogeneous coordinates, which the window's view scales by the grid corner's
-        // distance over a pixel.
-        for (int i = 0; i < pg.vertex_count; ++i) {
-            const double length = glm::length(offsets[i]), wr = depths[i];
-            const Vec2& q = flat[i];
-            const double moved =
-                (float_reach * d * (1.0 + length / wr) +
-                 4.0 * std::numeric_limits<float>::epsilon() * length *
-                     (corner_length + cell * std::max(std::abs(q.x), std::abs(q.y)))) /
-                (wr * cell);
-            if (!(moved <= 0.02)) return false;
-        }
-        return true;
-    };
+    }
+    // And far enough from the eye that float moves its projection by at most 1/50 of a pixel:
+    // the rounding of a vertex, moved along the ray's grazing angle, and that of its
+    // homogeneous coordinates, which the window's view scales by the grid corner's distance
+    // over a pixel.
+    for (int i = 0; i < pg.vertex_count; ++i) {
+        const double length = glm::length(offsets[i]), wr = depths[i];
+        const Vec2& q = flat[i];
+        const double moved =
+            (view.float_reach * view.d * (1.0 + length / wr) +
+             4.0 * std::numeric_limits<float>::epsilon() * length *
+                 (view.corner_length + view.cell * std::max(std::abs(q.x), std::abs(q.y)))) /
+            (wr * view.cell);
+        if (!(moved <= 0.02)) return false;
+    }
+    return true;
+}
+
+ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
+                                std::span<const Vec2> outline, const Vec3& eye, const Frame& frame,
+                                ShaftSettleScratch& scratch) const {
+    if (w.cut || shaft.whole_scene || outline.size() < 3 || shaft.ids.size() > kMaxSettleTriangles)
+        return ShaftVerdict::rasterize;
+    const SettleView view(w, frame, m_scene);
+    if (!outline_pyramid(outline, view, scratch)) return ShaftVerdict::rasterize;
     const Vec3 eye_rel = eye - m_raster.centre;
     std::array<Vec3, 3> v;
     bool clear = true;
@@ -588,42 +676,17 @@ ShaftVerdict ShaftCache::settle(const Shaft& shaft, const EmitterWindow& w,
             bool beyond = true;
             for (int i = 0; i < 3; ++i) {
                 v[i] = shaft.corners[3 * k + i] - eye_rel;
-                beyond = beyond && glm::dot(project.g, v[i]) >= far_reach;
+                beyond = beyond && glm::dot(view.project.g, v[i]) >= view.far_reach;
             }
-            if (beyond) continue;
-            // Apart from the pyramid, with the vertices' rounding to spare: outside one of its
-            // side planes, or with the whole pyramid on one side of the triangle's plane.
-            bool apart = false;
-            for (const Vec3& side : scratch.sides) {
-                if (glm::dot(side, v[0]) > float_reach && glm::dot(side, v[1]) > float_reach &&
-                    glm::dot(side, v[2]) > float_reach) {
-                    apart = true;
-                    break;
-                }
-            }
-            if (!apart) {
-                const Vec3 normal = glm::cross(v[1] - v[0], v[2] - v[0]);
-                const double length = glm::length(normal);
-                if (length > 0.0) {
-                    const Vec3 unit = normal / length;
-                    const double reach = 3.0 * float_reach;
-                    const double at_eye = -glm::dot(unit, v[0]);
-                    bool above = at_eye > reach, below = at_eye < -reach;
-                    for (const Vec3& c : scratch.far_corners) {
-                        const double s = glm::dot(unit, c - v[0]);
-                        above = above && s > reach;
-                        below = below && s < -reach;
-                    }
-                    apart = above || below;
-                }
-            }
-            if (apart) continue;
+            if (beyond || apart_from_pyramid(v, scratch, view.float_reach)) continue;
             clear = false;
         }
         const int poly = static_cast<int>(m_emitters.polygon_of[shaft.ids[k]]);
         if (poly == tested) continue;
         tested = poly;
-        if (m_occluder_area[poly] > 0.0 && covers_outline(poly)) return ShaftVerdict::umbra;
+        if (m_occluder_area[poly] > 0.0 &&
+            covers_outline(poly, w, outline, eye, view, scratch.flat))
+            return ShaftVerdict::umbra;
     }
     return clear ? ShaftVerdict::clear : ShaftVerdict::rasterize;
 }

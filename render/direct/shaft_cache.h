@@ -107,6 +107,8 @@ struct ShaftLookup {
 // What a plane window's shaft settles without rasterizing (see ShaftCache::settle()).
 enum class ShaftVerdict { rasterize, clear, umbra };
 
+struct SettleView;
+
 class ShaftCache {
   public:
     ShaftCache(const Scene& scene, const RasterScene& raster, const EmitterTable& emitters,
@@ -148,6 +150,14 @@ class ShaftCache {
 
   private:
     struct Table;
+    // The shaft's points for emitter e and the cube [lo, hi] (relative to the raster scene's
+    // centre): the cube's 8 corners, then the emitter's bounding rectangle in its plane (along
+    // its longest edge), grown by its margin.
+    std::array<Vec3, 12> shaft_points(uint32_t e, const Vec3& lo, const Vec3& hi) const;
+    // Whether polygon `poly` (flat and strictly convex) hides every pixel of window w that
+    // counts (see settle()).
+    bool covers_outline(int poly, const EmitterWindow& w, std::span<const Vec2> outline,
+                        const Vec3& eye, const SettleView& view, std::vector<Vec2>& flat) const;
     const Scene& m_scene;
     const RasterScene& m_raster;
     const EmitterTable& m_emitters;
