@@ -2,6 +2,8 @@
 
 #include <clipper.hpp>
 
+#include <array>
+
 #include "core/form_factor.h"
 
 namespace hcrt {
@@ -91,40 +93,51 @@ double ExactDirectLight::visible_form_factor_within(int polygon, const Vec3& p, 
     return e < 0 ? 0.0 : emitter_form_factor(m_emitters[e], p, n, budget);
 }
 
-double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n,
-                                             size_t budget) const {
+// What emitter E looks like from p (normal n): its plane P on p's side, p's tangent plane, the
+// grid Clipper computes on, and the pyramid from p through the box of E's part above the
+// tangent plane.
+struct ExactDirectLight::EmitterView {
+    Vec3 plane_n{0.0};        // P's normal towards p
+    double sp = 0.0;          // p's distance to P
+    double plane_offset = 0;  // P: dot(plane_n, x) = plane_offset
+    double horizon = 0;       // the tangent plane: dot(n, x) = horizon
+    std::vector<Vec3> outline;
+    bool all_above = true;  // E lies wholly above the tangent plane
+    PlaneGrid grid;
+    Vec2 full_lo{0.0}, full_hi{0.0};  // E's box in the plane, padded
+    std::array<Vec3, 4> side_n;       // the pyramid's side planes, inward
+};
+
+bool ExactDirectLight::view_emitter(const Emitter& e, const Vec3& p, const Vec3& n,
+                                    EmitterView& v) const {
     // Signed distance to the emitter's plane P, positive on p's side.
     double sp = glm::dot(e.frame.n, p - e.origin);
-    const Vec3 plane_n = sp > 0.0 ? e.frame.n : -e.frame.n;
-    sp = std::abs(sp);
-    if (!(sp > 0.0)) return 0.0;
-    const double plane_offset = glm::dot(plane_n, e.origin);  // P: dot(plane_n, x) = plane_offset
-    const double horizon = glm::dot(n, p);                    // tangent plane: dot(n, x) = horizon
-
-    // 1. E against p's tangent plane: the bounding box of its part above (the vertices above and
+    v.plane_n = sp > 0.0 ? e.frame.n : -e.frame.n;
+    v.sp = sp = std::abs(sp);
+    if (!(sp > 0.0)) return false;
+    v.plane_offset = glm::dot(v.plane_n, e.origin);
+    v.horizon = glm::dot(n, p);
+    // E against p's tangent plane: the bounding box of its part above (the vertices above and
     // the crossings of its edges), or nothing.
-    std::vector<Vec3> outline;
     for (const Vec2& q : e.outline)
-        outline.push_back(e.origin + q.x * e.frame.t + q.y * e.frame.b);
+        v.outline.push_back(e.origin + q.x * e.frame.t + q.y * e.frame.b);
     Vec2 lo(kInfinity), hi(-kInfinity);
-    bool all_above = true;
     auto grow = [&](const Vec2& q) {
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
     };
-    PlaneGrid grid;
+    PlaneGrid& grid = v.grid;
     grid.origin = e.origin;
     grid.frame = e.frame;
-    for (size_t i = 0; i < outline.size(); ++i) {
-        const Vec3& a = outline[i];
-        const Vec3& b = outline[(i + 1) % outline.size()];
-        const double da = glm::dot(n, a) - horizon, db = glm::dot(n, b) - horizon;
-        all_above &= da >= 0.0;
+    for (size_t i = 0; i < v.outline.size(); ++i) {
+        const Vec3& a = v.outline[i];
+        const Vec3& b = v.outline[(i + 1) % v.outline.size()];
+        const double da = glm::dot(n, a) - v.horizon, db = glm::dot(n, b) - v.horizon;
+        v.all_above &= da >= 0.0;
         if (da >= 0.0) grow(grid.to2d(a));
         if ((da >= 0.0) != (db >= 0.0)) grow(grid.to2d(a + (da / (da - db)) * (b - a)));
     }
-    if (!(hi.x >= lo.x)) return 0.0;  // entirely below the horizon
-
+    if (!(hi.x >= lo.x)) return false;  // entirely below the horizon
     // The grid spans all of E; the pyramid from p goes through the box of its part above the
     // horizon, padded by a tenth (so that clipped shadow edges never run along E's own): its
     // side planes, inward.
@@ -136,6 +149,8 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
     const Vec2 full_pad = 0.1 * (full_hi - full_lo);
     full_lo -= full_pad;
     full_hi += full_pad;
+    v.full_lo = full_lo;
+    v.full_hi = full_hi;
     grid.centre = 0.5 * (full_lo + full_hi);
     grid.scale = std::ldexp(1.0, 40) / std::max(full_hi.x - full_lo.x, full_hi.y - full_lo.y);
     const Vec2 pad = 0.1 * (hi - lo) + Vec2(1e-9 * (full_hi.x - full_lo.x + full_hi.y - full_lo.y));
@@ -144,23 +159,16 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
     const Vec3 corners[4] = {grid.to3d(lo), grid.to3d(Vec2(hi.x, lo.y)), grid.to3d(hi),
                              grid.to3d(Vec2(lo.x, hi.y))};
     const Vec3 centre3 = grid.to3d(0.5 * (lo + hi));
-    Vec3 side_n[4];
     for (int k = 0; k < 4; ++k) {
-        side_n[k] = glm::cross(corners[k] - p, corners[(k + 1) % 4] - p);
-        if (glm::dot(side_n[k], centre3 - p) < 0.0) side_n[k] = -side_n[k];
+        v.side_n[k] = glm::cross(corners[k] - p, corners[(k + 1) % 4] - p);
+        if (glm::dot(v.side_n[k], centre3 - p) < 0.0) v.side_n[k] = -v.side_n[k];
     }
+    return true;
+}
 
-    // 2. What hides E: the region below the horizon, and the central projection from p onto P
-    // of every triangle's part strictly between p and P inside the pyramid.
-    cl::Paths hidden;
-    if (!all_above) {
-        std::vector<Vec3> below = {grid.to3d(full_lo), grid.to3d(Vec2(full_hi.x, full_lo.y)),
-                                   grid.to3d(full_hi), grid.to3d(Vec2(full_lo.x, full_hi.y))};
-        below = clip_polygon_to_plane(below, -n, -horizon);
-        if (below.size() >= 3) hidden.push_back(grid.path(below));
-    }
-    // The triangles whose boxes meet the pyramid's slab, first; beyond the budget, nothing more.
-    thread_local std::vector<uint32_t> candidates;
+bool ExactDirectLight::hiding_candidates(const Emitter& e, const EmitterView& v, const Vec3& p,
+                                         const Vec3& n, size_t budget,
+                                         std::vector<uint32_t>& candidates) const {
     candidates.clear();
     bool over_budget = false;
     walk_bvh(m_bvh, [&](const BvhNode& node) {
@@ -171,10 +179,10 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
                            m.z >= 0 ? b.hi.z : b.lo.z);
             return glm::dot(m, far) < c;
         };
-        bool culled = outside(plane_n, plane_offset) || outside(-plane_n, -(plane_offset + sp)) ||
-                      outside(n, horizon);
+        bool culled = outside(v.plane_n, v.plane_offset) ||
+                      outside(-v.plane_n, -(v.plane_offset + v.sp)) || outside(n, v.horizon);
         for (int k = 0; k < 4 && !culled; ++k)
-            culled = outside(side_n[k], glm::dot(side_n[k], p));
+            culled = outside(v.side_n[k], glm::dot(v.side_n[k], p));
         if (culled) return BvhDescend::none();
         if (!node.is_leaf()) return BvhDescend::both(/*second_first=*/true);
         for (uint32_t i = node.first; i < node.first + node.count; ++i) {
@@ -184,56 +192,90 @@ double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, co
         over_budget = candidates.size() > budget;
         return over_budget ? BvhDescend::halt() : BvhDescend::none();
     });
-    if (over_budget) return -1.0;
-    {
-        for (const uint32_t t : candidates) {
-            const Triangle& tri = m_scene.triangles[t];
-            std::vector<Vec3> piece = {m_scene.positions[tri.v[0]], m_scene.positions[tri.v[1]],
-                                       m_scene.positions[tri.v[2]]};
-            // 0 <= s <= sp with s = dot(plane_n, x) - plane_offset; the end planes themselves add
-            // nothing (zero-area shadows) and are dropped below.
-            piece = clip_polygon_to_plane(piece, plane_n, plane_offset);
-            if (piece.size() >= 3)
-                piece = clip_polygon_to_plane(piece, -plane_n, -(plane_offset + sp));
-            for (int k = 0; k < 4 && piece.size() >= 3; ++k)
-                piece = clip_polygon_to_plane(piece, side_n[k], glm::dot(side_n[k], p));
-            if (piece.size() < 3) continue;
-            std::vector<Vec3> shadow;
-            for (const Vec3& x : piece) {
-                const double sx = glm::dot(plane_n, x) - plane_offset;
-                if (!(sx < sp)) break;  // at p's own level: seen edge-on, no area
-                shadow.push_back(p + (sp / (sp - sx)) * (x - p));
-            }
-            if (shadow.size() != piece.size()) continue;
-            cl::Path path = grid.path(shadow);
-            if (cl::Area(path) > 0.0) hidden.push_back(std::move(path));
-        }
-    }
+    return !over_budget;
+}
 
-    // 3. The visible part, E minus everything that hides it (nonzero winding: the union of the
-    // counter-clockwise hidden paths), and Lambert's formula over its rings.
+void ExactDirectLight::add_shadows(const EmitterView& v, const Vec3& p,
+                                   const std::vector<uint32_t>& candidates,
+                                   ClipperLib::Paths& hidden) const {
+    const double sp = v.sp, plane_offset = v.plane_offset;
+    // A triangle that lies in E's plane to rounding (a ceiling E is set into) does not hide
+    // it: one whose vertices are all within a billionth of the scene's size of the plane is
+    // left out, so that the verdict does not hang on the last bit of the plane's offset.
+    const double in_plane = 1e-9 * m_scene.bounds.diagonal();
+    for (const uint32_t t : candidates) {
+        const Triangle& tri = m_scene.triangles[t];
+        std::vector<Vec3> piece = {m_scene.positions[tri.v[0]], m_scene.positions[tri.v[1]],
+                                   m_scene.positions[tri.v[2]]};
+        bool coplanar = true;
+        for (const Vec3& x : piece)
+            coplanar = coplanar && std::abs(glm::dot(v.plane_n, x) - plane_offset) <= in_plane;
+        if (coplanar) continue;
+        // 0 <= s <= sp with s = dot(plane_n, x) - plane_offset; the end planes themselves add
+        // nothing (zero-area shadows) and are dropped below.
+        piece = clip_polygon_to_plane(piece, v.plane_n, plane_offset);
+        if (piece.size() >= 3)
+            piece = clip_polygon_to_plane(piece, -v.plane_n, -(plane_offset + sp));
+        for (int k = 0; k < 4 && piece.size() >= 3; ++k)
+            piece = clip_polygon_to_plane(piece, v.side_n[k], glm::dot(v.side_n[k], p));
+        if (piece.size() < 3) continue;
+        std::vector<Vec3> shadow;
+        for (const Vec3& x : piece) {
+            const double sx = glm::dot(v.plane_n, x) - plane_offset;
+            if (!(sx < sp)) break;  // at p's own level: seen edge-on, no area
+            shadow.push_back(p + (sp / (sp - sx)) * (x - p));
+        }
+        if (shadow.size() != piece.size()) continue;
+        cl::Path path = v.grid.path(shadow);
+        if (cl::Area(path) > 0.0) hidden.push_back(std::move(path));
+    }
+}
+
+double ExactDirectLight::visible_part(const EmitterView& v, const Vec3& p, const Vec3& n,
+                                      const ClipperLib::Paths& hidden) const {
+    if (hidden.empty()) return std::max(std::abs(polygon_form_factor(p, n, v.outline)), 0.0);
+    cl::Clipper clipper;
+    clipper.AddPath(v.grid.path(v.outline), cl::ptSubject, true);
+    clipper.AddPaths(hidden, cl::ptClip, true);
+    cl::Paths visible;
+    if (!clipper.Execute(cl::ctDifference, visible, cl::pftNonZero, cl::pftNonZero)) {
+        ++m_failures;
+        return 0.0;
+    }
     double f = 0.0;
-    if (hidden.empty()) {
-        f = std::abs(polygon_form_factor(p, n, outline));
-    } else {
-        cl::Clipper clipper;
-        clipper.AddPath(grid.path(outline), cl::ptSubject, true);
-        clipper.AddPaths(hidden, cl::ptClip, true);
-        cl::Paths visible;
-        if (!clipper.Execute(cl::ctDifference, visible, cl::pftNonZero, cl::pftNonZero)) {
-            ++m_failures;
-            return 0.0;
-        }
-        for (const cl::Path& ring : visible) {
-            std::vector<Vec3> v;
-            v.reserve(ring.size());
-            for (const cl::IntPoint& q : ring)
-                v.push_back(grid.from_grid(q));
-            const double ff = std::abs(polygon_form_factor(p, n, v));
-            f += cl::Orientation(ring) ? ff : -ff;  // holes run clockwise
-        }
+    for (const cl::Path& ring : visible) {
+        std::vector<Vec3> ring3;
+        ring3.reserve(ring.size());
+        for (const cl::IntPoint& q : ring)
+            ring3.push_back(v.grid.from_grid(q));
+        const double ff = std::abs(polygon_form_factor(p, n, ring3));
+        f += cl::Orientation(ring) ? ff : -ff;  // holes run clockwise
     }
     return std::max(f, 0.0);
+}
+
+double ExactDirectLight::emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n,
+                                             size_t budget) const {
+    // 1. E against p's tangent plane, and the pyramid from p through its part above.
+    EmitterView v;
+    if (!view_emitter(e, p, n, v)) return 0.0;
+    // 2. What hides E: the region below the horizon, and the central projection from p onto P
+    // of every triangle's part strictly between p and P inside the pyramid (the triangles
+    // whose boxes meet the pyramid's slab, first; beyond the budget, nothing more).
+    cl::Paths hidden;
+    if (!v.all_above) {
+        std::vector<Vec3> below = {
+            v.grid.to3d(v.full_lo), v.grid.to3d(Vec2(v.full_hi.x, v.full_lo.y)),
+            v.grid.to3d(v.full_hi), v.grid.to3d(Vec2(v.full_lo.x, v.full_hi.y))};
+        below = clip_polygon_to_plane(below, -n, -v.horizon);
+        if (below.size() >= 3) hidden.push_back(v.grid.path(below));
+    }
+    thread_local std::vector<uint32_t> candidates;
+    if (!hiding_candidates(e, v, p, n, budget, candidates)) return -1.0;
+    add_shadows(v, p, candidates, hidden);
+    // 3. The visible part, E minus everything that hides it (nonzero winding: the union of the
+    // counter-clockwise hidden paths), and Lambert's formula over its rings.
+    return visible_part(v, p, n, hidden);
 }
 
 }  // namespace hcrt

@@ -21,6 +21,10 @@
 #include "core/bvh.h"
 #include "core/scene/scene.h"
 
+namespace ClipperLib {
+struct IntPoint;
+}
+
 namespace hcrt {
 
 class ExactDirectLight {
@@ -52,8 +56,20 @@ class ExactDirectLight {
         Rgb front{0.0}, back{0.0};
     };
 
+    struct EmitterView;
+
     double emitter_form_factor(const Emitter& e, const Vec3& p, const Vec3& n,
                                size_t budget = SIZE_MAX) const;
+    // The stages of emitter_form_factor(): E seen from p (false where none of it is above the
+    // tangent plane), the triangles that may hide it (false past the budget), their shadows
+    // on its plane, and the form factor of the rest.
+    bool view_emitter(const Emitter& e, const Vec3& p, const Vec3& n, EmitterView& v) const;
+    bool hiding_candidates(const Emitter& e, const EmitterView& v, const Vec3& p, const Vec3& n,
+                           size_t budget, std::vector<uint32_t>& candidates) const;
+    void add_shadows(const EmitterView& v, const Vec3& p, const std::vector<uint32_t>& candidates,
+                     std::vector<std::vector<ClipperLib::IntPoint>>& hidden) const;
+    double visible_part(const EmitterView& v, const Vec3& p, const Vec3& n,
+                        const std::vector<std::vector<ClipperLib::IntPoint>>& hidden) const;
 
     const Scene& m_scene;
     std::vector<Emitter> m_emitters;

@@ -271,3 +271,33 @@ TEST_CASE("random occluder clouds agree with Monte Carlo ray casting") {
         CHECK(exact.failures() == 0);
     }
 }
+
+TEST_CASE("a light set into a coplanar ceiling is not hidden by it, whatever the rounding") {
+    // A lamp lying inside a larger ceiling polygon of the same plane, both tilted, so that the
+    // plane's offset and each vertex's distance to it round differently from point to point.
+    // The ceiling lies in the lamp's plane to rounding: it hides none of the lamp, and the
+    // exact term is the lamp's whole form factor (Lambert's formula, to 1e-12). A refactor that
+    // moved the plane's offset by one ulp (-2.0000000000000004 for -2) once made the ceiling's
+    // vertices lie 4e-16 in front of it, and the ceiling hid the lamp at every one of these
+    // points.
+    const double ca = std::cos(0.3), sa = std::sin(0.3), cb = std::cos(0.2), sb = std::sin(0.2);
+    const Mat3 turn = Mat3(Vec3(1, 0, 0), Vec3(0, ca, sa), Vec3(0, -sa, ca)) *
+                      Mat3(Vec3(cb, sb, 0), Vec3(-sb, cb, 0), Vec3(0, 0, 1));
+    auto at = [&](double x, double y, double z) { return turn * Vec3(x, y, z); };
+    const std::vector<Vec3> lamp = {at(3, 2, -0.5), at(4, 2, -0.5), at(4, 2, 0.5), at(3, 2, 0.5)};
+    const Scene s = scene_from_json(
+        scene_json(polygon_json("lamp", {lamp[0], lamp[1], lamp[2], lamp[3]}) + ", " +
+                   polygon_json("grey", {at(2, 2, -2), at(6, 2, -2), at(6, 2, 2), at(2, 2, 2)})));
+    const ExactDirectLight exact(s);
+    Rng rng(11);
+    int checked = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 p = at(rng.uniform(-1, 1), 2.0 - rng.uniform(1e-4, 1.0), rng.uniform(-0.5, 0.5));
+        const Vec3 n = turn * Vec3(1, 0, 0);
+        const double whole = std::abs(polygon_form_factor(p, n, lamp));
+        if (!(whole > 0.0)) continue;
+        ++checked;
+        CHECK(exact.visible_form_factor(0, p, n) == doctest::Approx(whole).epsilon(1e-12).scale(0));
+    }
+    CHECK(checked > 150);
+}
