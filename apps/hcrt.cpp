@@ -14,6 +14,87 @@
 #include "apps/interrupt.h"
 #include "core/error.h"
 
+namespace {
+
+using namespace hcrt::app;
+
+// The `render` subcommand's options, into `a`.
+CLI::App* add_render_command(CLI::App& app, RenderArgs& a) {
+    CLI::App* cmd = app.add_subcommand("render", "Render a scene to an image");
+    cmd->add_option("scene", a.scene, "Scene file (JSON, see docs/scene-format.md)")->required();
+    cmd->add_option("-o,--output", a.output,
+                    "Output image: .exr, .hdr, .pfm (linear) or .png, .jpg, .tif (clipped, sRGB)")
+        ->required();
+    cmd->add_option("--resolution", a.resolution, "Image size WIDTHxHEIGHT, e.g. 640x480");
+    cmd->add_option("--hemicube", a.hemicube, "Hemi-cube resolution n (even, 8 to 512)");
+    cmd->add_option("--integrator", a.integrator,
+                    "hemicube (the paper's method), exact (the reference) or auto (per light, "
+                    "the cheaper)")
+        ->check(CLI::IsMember({"hemicube", "exact", "auto"}));
+    cmd->add_option("--threads", a.threads,
+                    "Worker threads (default: all; 1 renders serially; 0 is all)")
+        ->check(CLI::Range(0, 4096));
+    cmd->add_option("--seed", a.seed, "Seed of every random number");
+    cmd->add_option("--set", a.sets, "Override a setting: render.KEY=VALUE or camera.KEY=VALUE")
+        ->take_all();
+    cmd->add_option("--crop", a.crop,
+                    "Render and write only pixels X0,Y0,X1,Y1 (in EXR placed in the full frame)")
+        ->delimiter(',')
+        ->expected(4);
+    cmd->add_option("--vsp", a.vsp, "Visible-surface processor: raster (default) or embree")
+        ->check(CLI::IsMember({"raster", "embree"}));
+    cmd->add_flag("--aov", a.aovs,
+                  "Add AOVs (position, normal, albedo, IDs, depth), see docs/outputs.md");
+    cmd->add_option("--scanline", a.scanline,
+                    "Write the intensity along image row Y as Y=FILE (.csv or .svg)");
+    cmd->add_flag("-q,--quiet", a.quiet, "No progress and no statistics");
+    return cmd;
+}
+
+// The `info` subcommand's options, into `a`.
+CLI::App* add_info_command(CLI::App& app, InfoArgs& a) {
+    CLI::App* cmd =
+        app.add_subcommand("info", "Describe a scene: objects, polygons, emitters, bounds, memory");
+    cmd->add_option("scene", a.scene, "Scene file")->required();
+    cmd->add_option("--resolution", a.resolution,
+                    "Image size WIDTHxHEIGHT for the memory estimate");
+    cmd->add_option("--set", a.sets, "Override a setting, as for render")->take_all();
+    cmd->add_flag("--aov", a.aovs, "Estimate the memory of a render with --aov");
+    return cmd;
+}
+
+// The `compare` subcommand's options, into `a`.
+CLI::App* add_compare_command(CLI::App& app, CompareArgs& a) {
+    CLI::App* cmd =
+        app.add_subcommand("compare", "Compare two images: RMSE, mean and maximum errors");
+    cmd->add_option("a", a.a, "Image (e.g. the hemi-cube render, .exr)")->required();
+    cmd->add_option("b", a.b, "Reference image (e.g. --set render.integrator=exact)")->required();
+    cmd->add_option("--mask", a.mask, "Only pixels whose objectID AOV (in A) is this object index");
+    cmd->add_flag("--interior", a.interior,
+                  "Only pixels whose 3x3 neighbourhood is one polygon (polygonID AOV in "
+                  "A) and not a light");
+    cmd->add_option("--error-image", a.error_image, "Write |A - B| to this image");
+    cmd->add_flag("--csv", a.csv, "One line of comma-separated values");
+    return cmd;
+}
+
+// The `plate2` subcommand's options, into `a`.
+CLI::App* add_plate2_command(CLI::App& app, Plate2Args& a) {
+    CLI::App* cmd =
+        app.add_subcommand("plate2",
+                           "Reproduce plate 2 a-h of Meyer 1990: images, scanline plots, errors "
+                           "against the exact integrator");
+    cmd->add_option("--scenes", a.scenes, "Folder with plate2-thin.json and plate2-large.json");
+    cmd->add_option("-o,--output", a.output, "Output folder");
+    cmd->add_option("--resolution", a.resolution, "Image size WIDTHxHEIGHT (default 256x256)");
+    cmd->add_option("--threads", a.threads, "Worker threads (default: all)")
+        ->check(CLI::Range(0, 4096));
+    cmd->add_flag("-q,--quiet", a.quiet, "No progress lines and no table on stdout");
+    return cmd;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     using namespace hcrt::app;
     install_interrupt_handlers();
@@ -23,81 +104,13 @@ int main(int argc, char** argv) {
     app.failure_message(CLI::FailureMessage::help);
 
     RenderArgs render;
-    CLI::App* render_cmd = app.add_subcommand("render", "Render a scene to an image");
-    render_cmd->add_option("scene", render.scene, "Scene file (JSON, see docs/scene-format.md)")
-        ->required();
-    render_cmd
-        ->add_option("-o,--output", render.output,
-                     "Output image: .exr, .hdr, .pfm (linear) or .png, .jpg, .tif (clipped, sRGB)")
-        ->required();
-    render_cmd->add_option("--resolution", render.resolution,
-                           "Image size WIDTHxHEIGHT, e.g. 640x480");
-    render_cmd->add_option("--hemicube", render.hemicube,
-                           "Hemi-cube resolution n (even, 8 to 512)");
-    render_cmd
-        ->add_option("--integrator", render.integrator,
-                     "hemicube (the paper's method), exact (the reference) or auto (per light, "
-                     "the cheaper)")
-        ->check(CLI::IsMember({"hemicube", "exact", "auto"}));
-    render_cmd
-        ->add_option("--threads", render.threads,
-                     "Worker threads (default: all; 1 renders serially; 0 is all)")
-        ->check(CLI::Range(0, 4096));
-    render_cmd->add_option("--seed", render.seed, "Seed of every random number");
-    render_cmd
-        ->add_option("--set", render.sets,
-                     "Override a setting: render.KEY=VALUE or camera.KEY=VALUE")
-        ->take_all();
-    render_cmd
-        ->add_option("--crop", render.crop,
-                     "Render and write only pixels X0,Y0,X1,Y1 (in EXR placed in the full frame)")
-        ->delimiter(',')
-        ->expected(4);
-    render_cmd
-        ->add_option("--vsp", render.vsp, "Visible-surface processor: raster (default) or embree")
-        ->check(CLI::IsMember({"raster", "embree"}));
-    render_cmd->add_flag("--aov", render.aovs,
-                         "Add AOVs (position, normal, albedo, IDs, depth), see docs/outputs.md");
-    render_cmd->add_option("--scanline", render.scanline,
-                           "Write the intensity along image row Y as Y=FILE (.csv or .svg)");
-    render_cmd->add_flag("-q,--quiet", render.quiet, "No progress and no statistics");
-
     InfoArgs info;
-    CLI::App* info_cmd =
-        app.add_subcommand("info", "Describe a scene: objects, polygons, emitters, bounds, memory");
-    info_cmd->add_option("scene", info.scene, "Scene file")->required();
-    info_cmd->add_option("--resolution", info.resolution,
-                         "Image size WIDTHxHEIGHT for the memory estimate");
-    info_cmd->add_option("--set", info.sets, "Override a setting, as for render")->take_all();
-    info_cmd->add_flag("--aov", info.aovs, "Estimate the memory of a render with --aov");
-
     CompareArgs compare;
-    CLI::App* compare_cmd =
-        app.add_subcommand("compare", "Compare two images: RMSE, mean and maximum errors");
-    compare_cmd->add_option("a", compare.a, "Image (e.g. the hemi-cube render, .exr)")->required();
-    compare_cmd->add_option("b", compare.b, "Reference image (e.g. --set render.integrator=exact)")
-        ->required();
-    compare_cmd->add_option("--mask", compare.mask,
-                            "Only pixels whose objectID AOV (in A) is this object index");
-    compare_cmd->add_flag("--interior", compare.interior,
-                          "Only pixels whose 3x3 neighbourhood is one polygon (polygonID AOV in "
-                          "A) and not a light");
-    compare_cmd->add_option("--error-image", compare.error_image, "Write |A - B| to this image");
-    compare_cmd->add_flag("--csv", compare.csv, "One line of comma-separated values");
-
     Plate2Args plate2;
-    CLI::App* plate2_cmd =
-        app.add_subcommand("plate2",
-                           "Reproduce plate 2 a-h of Meyer 1990: images, scanline plots, errors "
-                           "against the exact integrator");
-    plate2_cmd->add_option("--scenes", plate2.scenes,
-                           "Folder with plate2-thin.json and plate2-large.json");
-    plate2_cmd->add_option("-o,--output", plate2.output, "Output folder");
-    plate2_cmd->add_option("--resolution", plate2.resolution,
-                           "Image size WIDTHxHEIGHT (default 256x256)");
-    plate2_cmd->add_option("--threads", plate2.threads, "Worker threads (default: all)")
-        ->check(CLI::Range(0, 4096));
-    plate2_cmd->add_flag("-q,--quiet", plate2.quiet, "No progress lines and no table on stdout");
+    CLI::App* render_cmd = add_render_command(app, render);
+    CLI::App* info_cmd = add_info_command(app, info);
+    CLI::App* compare_cmd = add_compare_command(app, compare);
+    CLI::App* plate2_cmd = add_plate2_command(app, plate2);
 
     try {
         app.parse(argc, argv);
