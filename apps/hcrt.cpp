@@ -13,6 +13,7 @@
 #include "apps/commands.h"
 #include "apps/interrupt.h"
 #include "core/error.h"
+#include "core/scene/render_settings.h"
 
 namespace {
 
@@ -26,11 +27,14 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& a) {
                     "Output image: .exr, .hdr, .pfm (linear) or .png, .jpg, .tif (clipped, sRGB)")
         ->required();
     cmd->add_option("--resolution", a.resolution, "Image size WIDTHxHEIGHT, e.g. 640x480");
-    cmd->add_option("--hemicube", a.hemicube, "Hemi-cube resolution n (even, 8 to 512)");
+    cmd->add_option("--hemicube", a.hemicube,
+                    "Hemi-cube resolution n (even, " + std::to_string(hcrt::kMinHemicube) + " to " +
+                        std::to_string(hcrt::kMaxHemicube) + ")");
     cmd->add_option("--integrator", a.integrator,
                     "hemicube (the paper's method), exact (the reference) or auto (per light, "
                     "the cheaper)")
-        ->check(CLI::IsMember({"hemicube", "exact", "auto"}));
+        ->check(CLI::IsMember(std::vector<std::string>(hcrt::kIntegratorNames.begin(),
+                                                       hcrt::kIntegratorNames.end())));
     cmd->add_option("--threads", a.threads,
                     "Worker threads (default: all; 1 renders serially; 0 is all)")
         ->check(CLI::Range(0, 4096));

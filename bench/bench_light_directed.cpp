@@ -71,7 +71,7 @@ std::vector<Point> camera_points(const Scene& scene, size_t count) {
 
 void set_reference(Workload& w) {
     const ExactDirectLight exact(w.scene);
-    const double offset = w.scene.render.offset * w.scene.bounds.diagonal();
+    const double offset = w.scene.render.offset_share * w.scene.bounds.diagonal();
     double lit = 0.0;
     int lit_count = 0;
     for (const Point& pt : w.points) {

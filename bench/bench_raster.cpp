@@ -72,8 +72,7 @@ void hemicube(benchmark::State& state, const std::string& kind, bool use_embree,
 // each iteration, each block timed on its own (which goes first alternates too). Both see the
 // machine within milliseconds of each other, so their ratio ("speed-up", the Embree time over
 // the rasterizer's) does not follow the clock's drift, which can slow every repetition of one
-// separate benchmark and none of its partner's (seen: the room's 1k rasterizer at 27 us in
-// all five repetitions of a run, 21 us in the runs before and after).
+// separate benchmark and none of its partner's.
 void hemicube_paired(benchmark::State& state, const std::string& kind, int64_t triangles, int n) {
     BenchScene& s = scene(kind, triangles);
     const auto& views = n == 32 ? s.views32 : (n == 64 ? s.views64 : s.views128);

@@ -4,9 +4,8 @@
 // The rasterizer's buffers are read and written a 64-byte vector at a time. Vector-sized
 // pieces of a buffer that starts off a line boundary each straddle two lines: every access
 // becomes two, and a load right after a store of the same piece may wait for the store to
-// reach the cache instead of taking its data forwarded. Measured: 3-5% of a hemi-cube at 100k
-// triangles, while each cluster's projected vertices were stored and then looked up at once
-// (clusters drawn unpacked still are).
+// reach the cache instead of taking its data forwarded (docs/benchmarks.md, "Figures behind
+// choices in the kernels").
 
 #include <cstddef>
 #include <new>

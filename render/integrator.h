@@ -119,9 +119,18 @@ enum AovChannel : int {
     kAovDepth,
     kAovCount
 };
-inline constexpr const char* kAovNames[kAovCount] = {
-    "P.X",      "P.Y",      "P.Z",      "N.X",      "N.Y",       "N.Z",
-    "albedo.R", "albedo.G", "albedo.B", "objectID", "polygonID", "Z"};
+inline constexpr const char* kAovNames[kAovCount] = {"P.X",
+                                                     "P.Y",
+                                                     "P.Z",
+                                                     "N.X",
+                                                     "N.Y",
+                                                     "N.Z",
+                                                     "albedo.R",
+                                                     "albedo.G",
+                                                     "albedo.B",
+                                                     kObjectIdChannel,
+                                                     kPolygonIdChannel,
+                                                     "Z"};
 
 std::vector<std::string> image_channels(bool aovs);
 

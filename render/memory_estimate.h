@@ -2,11 +2,8 @@
 // How much memory a render of a scene takes, before it starts: for `hcrt info`, and for the
 // warning (and refusal) that a render of a huge scene gives before any long work.
 //
-// The scene model is counted from its own arrays. The per-triangle cost of what a render
-// builds from it (the rasterizer's copy, the BVH and ray caster, the emitters) and the peak
-// while they are built is measured, not derived: kRenderBytesPerTriangle comes from peak
-// resident sizes of renders of 1 and 3 spheres of 1,047,552 triangles each on this build
-// (docs/benchmarks.md, "Memory").
+// The scene model is counted from its own arrays; what a render builds per triangle is
+// kRenderBytesPerTriangle (core/scene/scene.h, where the loader's estimate reads it too).
 
 #include <cstddef>
 #include <cstdint>
@@ -17,7 +14,6 @@
 
 namespace hcrt {
 
-inline constexpr double kRenderBytesPerTriangle = 262.0;
 // Radiosity's second copy of the rasterizer's scene, with triangle IDs: 23 to 37 bytes per
 // triangle in the shipped scenes (more for small scenes, whose clusters are part empty).
 inline constexpr double kGatherSceneBytesPerTriangle = 40.0;

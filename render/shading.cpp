@@ -43,7 +43,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
     ctx->dff = &shared_delta_form_factors(scene.render.hemicube, scene.render.form_factors);
     const double diagonal = std::max(scene.bounds.diagonal(), 1e-300);
     ctx->hemicube.n = scene.render.hemicube;
-    ctx->hemicube.offset = scene.render.offset * diagonal;
+    ctx->hemicube.offset = scene.render.offset_share * diagonal;
     // Far below the offset: only geometry closer than this along a face's axis is dropped.
     ctx->hemicube.near = 1e-6 * ctx->hemicube.offset + 1e-15 * diagonal;
     ctx->light_directed.hemicube = ctx->hemicube;

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hcrt {
@@ -44,6 +45,14 @@ struct Image {
 };
 
 Image make_image(int width, int height, std::vector<std::string> channels);
+
+// The channels that hold integer IDs (the objectID and polygonID AOVs, docs/outputs.md): a
+// format that can keep them as integers (EXR) does.
+inline constexpr const char* kObjectIdChannel = "objectID";
+inline constexpr const char* kPolygonIdChannel = "polygonID";
+inline bool is_id_channel(std::string_view name) {
+    return name == kObjectIdChannel || name == kPolygonIdChannel;
+}
 
 enum class ImageFormat { exr, hdr, pfm, png, jpg, tif };
 

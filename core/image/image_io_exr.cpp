@@ -1,7 +1,7 @@
 // EXR files through OpenEXR: the whole of libhcrt_exr.so, loaded on first use by
-// core/image/image.cpp. OpenEXR (the library OpenImageIO writes EXR with) loads in about 5 ms, so
-// an EXR render does not pay for OpenImageIO's 0.4 s; it is a module of its own so that programs
-// that write no EXR do not load it either (core/image/image_io_plugin.h).
+// core/image/image.cpp. OpenEXR (the library OpenImageIO writes EXR with) loads far faster than
+// OpenImageIO, so an EXR render does not pay for OpenImageIO's load; it is a module of its own so
+// that programs that write no EXR do not load it either (core/image/image_io_plugin.h).
 
 #include <algorithm>
 #include <cerrno>
@@ -28,10 +28,6 @@
 
 namespace hcrt {
 namespace {
-
-bool is_id_channel(const std::string& name) {
-    return name == "objectID" || name == "polygonID";
-}
 
 // The file under OpenEXR's writer. Its destructors write the offset tables and cannot report
 // a failure, so every failed write is kept here and reported by close_exr().

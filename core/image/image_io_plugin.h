@@ -5,10 +5,11 @@
 // code in core/image/image_io_oiio.cpp (libhcrt_image_io.so: reading any other format, for
 // `hcrt compare`).
 //
-// Debian's OpenImageIO pulls in about 260 shared libraries (OpenCV, ffmpeg, GDAL, ...), and
-// loading them takes about 0.4 s. So only libhcrt_image_io.so links OpenImageIO, and no render
-// loads it. OpenEXR, libtiff and libjpeg-turbo load in milliseconds, but programs that write
-// none of their formats need not pay even that. Everything else, and every program that does
+// Debian's OpenImageIO pulls in about 260 shared libraries (OpenCV, ffmpeg, GDAL, ...), which
+// take a noticeable share of a short render to load (docs/benchmarks.md, "Start-up"). So only
+// libhcrt_image_io.so links OpenImageIO, and no render loads it. OpenEXR, libtiff and
+// libjpeg-turbo load much faster, but programs that write none of their formats need not pay
+// even that. Everything else, and every program that does
 // no such I/O, starts without them.
 //
 // Both sides are built from this tree with the same compiler, so C++ types cross the boundary;

@@ -1,7 +1,7 @@
 // TIFF and JPEG files through libtiff and libjpeg-turbo: the whole of libhcrt_tiff_jpeg.so,
-// loaded on first use by core/image/image.cpp. The two load in a few milliseconds (libtiff links
-// libjpeg-turbo itself), so a render to TIFF or JPEG does not pay for OpenImageIO's 0.4 s; it
-// is a module of its own so that programs that write neither do not load them either
+// loaded on first use by core/image/image.cpp. The two load far faster than OpenImageIO (libtiff
+// links libjpeg-turbo itself), so a render to TIFF or JPEG does not pay for OpenImageIO's
+// load; it is a module of its own so that programs that write neither do not load them either
 // (core/image/image_io_plugin.h). It writes only: other libraries' readers check what it writes.
 
 #include <cerrno>

@@ -1,7 +1,7 @@
 #pragma once
 // PNG files through libpng, linked into core: PNG is the format most renders are written to,
-// and libpng loads in about a millisecond where OpenImageIO takes 0.4 s
-// (core/image/image_io_plugin.h). Used by core/image/image.cpp only.
+// and libpng loads far faster than OpenImageIO (core/image/image_io_plugin.h). Used by
+// core/image/image.cpp only.
 
 #include <cstdint>
 #include <filesystem>

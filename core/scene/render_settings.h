@@ -2,8 +2,10 @@
 // Every integrator setting of a render: the scene file's `render` block, each key overridable
 // from the command line (`--set render.KEY=VALUE`). docs/scene-format.md documents each.
 
+#include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace hcrt {
 
@@ -17,6 +19,12 @@ enum class IntegratorKind {
     exact,      // analytic direct light from polygonal emitters (the reference)
     automatic,  // per emitter and point, the cheaper of the two ("auto")
 };
+// Their names in the scene file and on the command line, in IntegratorKind's order.
+inline constexpr std::array<std::string_view, 3> kIntegratorNames = {"hemicube", "exact", "auto"};
+
+// The range of every hemi-cube resolution n (even).
+inline constexpr int kMinHemicube = 8;
+inline constexpr int kMaxHemicube = 512;
 
 // Light that arrives after bouncing off other surfaces.
 enum class IndirectKind {
@@ -32,7 +40,7 @@ enum class AdaptiveMeasure {
 
 struct RenderSettings {
     IntegratorKind integrator = IntegratorKind::hemicube;
-    int hemicube = 32;            // n: top face n x n, side faces n x n/2; even, 8 to 512
+    int hemicube = 32;            // n: top face n x n, side faces n x n/2 (kMinHemicube ...)
     bool light_directed = true;   // hemi-cubes rasterized only in windows over the emitters
     int emitter_resolution = 16;  // K: light-directed windows give each emitter ~K x K pixels
     bool exact_outline = true;    // light-directed: emitters' outlines exact, not sampled
@@ -59,7 +67,7 @@ struct RenderSettings {
     int irradiance_min_spacing = 2;
     int irradiance_max_spacing = 32;
     int irradiance_hemicube = 48;
-    double offset = 1e-6;  // hemi-cube offset along the normal, x scene diagonal
+    double offset_share = 1e-6;  // hemi-cube offset along the normal, x scene diagonal ("offset")
 };
 
 }  // namespace hcrt

@@ -90,6 +90,17 @@ struct Scene {
     }
 };
 
+// What a render builds per scene triangle (the rasterizer's copy, the BVH and ray caster, the
+// emitters) and the peak while it builds them: measured, not derived, from peak resident sizes
+// of renders of 1 and 3 spheres of 1,047,552 triangles each (docs/benchmarks.md, "Memory").
+// It lives here, below the render layer that builds these, because the loader needs it first.
+inline constexpr double kRenderBytesPerTriangle = 262.0;
+// What a triangle of a tessellated object takes to load (its triangle, its polygon, three
+// vertex indices and positions) and then to render.
+inline constexpr double kLoadBytesPerTriangle = sizeof(Triangle) + sizeof(Polygon) +
+                                                3 * sizeof(uint32_t) + 3 * sizeof(Vec3) +
+                                                kRenderBytesPerTriangle;
+
 // Adds a polygon (already in world space) to `scene` with its triangulation; the caller has
 // validated it. Returns its index.
 int add_polygon(Scene& scene, int object, int material, SurfacePart part,

@@ -34,14 +34,14 @@ struct RenderKey {
 constexpr RenderKey kRenderKeyTable[] = {
     {"integrator",
      [](const JsonReader& v, RenderSettings& s) {
-         const std::string kind = v.choice({"hemicube", "exact", "auto"});
-         s.integrator = kind == "exact"  ? IntegratorKind::exact
-                        : kind == "auto" ? IntegratorKind::automatic
-                                         : IntegratorKind::hemicube;
+         const std::string kind = v.choice(kIntegratorNames);
+         s.integrator = static_cast<IntegratorKind>(
+             std::find(kIntegratorNames.begin(), kIntegratorNames.end(), kind) -
+             kIntegratorNames.begin());
      }},
     {"hemicube",
      [](const JsonReader& v, RenderSettings& s) {
-         s.hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         s.hemicube = static_cast<int>(v.integer(kMinHemicube, kMaxHemicube));
          if (s.hemicube % 2 != 0) v.fail("the hemi-cube resolution must be even");
      }},
     {"light_directed",
@@ -87,7 +87,8 @@ constexpr RenderKey kRenderKeyTable[] = {
      }},
     {"box",
      [](const JsonReader& v, RenderSettings& s) { s.box = static_cast<int>(v.integer(4, 1024)); }},
-    {"offset", [](const JsonReader& v, RenderSettings& s) { s.offset = v.number(0.0, 1e-2); }},
+    {"offset",
+     [](const JsonReader& v, RenderSettings& s) { s.offset_share = v.number(0.0, 1e-2); }},
     {"indirect",
      [](const JsonReader& v, RenderSettings& s) {
          s.indirect = v.choice({"none", "radiosity"}) == "radiosity" ? IndirectKind::radiosity
@@ -99,7 +100,7 @@ constexpr RenderKey kRenderKeyTable[] = {
      [](const JsonReader& v, RenderSettings& s) { s.radiosity_tolerance = v.number(1e-9, 1.0); }},
     {"gather_hemicube",
      [](const JsonReader& v, RenderSettings& s) {
-         s.gather_hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         s.gather_hemicube = static_cast<int>(v.integer(kMinHemicube, kMaxHemicube));
          if (s.gather_hemicube % 2 != 0) v.fail("the gather hemi-cube's resolution must be even");
      }},
     {"irradiance_cache",
@@ -108,7 +109,7 @@ constexpr RenderKey kRenderKeyTable[] = {
      [](const JsonReader& v, RenderSettings& s) { s.irradiance_accuracy = v.number(0.01, 1.0); }},
     {"irradiance_hemicube",
      [](const JsonReader& v, RenderSettings& s) {
-         s.irradiance_hemicube = static_cast<int>(v.integer(8, kMaxHemicube));
+         s.irradiance_hemicube = static_cast<int>(v.integer(kMinHemicube, kMaxHemicube));
          if (s.irradiance_hemicube % 2 != 0)
              v.fail("the records' hemi-cube resolution must be even");
      }},
@@ -145,9 +146,18 @@ constexpr int kDefaultFrustumResolution = 5;
 // double precision can tell from zero next to their coordinates; larger ones overflow.
 constexpr double kMinRadius = 1e-30;
 constexpr double kMaxRadius = 1e30;
-// What a triangle of a tessellated object takes to load and render (the scene model, plus
-// render/memory_estimate.h's measured per-triangle cost of what a render builds).
-constexpr double kBytesPerTriangle = 400.0;
+// Spheres' and cylinders' segments around: the default and the range (a sphere needs 4).
+constexpr int kDefaultTessellation = 24;
+constexpr int kMinSphereTessellation = 4, kMinCylinderTessellation = 3;
+constexpr int kMaxTessellation = 1024;
+// The triangles a sphere and a cylinder of `segments` make, at most (rings of quads, split in
+// two; a cylinder's caps are fans).
+double sphere_triangles(double segments) {
+    return segments * segments;
+}
+double cylinder_triangles(double segments) {
+    return 4.0 * segments;
+}
 // Mesh faces of more vertices are refused: checking and triangulating one costs its square.
 constexpr size_t kMaxMeshFaceVertices = 4096;
 
@@ -256,13 +266,15 @@ class Loader {
             if (!o.is_object() || !o.contains("type") || !o["type"].is_string()) continue;
             const std::string type = o["type"].get<std::string>();
             if (type != "sphere" && type != "cylinder") continue;
-            double segments = 24;
+            double segments = kDefaultTessellation;
             if (o.contains("tessellation") && o["tessellation"].is_number()) {
-                segments = std::clamp(o["tessellation"].get<double>(), 3.0, 1024.0);
+                segments = std::clamp(o["tessellation"].get<double>(),
+                                      double(kMinCylinderTessellation), double(kMaxTessellation));
             }
-            triangles += type == "sphere" ? segments * segments : 2 * segments + 2 * segments;
+            triangles +=
+                type == "sphere" ? sphere_triangles(segments) : cylinder_triangles(segments);
         }
-        const double bytes = triangles * kBytesPerTriangle;
+        const double bytes = triangles * kLoadBytesPerTriangle;
         if (bytes > physical) {
             objects.fail("the spheres and cylinders alone make about " +
                          std::to_string(static_cast<long long>(triangles)) + " triangles, about " +
@@ -490,7 +502,8 @@ class Loader {
     void read_sphere(const JsonReader& o, int material, const Mat4& transform) {
         const Vec3 centre = o.at("center").vec3();
         const double radius = o.at("radius").number(kMinRadius, kMaxRadius);
-        const int segments = static_cast<int>(o.integer_or("tessellation", 24, 4, 1024));
+        const int segments = static_cast<int>(o.integer_or(
+            "tessellation", kDefaultTessellation, kMinSphereTessellation, kMaxTessellation));
         const int rings = std::max(2, segments / 2);
         Mat4 place(radius);
         place[3] = Vec4(centre, 1.0);
@@ -523,7 +536,8 @@ class Loader {
     void read_cylinder(const JsonReader& o, int material, const Mat4& transform) {
         const Vec3 base = o.at("base").vec3(), top = o.at("top").vec3();
         const double radius = o.at("radius").number(kMinRadius, kMaxRadius);
-        const int segments = static_cast<int>(o.integer_or("tessellation", 24, 3, 1024));
+        const int segments = static_cast<int>(o.integer_or(
+            "tessellation", kDefaultTessellation, kMinCylinderTessellation, kMaxTessellation));
         const bool caps = o.boolean_or("caps", true);
         const Vec3 axis = top - base;
         if (!(glm::length(axis) > 0.0)) o.at("top").fail("'top' is the same point as 'base'");

@@ -36,6 +36,5 @@ std::span<const std::string_view> render_keys();
 
 // Limits the loader enforces, for messages and tests.
 inline constexpr int kMaxImageSide = 16384;
-inline constexpr int kMaxHemicube = 512;
 
 }  // namespace hcrt

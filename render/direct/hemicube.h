@@ -14,6 +14,7 @@
 
 #include <array>
 
+#include "core/scene/render_settings.h"
 #include "raster/visible_surface_processor.h"
 #include "render/direct/delta_form_factors.h"
 #include "render/direct/emitters.h"
@@ -21,8 +22,8 @@
 namespace hcrt {
 
 struct HemicubeParams {
-    int n = 32;
-    double offset = 1e-6;  // absolute, along the normal
+    int n = RenderSettings{}.hemicube;
+    double offset = 1e-6;  // absolute, along the normal (render.offset times the diagonal)
     double near = 1e-12;   // absolute
 };
 

@@ -64,7 +64,7 @@ struct LightDirectedParams {
     HemicubeParams hemicube;  // n, offset and near, as for the full hemi-cube
     // render.emitter_resolution; 0 puts every window on the hemi-cube's own grid (nx = ny = n),
     // where the sum is the full hemi-cube's (for tests)
-    int k = 16;
+    int k = RenderSettings{}.emitter_resolution;
     int max_window_pixels = kMaxWindowPixels;
     // How a window's pixels weigh (render.emitter_outline): false sums the pixels that see the
     // emitter, as the full hemi-cube does; true takes the emitter's outline exactly (see

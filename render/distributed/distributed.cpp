@@ -279,7 +279,7 @@ uint64_t scene_fingerprint(const Scene& scene) {
                      double(r.irradiance_min_spacing),
                      double(r.irradiance_max_spacing),
                      double(r.irradiance_hemicube),
-                     r.offset}) {
+                     r.offset_share}) {
         add(v);
     }
     return hash_combine(h, r.seed);

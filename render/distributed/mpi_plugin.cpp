@@ -56,7 +56,7 @@ bool init(int& rank, int& size, std::string& error) {
     // Ranks that all run on this machine ask Open MPI for its ob1 layer (shared memory there),
     // unless the user has chosen a messaging layer (OMPI_MCA_pml, which `mpirun --mca pml`
     // sets). Left to choose, Open MPI first starts its UCX layer, which fails without network
-    // hardware, before it settles on ob1: a job on one machine starts about 0.2 s sooner
+    // hardware, before it settles on ob1: a job on one machine starts sooner without that
     // (docs/benchmarks.md, "Two ranks against two threads"). Every rank decides alike, from
     // the sizes mpirun gives it.
     const char* world = std::getenv("OMPI_COMM_WORLD_SIZE");

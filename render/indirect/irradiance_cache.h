@@ -98,10 +98,11 @@ struct IrradianceRecord {
 };
 
 struct IrradianceCacheParams {
-    double accuracy = 0.2;                  // a
-    int min_spacing = 2, max_spacing = 32;  // image pixels, powers of two
-    int hemicube = 48;                      // n of the records' gathers
-    HemicubeParams offsets;                 // the offset and near distance (absolute)
+    double accuracy = RenderSettings{}.irradiance_accuracy;     // a
+    int min_spacing = RenderSettings{}.irradiance_min_spacing;  // image pixels, powers of two
+    int max_spacing = RenderSettings{}.irradiance_max_spacing;
+    int hemicube = RenderSettings{}.irradiance_hemicube;  // n of the records' gathers
+    HemicubeParams offsets;                               // the offset and near distance (absolute)
     FormFactorRule rule = FormFactorRule::exact;
     // Called with the fraction done, from one thread at a time; may be empty.
     std::function<void(double)> progress;

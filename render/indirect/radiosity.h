@@ -42,7 +42,7 @@ namespace hcrt {
 struct RadiosityParams {
     double patch_size = 1.0;  // a patch's edges are at most about this long (scene units)
     int hemicube = 32;        // n of the patches' hemi-cubes
-    double tolerance = 1e-3;  // of the largest reflected radiosity, per iteration
+    double tolerance = RenderSettings{}.radiosity_tolerance;  // of the largest reflected B
     int max_iterations = 10000;
     HemicubeParams offsets;  // the offset and near distance (absolute); n is `hemicube`
     FormFactorRule rule = FormFactorRule::exact;
@@ -187,7 +187,7 @@ double radiosity_patch_size(const Scene& scene);
 size_t radiosity_patch_count(const Scene& scene, double patch_size);
 double radiosity_bytes_bound(size_t patches, int hemicube);
 // The same, expected: a row holds about 0.2 of its hemi-cube's pixels as distinct patch sides
-// (measured at n = 32: 562 in the room, 531 in the Cornell box), and at most half the sides.
+// (as measured in the shipped scenes at n = 32), and at most half the sides.
 double radiosity_bytes_estimate(size_t patches, int hemicube);
 inline constexpr double kMaxRadiosityBytes = 4.0 * (1ull << 30);
 

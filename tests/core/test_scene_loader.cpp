@@ -99,7 +99,7 @@ TEST_CASE("every render key is read and can be overridden") {
     CHECK(s.render.clip == 1.5);
     CHECK(s.render.seed == 9);
     CHECK(s.render.box == 32);
-    CHECK(s.render.offset == 1e-5);
+    CHECK(s.render.offset_share == 1e-5);
     CHECK(s.render.indirect == IndirectKind::radiosity);
     CHECK(s.render.patch_size == 0.25);
     CHECK(s.render.radiosity_tolerance == 1e-4);
