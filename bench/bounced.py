@@ -72,6 +72,22 @@ def main():
             ratio = "" if method == "direct" else f" ({t / base_t:.1f}x, {m / base_m:.2f}x)"
             cells.append(f"{t:.2f} s, {m / 1024:.0f} MB{ratio}")
         print(f"| `{os.path.basename(scene)}` | " + " | ".join(cells) + " |")
+    # Issue 31's targets: the cache at most 2x direct light's time in the shipped rooms, and a
+    # scanned mesh at most 3x its time and 2x its memory.
+    print()
+    print("| against the targets | time, cache / direct | memory, cache / direct |")
+    print("|---|---|---|")
+    for scene in scenes:
+        name = os.path.basename(scene)
+        mesh = name in ("rock.json", "bunny.json")
+        t = (statistics.median(times[(scene, "bounced, cache")]) /
+             statistics.median(times[(scene, "direct")]))
+        m = memory[(scene, "bounced, cache")] / memory[(scene, "direct")]
+        time_cell = f"{t:.1f}x against at most {3 if mesh else 2}x, " + \
+            ("met" if t <= (3 if mesh else 2) else "missed")
+        memory_cell = (f"{m:.2f}x against at most 2x, {'met' if m <= 2 else 'missed'}"
+                       if mesh else "(no target)")
+        print(f"| `{name}` | {time_cell} | {memory_cell} |")
 
 
 if __name__ == "__main__":

@@ -3,11 +3,14 @@
 
 Each benchmark's best repetition counts (the shortest time), as in bench/ratio_reporter.h;
 every ratio is of two benchmarks of the same file (one process). bench/run_all.sh writes the
-files and calls this:
-    bench/summarize.py out/bench/raster.json out/bench/integrator.json \
+files and calls this, with --out, to write each table to a file of its own in that folder:
+    bench/summarize.py [--out FOLDER] out/bench/raster.json out/bench/integrator.json \
         out/bench/light_directed.json out/bench/mesh_load.json
 """
+import contextlib
+import io
 import json
+import os
 import re
 import sys
 
@@ -57,6 +60,24 @@ def raster_tables(best):
         for name, b in sorted(tp, key=lambda x: int(x[0].split(":")[-1])):
             print(f"| {name.split(':')[-1]} px | {b['px/tri']:.2f} | {b['Mtris/s']:.1f} | "
                   f"{b['Gpix/s']:.3f} |")
+    # Issue 3's targets: the room at n = 32 against Embree, and 1-pixel triangles.
+    targets = [(1000, 8.0), (10000, 4.0), (100000, 2.5)]
+    cells = []
+    for tris, target in targets:
+        r = rows.get(("room", tris, 32), {})
+        if "raster" in r and "embree" in r:
+            ratio = us(r["embree"]) / us(r["raster"])
+            cells.append(f"{ratio:.2f}x against at least {target:g}x, "
+                         f"{'met' if ratio >= target else 'missed'}")
+        else:
+            cells.append("not measured")
+    one = best.get("throughput/512x512/px:1")
+    cells.append(f"{one['Mtris/s']:.1f} Mtris/s against at least 25, "
+                 f"{'met' if one['Mtris/s'] >= 25 else 'missed'}" if one else "not measured")
+    print()
+    print("| against the targets | ~1k triangles | ~10k | ~100k | 1-pixel triangles |")
+    print("|---|---|---|---|---|")
+    print("| best of the repetitions | " + " | ".join(cells) + " |")
 
 
 def paired_table(path):
@@ -181,13 +202,32 @@ def mesh_load_table(best):
     print()
 
 
-for path in sys.argv[1:]:
-    context, best = best_runs(path)
-    reps = max(b.get("repetitions", 1) for b in best.values())
-    print(f"<!-- {path}: {context['date']}, {context['num_cpus']} CPUs, best of {reps} -->")
-    raster_tables(best)
-    paired_table(path)
-    integrator_table(best)
-    light_directed_tables(best)
-    mesh_load_table(best)
-    print()
+def main():
+    args = sys.argv[1:]
+    out = None
+    if args[:1] == ["--out"]:
+        out, args = args[1], args[2:]
+    for path in args:
+        context, best = best_runs(path)
+        tables = [("raster", lambda: raster_tables(best)), ("paired", lambda: paired_table(path)),
+                  ("integrator", lambda: integrator_table(best)),
+                  ("light_directed", lambda: light_directed_tables(best)),
+                  ("mesh_load", lambda: mesh_load_table(best))]
+        for name, table in tables:
+            if out is None:
+                table()
+                continue
+            # Each table to a file of its own (bench/report.py puts it in its place), if it
+            # prints anything from this file's benchmarks.
+            text = io.StringIO()
+            with contextlib.redirect_stdout(text):
+                table()
+            if text.getvalue().strip():
+                with open(os.path.join(out, name + ".md"), "w") as f:
+                    f.write(text.getvalue())
+        if out is None:
+            print()
+
+
+if __name__ == "__main__":
+    main()
