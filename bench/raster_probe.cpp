@@ -11,6 +11,7 @@
 
 #include "bench/workloads.h"
 #include "raster/rasterizer.h"
+#include "raster/simd.h"
 
 using namespace hcrt;
 
@@ -55,10 +56,10 @@ int main(int argc, char** argv) {
     const double v = double(stats.views);
     std::printf(
         "hemicubes %d  submitted %.0f  set up %.0f  tiles %.0f  pixels %.0f  clipped %.1f  "
-        "checksum %llu\n",
+        "checksum %llu (%s)\n",
         count, stats.triangles_submitted / v, stats.triangles_setup / v, stats.tiles_touched / v,
         stats.pixels_written / v, stats.triangles_clipped / v,
-        static_cast<unsigned long long>(checksum));
+        static_cast<unsigned long long>(checksum), simd::instruction_set());
     std::printf(
         "nodes %.0f  clusters %.0f (inside %.0f, packed in %.0f faces)  transformed %.0f  "
         "projected %.0f  triangle-faces %.0f  outcode-culled %.0f  empty %.0f\n",

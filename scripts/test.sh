@@ -5,7 +5,8 @@
 #     kernels (HCRT_ARCH=x86-64, x86-64-v3), and a Debug build, whose internal checks
 #     (HCRT_DCHECK) are on, of the raster and render tests;
 #  2. the fuzz targets, about a minute in all (tests/fuzz/run_fuzzers.sh);
-#  3. the Release build (build/release) with its tests and benchmarks, and the whole suite.
+#  3. the Release build (build/release) with its tests and benchmarks and MPI required, and the
+#     whole suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh --test
@@ -28,6 +29,8 @@ echo "== fuzz targets"
 tests/fuzz/run_fuzzers.sh 12
 
 echo "== Release: the whole suite"
-cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release -DHCRT_BUILD_TESTS=ON -DHCRT_BUILD_BENCH=ON
+# HCRT_MPI=ON: a machine without MPI fails here rather than leaving the MPI tests out.
+cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release -DHCRT_BUILD_TESTS=ON -DHCRT_BUILD_BENCH=ON \
+  -DHCRT_MPI=ON
 cmake --build build/release -j2
 ctest --test-dir build/release -j2 --output-on-failure

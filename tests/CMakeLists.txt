@@ -55,8 +55,12 @@ hcrt_add_test_program(test_apps SOURCES apps/test_cli.cpp)
 target_compile_definitions(test_apps PRIVATE HCRT_BINARY="$<TARGET_FILE:hcrt>")
 add_dependencies(test_apps hcrt)
 
-# Renders spread over an MPI job: where libhcrt_mpi.so is built and mpirun is installed.
+# Renders spread over an MPI job: where libhcrt_mpi.so is built and mpirun is installed (with
+# HCRT_MPI=ON, as scripts/test.sh builds, both must be).
 find_program(HCRT_MPIRUN mpirun)
+if(HCRT_MPI STREQUAL "ON" AND NOT (TARGET hcrt_mpi AND HCRT_MPIRUN))
+  message(FATAL_ERROR "HCRT_MPI is ON, but mpirun was not found: install openmpi-bin")
+endif()
 if(TARGET hcrt_mpi AND HCRT_MPIRUN)
   set(_mpi_test "mpi: 2 ranks give one process's bytes; bad input, a killed rank and an interrupt end cleanly")
   add_test(NAME "${_mpi_test}"
@@ -68,6 +72,16 @@ if(TARGET hcrt_mpi AND HCRT_MPIRUN)
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()
 
+# The rasterizer's probe checksums (CONTRIBUTING.md): where the benchmarks are built.
+if(HCRT_BUILD_BENCH)
+  add_test(NAME "raster: the probe checksums are the recorded ones"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/raster/probe_checksums.sh $<TARGET_FILE:raster_probe>)
+endif()
+
 # The layering rule (CONTRIBUTING.md): no include points up a layer or across folders.
 add_test(NAME "layers: no include points up a layer"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layers.sh ${PROJECT_SOURCE_DIR})
+
+# The docs: links and anchors resolve, no history, every render key documented.
+add_test(NAME "docs: links resolve, no history, every render key documented"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_docs.sh ${PROJECT_SOURCE_DIR})

@@ -3,6 +3,8 @@
 
 #include <doctest/doctest.h>
 
+#include <chrono>
+
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -108,14 +110,20 @@ pid_t spawn_hcrt(const std::vector<std::string>& args) {
 
 // Waits until process `pid` runs hcrt (the fork has exec'd, which resets the handlers it
 // inherited from this test) and catches SIGINT (its handler is installed: /proc's SigCgt mask).
+// Waits until process pid runs hcrt and catches SIGINT; fails the test after a minute (a
+// process that never gets there is a bug, not a slow machine).
 void wait_until_catching(pid_t pid) {
     const fs::path exe = "/proc/" + std::to_string(pid) + "/exe";
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    auto waited_too_long = [&] { return std::chrono::steady_clock::now() > deadline; };
     for (;;) {
         std::error_code ec;
         if (fs::equivalent(fs::read_symlink(exe, ec), HCRT_BINARY, ec)) break;
+        REQUIRE_MESSAGE(!waited_too_long(), "process ", pid, " never became hcrt");
         ::usleep(1000);
     }
     for (;;) {
+        REQUIRE_MESSAGE(!waited_too_long(), "process ", pid, " never caught SIGINT");
         std::ifstream status("/proc/" + std::to_string(pid) + "/status");
         std::string line;
         while (std::getline(status, line)) {

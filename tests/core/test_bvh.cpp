@@ -54,8 +54,11 @@ TEST_CASE("BVH leaves hold every primitive once and respect the leaf size") {
         CHECK(n.count <= 8u);
         for (uint32_t i = n.first; i < n.first + n.count; ++i) {
             seen.insert(bvh.order[i]);
-            CHECK(n.bounds.lo.x <= boxes[bvh.order[i]].lo.x);
-            CHECK(n.bounds.hi.y >= boxes[bvh.order[i]].hi.y);
+            const Aabb& b = boxes[bvh.order[i]];
+            for (int a = 0; a < 3; ++a) {
+                CHECK(n.bounds.lo[a] <= b.lo[a]);
+                CHECK(n.bounds.hi[a] >= b.hi[a]);
+            }
         }
     }
     CHECK(seen.size() == boxes.size());

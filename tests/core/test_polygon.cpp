@@ -43,11 +43,16 @@ TEST_CASE("triangulation preserves area of convex and non-convex polygons") {
         CHECK(windings_agree(l));
     }
     SUBCASE("comb with deep notches, tilted in 3-D") {
+        // Seven teeth 1 wide and 4 high on a back 13 x 1, notches 1 wide between them: the
+        // area is 13 + 7 * 4 = 41, and the tilt (y to 0.6 y along y and 0.8 y along z) keeps
+        // lengths along y.
         std::vector<Vec3> comb;
         const int teeth = 7;
         for (int i = 0; i < teeth; ++i) {
+            if (i > 0) comb.push_back({2.0 * i, -4, 0});
             comb.push_back({2.0 * i, 0, 0});
             comb.push_back({2.0 * i + 1, 0, 0});
+            if (i + 1 < teeth) comb.push_back({2.0 * i + 1, -4, 0});
         }
         comb.push_back({2.0 * teeth - 1, -5, 0});
         comb.push_back({0, -5, 0});
@@ -56,8 +61,9 @@ TEST_CASE("triangulation preserves area of convex and non-convex polygons") {
         std::vector<Vec3> tilted;
         for (const Vec3& p : comb)
             tilted.push_back({p.x, p.y * 0.6, p.y * 0.8 + 10.0});
-        const double area = fit_plane(tilted).area;
-        CHECK(triangulated_area(tilted) == doctest::Approx(area).epsilon(1e-12));
+        REQUIRE(tilted.size() == 4 * teeth);
+        CHECK(triangulated_area(tilted) == doctest::Approx(41.0).epsilon(1e-12).scale(0));
+        CHECK(fit_plane(tilted).area == doctest::Approx(41.0).epsilon(1e-12).scale(0));
         CHECK(triangulate_polygon(tilted).size() == tilted.size() - 2);
         CHECK(windings_agree(tilted));
     }

@@ -20,12 +20,26 @@ cp tests/data/mesh/*.stl "$corpus/stl/"
 cp tests/data/mesh/*.gltf tests/data/mesh/*.glb "$corpus/gltf/"
 cp docs/images/plate2/*.png tests/data/png/*.png "$corpus/png/"
 for t in scene obj ply stl gltf png; do
-  echo "fuzz_$t: ${seconds} s"
+  # Inputs up to the largest seed, so that no seed is cut short (the Sierpinski room's scene
+  # is over 100 KB), and at least 64 KB.
+  max_len=$(find "$corpus/$t" -type f -printf '%s\n' | sort -n | tail -1)
+  max_len=$(( max_len > 65536 ? max_len : 65536 ))
+  echo "fuzz_$t: ${seconds} s, inputs up to $max_len bytes"
+  set +e
   build/fuzz/tests/fuzz/fuzz_$t "$corpus/$t" -max_total_time="$seconds" -timeout=10 \
-    -rss_limit_mb=2048 -max_len=65536 -artifact_prefix=build/fuzz/findings/ -print_final_stats=1 \
-    2>&1 | grep -E "stat::number_of_executed_units|ERROR|SUMMARY|Done" || true
-  if ls build/fuzz/findings/ 2>/dev/null | grep -q .; then
-    echo "fuzz_$t: a finding is in build/fuzz/findings/" >&2
+    -rss_limit_mb=2048 -max_len="$max_len" -artifact_prefix=build/fuzz/findings/ \
+    -print_final_stats=1 >"build/fuzz/$t.log" 2>&1
+  status=$?
+  set -e
+  grep -E "stat::number_of_executed_units|ERROR|SUMMARY|Done" "build/fuzz/$t.log" || true
+  # A fuzzer that fails to start, finds something or runs no input fails the script.
+  if [ $status != 0 ] || ls build/fuzz/findings/ 2>/dev/null | grep -q .; then
+    echo "fuzz_$t: exit status $status; see build/fuzz/$t.log and build/fuzz/findings/" >&2
+    exit 1
+  fi
+  units=$(grep -oP 'stat::number_of_executed_units: \K[0-9]+' "build/fuzz/$t.log" || echo 0)
+  if [ "${units:-0}" -lt 100 ]; then
+    echo "fuzz_$t: only ${units:-0} inputs ran; see build/fuzz/$t.log" >&2
     exit 1
   fi
 done

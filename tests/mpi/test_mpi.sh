@@ -39,9 +39,14 @@ for threads in 1 2; do
   cmp -s "$work/one.png" "$work/two.png" || fail "PNG differs from one process's ($threads threads a rank)"
   cmp -s "$work/one-crop.exr" "$work/two-crop.exr" || fail "cropped EXR differs ($threads threads a rank)"
 done
-# The statistics are the job's: every pixel counted once.
+# The statistics are the job's: every pixel and sample counted once, as one process counts
+# them, and both ranks' threads.
 stats=$("${mpi[@]}" "$hcrt" render "$room" -o "$work/stats.png" --resolution 160x120 --threads 1 2>&1)
-grep -q "samples        .*(.* per pixel)" <<<"$stats" || fail "no statistics from rank 0"
+single=$("$hcrt" render "$room" -o "$work/stats.png" --resolution 160x120 --threads 2 2>&1)
+counts() { grep -oE '^  (samples|hemi-cubes|triangles) +[0-9]+' <<<"$1"; }
+[ -n "$(counts "$single")" ] || fail "no statistics from one process: $single"
+[ "$(counts "$stats")" = "$(counts "$single")" ] ||
+  fail "the job's samples, hemi-cubes or triangles are not one process's: $stats"
 grep -q "with 2 threads" <<<"$stats" || fail "the statistics do not count both ranks' threads: $stats"
 [ "$(grep -c '^wrote' <<<"$stats")" = 1 ] || fail "more than one rank reported"
 
@@ -56,6 +61,7 @@ for np in 2 3; do
   two=$(mpirun --oversubscribe $([ "$(id -u)" = 0 ] && echo --allow-run-as-root) -np $np \
     "$hcrt" render "$box" -o "$work/rad-two.exr" "${rad[@]}" --threads 1 2>&1)
   cmp -s "$work/rad-one.exr" "$work/rad-two.exr" || fail "radiosity at $np ranks differs from one process's"
+  grep -q '[0-9]* form factors' <<<"$one" || fail "no form factors in one process's statistics: $one"
   [ "$(grep -o '[0-9]* form factors' <<<"$one")" = "$(grep -o '[0-9]* form factors' <<<"$two")" ] ||
     fail "radiosity at $np ranks: the form factors are not counted once: $two"
   grep -q '[0-9]* records' <<<"$one" || fail "no irradiance-cache records: $one"

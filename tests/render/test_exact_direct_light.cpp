@@ -89,8 +89,10 @@ struct Exact {
 TEST_CASE("unoccluded rectangles match the closed form to 1e-9") {
     // docs/reference.md: a 1 x 1 square at height 2 centred above p: F = 0.0734776; a 2 x 2 square
     // at height 1: 0.5541264240.
-    CHECK(Exact(rect_json("lamp", -0.5, 0.5, -0.5, 0.5, 2.0))() ==
-          doctest::Approx(0.0734776).epsilon(1e-6));
+    CHECK(std::abs(Exact(rect_json("lamp", -0.5, 0.5, -0.5, 0.5, 2.0))() -
+                   4.0 * corner_rectangle_form_factor(0.5, 0.5, 2.0)) < 1e-9);
+    CHECK(4.0 * corner_rectangle_form_factor(0.5, 0.5, 2.0) ==
+          doctest::Approx(0.0734776).epsilon(1e-6).scale(0));
     CHECK(std::abs(Exact(rect_json("lamp", -1, 1, -1, 1, 1.0))() - 0.5541264240) < 1e-9);
     // Corner above p: the closed form with X = a/h, Y = b/h.
     for (double h : {0.5, 1.0, 3.0}) {

@@ -55,23 +55,37 @@ TEST_CASE("inside a closed emitting enclosure the sum is exactly the emitter's i
 }
 
 TEST_CASE("unoccluded square light: reference values and 1/n^2 convergence") {
-    // 1 x 1 square at height 2 centred above p: F = 0.0734776, hemi-cube error +4.5e-3 (n = 16),
-    // +1.1e-3 (32), +2.8e-4 (64).
+    // 1 x 1 square at height 2 centred above p: F = 0.0734776 (docs/reference.md). Its edges
+    // fall on pixel boundaries at n = 16, 32 and 64, so with exact delta form factors the
+    // hemi-cube's sum is exact; with the classic pixel-centre rule it overshoots by about
+    // 0.54 / n^2 of the hemisphere, +4.5e-3 (n = 16), +1.1e-3 (32), +2.8e-4 (64) here.
     const Vec3 p(0.0), up(0, 1, 0);
     CHECK(4 * corner_rectangle_form_factor(0.5, 0.5, 2.0) ==
-          doctest::Approx(0.0734776).epsilon(1e-6));
-    const double reference_error[] = {4.5e-3, 1.1e-3, 2.8e-4};
+          doctest::Approx(0.0734776).epsilon(1e-6).scale(0));
+    double errors[3];
     int k = 0;
     for (int n : {16, 32, 64}) {
-        const Scene s =
-            scene_from_json(scene_json(light_json(Vec3(0, 2, 0), 1, 1), render_block(n)));
-        HemicubeProbe probe(s);
-        const double exact = lambert(s, 0, p, up);
-        CHECK(exact == doctest::Approx(0.0734776).epsilon(1e-6));
-        const double error = probe(p, up).r / exact - 1.0;
         CAPTURE(n);
-        CHECK(error == doctest::Approx(reference_error[k++]).epsilon(0.15));
+        const std::string light = light_json(Vec3(0, 2, 0), 1, 1);
+        const Scene exact_rule = scene_from_json(scene_json(light, render_block(n)));
+        HemicubeProbe exact_probe(exact_rule);
+        const double exact = lambert(exact_rule, 0, p, up);
+        CHECK(exact == doctest::Approx(0.0734776).epsilon(1e-6).scale(0));
+        CHECK(std::abs(exact_probe(p, up).r / exact - 1.0) < 1e-12);
+        const Scene centre_rule = scene_from_json(scene_json(
+            light, R"({"light_directed": false, "form_factors": "centre", "hemicube": )" +
+                       std::to_string(n) + "}"));
+        HemicubeProbe centre_probe(centre_rule);
+        errors[k++] = centre_probe(p, up).r / exact - 1.0;
+        MESSAGE("n = ", n, ": the centre rule's error ", errors[k - 1]);
     }
+    // Measured: 4.48e-3, 1.113e-3, 2.78e-4; each within 5% of the reference, and the ratio of
+    // successive errors within 5% of 4 (the 1/n^2 law).
+    CHECK(errors[0] == doctest::Approx(4.5e-3).epsilon(0.05).scale(0));
+    CHECK(errors[1] == doctest::Approx(1.1e-3).epsilon(0.05).scale(0));
+    CHECK(errors[2] == doctest::Approx(2.8e-4).epsilon(0.05).scale(0));
+    CHECK(errors[0] / errors[1] == doctest::Approx(4.0).epsilon(0.05).scale(0));
+    CHECK(errors[1] / errors[2] == doctest::Approx(4.0).epsilon(0.05).scale(0));
 }
 
 TEST_CASE("unoccluded lights at several distances and tilts against Lambert's formula") {
@@ -124,7 +138,10 @@ TEST_CASE("thin light: aligned aliasing and the orientation-jitter mean") {
         HemicubeProbe probe(s);
         const double exact = lambert(s, 0, p, up);
         CAPTURE(n);
-        CHECK(probe(p, up).r / exact - 1.0 == doctest::Approx(expected[k++]).epsilon(0.2));
+        // Measured: -1, +0.2490, +0.2490, -0.0623 (within 0.4% of the reference); the test
+        // asks 1%.
+        CHECK(probe(p, up).r / exact - 1.0 ==
+              doctest::Approx(expected[k++]).epsilon(0.01).scale(0));
         if (n == 32) {
             Rng rng(3);
             double sum = 0.0, sum2 = 0.0;
@@ -136,8 +153,12 @@ TEST_CASE("thin light: aligned aliasing and the orientation-jitter mean") {
             }
             const double mean = sum / count, spread = std::sqrt(sum2 / count - mean * mean);
             MESSAGE("n = 32 with orientation jitter: mean ", mean, ", spread ", spread);
-            CHECK(std::abs(mean) < 0.03);
-            CHECK(spread == doctest::Approx(0.075).epsilon(0.4));
+            // Measured over these 512 turns: mean +2.03%, spread 6.48% (the reference's +2.7%
+            // and 7.5% are over 16); the test asks the mean within [1%, 3%] and the spread
+            // within 10% of what was measured.
+            CHECK(mean > 0.01);
+            CHECK(mean < 0.03);
+            CHECK(spread == doctest::Approx(0.0648).epsilon(0.1).scale(0));
         }
     }
 }
@@ -184,7 +205,9 @@ TEST_CASE("the offset: no self-shadowing on tessellated floors, no leaks at cont
         for (double z : {-0.4, 0.0, 0.2, 0.3}) {
             const Vec3 p(x, 0.0, z);
             const double exact = lambert(s, light, p, Vec3(0, 1, 0));
-            CHECK(probe(p, Vec3(0, 1, 0)).r == doctest::Approx(exact).epsilon(0.04));
+            // Measured: within 1.9% (pixel-centre aliasing of the light's outline at n = 32);
+            // the test asks 4%, relative. A point that saw its own floor would be far off.
+            CHECK(std::abs(probe(p, Vec3(0, 1, 0)).r / exact - 1.0) < 0.04);
         }
     }
     // Two rooms sharing a wall at x = 0; the light is in room x > 0. A floor point in the dark

@@ -162,7 +162,28 @@ TEST_CASE("the picture: light brightest, shadow darker than lit floor, mirror sh
         }
     }
     CHECK(lamp > 0);
-    CHECK(brightest == doctest::Approx(8.0).epsilon(1e-6));
+    CHECK(brightest == doctest::Approx(8.0).epsilon(1e-6).scale(0));
+    // The mirror (object 5) has no diffuse term: its pixels are its reflectance times what
+    // the reflected rays see. They see the lit room (not black), and with the reflectance
+    // halved every one of them halves, to float rounding.
+    const int oid = img.channel_index("objectID");
+    Scene dimmer = scene;
+    for (Material& m : dimmer.materials)
+        if (m.name == "mirror") m.specular *= 0.5;
+    const Image half = render_image(dimmer, options).image;
+    int mirror = 0;
+    double sum = 0.0;
+    for (int y = 0; y < 30; ++y) {
+        for (int x = 0; x < 40; ++x) {
+            if (img.at(x, y)[oid] != 6.0f) continue;
+            ++mirror;
+            sum += img.at(x, y)[0];
+            const float full = img.at(x, y)[0];
+            CHECK(std::abs(half.at(x, y)[0] - 0.5f * full) <= 1e-6f * full);
+        }
+    }
+    REQUIRE(mirror > 25);  // 34 of the 40 x 30 pixels
+    CHECK(sum / mirror > 0.05);
     CHECK(r.stats.hemicubes > 0);
     CHECK(r.stats.frusta > 0);
     CHECK(r.stats.samples == 40 * 30);

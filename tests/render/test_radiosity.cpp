@@ -411,10 +411,10 @@ TEST_CASE("a mesh's small polygons are grouped into patches, and bounce as fine 
                    render(0.8)),
         "test.json", HCRT_TEST_DATA_DIR);
     auto plain = [&](double patch) {
-        return scene_from_json(scene_json(
-            polygon_json("grey", {{-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}}) + "," +
-                ceiling + "," + lamp,
-            render(patch)));
+        return scene_from_json(
+            scene_json(polygon_json("grey", {{-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}}) +
+                           "," + ceiling + "," + lamp,
+                       render(patch)));
     };
     const Scene coarse = plain(0.8), fine = plain(0.1);
     const auto a = make_render_context(mesh, VspKind::raster);
@@ -449,8 +449,8 @@ TEST_CASE("a mesh's small polygons are grouped into patches, and bounce as fine 
         return std::array<double, 2>{std::abs(sum / sum_ref - 1.0), worst};
     };
     const auto grouped = errors(ra, 100), polygon = errors(*b->radiosity, 1);
-    MESSAGE("grouped: mean ", grouped[0], ", worst ", grouped[1], "; one polygon at 0.8: ",
-            polygon[0], ", ", polygon[1]);
+    MESSAGE("grouped: mean ", grouped[0], ", worst ", grouped[1],
+            "; one polygon at 0.8: ", polygon[0], ", ", polygon[1]);
     CHECK(grouped[0] < 0.026);
     CHECK(grouped[1] < 1.25 * polygon[1]);
 }

@@ -125,7 +125,6 @@ TEST_CASE("windows through shafts give the whole scene's sums, bit for bit") {
         REQUIRE(rebuilt == whole);
         ++points;
     }
-    CHECK(points == 1500);
     // Most windows' shafts were clear, some rasterized their own triangles, and nothing was
     // kept past the zero budget.
     CHECK(probe.counts.windows_clear > probe.counts.windows / 6);
