@@ -27,6 +27,7 @@ struct RenderArgs {
     std::string integrator;  // empty: as the scene says
     std::string scanline;
     bool aovs = false;
+    bool checkpoint = false;  // keep finished boxes in OUTPUT.checkpoint, resume from it
     bool quiet = false;
 };
 

@@ -51,6 +51,9 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& a) {
                   "Add AOVs (position, normal, albedo, IDs, depth), see docs/outputs.md");
     cmd->add_option("--scanline", a.scanline,
                     "Write the intensity along image row Y as Y=FILE (.csv or .svg)");
+    cmd->add_flag("--checkpoint", a.checkpoint,
+                  "Keep finished boxes in OUTPUT.checkpoint; run the same command again to "
+                  "resume an interrupted render");
     cmd->add_flag("-q,--quiet", a.quiet, "No progress and no statistics");
     return cmd;
 }

@@ -1,8 +1,12 @@
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
 #include <optional>
 #include <thread>
 
@@ -15,12 +19,14 @@
 #include "core/error.h"
 #include "core/file_read.h"
 #include "core/image/image.h"
+#include "core/random.h"
 #include "core/scene/scene_loader.h"
 #include "raster/simd.h"
 #include "render/distributed/distributed.h"
 #include "render/indirect/radiosity.h"
 #include "render/integrator.h"
 #include "render/memory_estimate.h"
+#include "render/output/checkpoint.h"
 
 namespace hcrt::app {
 namespace {
@@ -56,6 +62,10 @@ std::vector<SceneOverride> overrides_from(const RenderArgs& args) {
 
 void print_stats(const RenderStats& s, const Scene& scene, const std::string& output) {
     const double wall = s.wall_seconds;
+    // A pre-pass read back from a checkpoint took its time in the render that solved it.
+    const auto prepass_time = [&s](double seconds) {
+        return s.prepass_restored ? std::string("from the checkpoint") : format_duration(seconds);
+    };
     std::fprintf(stderr, "wrote %s (%dx%d)\n", output.c_str(), scene.camera.width,
                  scene.camera.height);
     std::fprintf(stderr, "  wall time      %s with %d thread%s (%s kernels)\n",
@@ -97,7 +107,7 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      "  radiosity      %zu patches, %zu form factors, %d iterations (residual "
                      "%.2g), %s; %llu gathers, n = %d\n",
                      s.radiosity.patches, s.radiosity.form_factors, s.radiosity.iterations,
-                     s.radiosity.residual, format_duration(s.radiosity.seconds).c_str(),
+                     s.radiosity.residual, prepass_time(s.radiosity.seconds).c_str(),
                      static_cast<unsigned long long>(s.gathers), scene.render.gather_hemicube);
     }
     if (s.irradiance.records > 0) {
@@ -106,7 +116,7 @@ void print_stats(const RenderStats& s, const Scene& scene, const std::string& ou
                      "  irradiance     %zu records (of %zu lattice points, %d levels), %s; "
                      "%.1f%% of %llu points interpolated\n",
                      s.irradiance.records, s.irradiance.candidates, s.irradiance.levels,
-                     format_duration(s.irradiance.seconds).c_str(),
+                     prepass_time(s.irradiance.seconds).c_str(),
                      points > 0 ? 100.0 * double(s.interpolated) / points : 0.0,
                      static_cast<unsigned long long>(s.gathers + s.interpolated));
     }
@@ -246,6 +256,94 @@ std::optional<int> join_job(Distributed& job, const Scene& scene, int threads,
     return std::nullopt;
 }
 
+// --checkpoint: what the render finished before (read by rank 0) and where what it finishes
+// now is kept (rank 0 writes it).
+struct CheckpointRun {
+    std::filesystem::path path;
+    std::optional<CheckpointContents> stored;
+    std::unique_ptr<CheckpointWriter> writer;
+    std::vector<double> prepass;  // every rank's copy of a stored pre-pass
+};
+
+// A checkpoint's render: its scene and settings (as an MPI job's ranks agree on them), what
+// the command line changes about the pixels, and the build and kernels that render them (the
+// rasterizer's kernels for each instruction set round alike only within that set).
+uint64_t checkpoint_fingerprint(const RenderArgs& args, const Scene& scene, const PixelRect& crop) {
+    constexpr uint64_t kFormat = 1;
+    uint64_t h = hash_combine(scene_fingerprint(scene), kFormat);
+    for (const std::string& text :
+         {std::string(HCRT_VERSION), std::string(simd::instruction_set())})
+        h = hash_combine(h, std::hash<std::string>{}(text));
+    for (const int v :
+         {int(args.aovs), int(args.vsp == "embree"), crop.x0, crop.y0, crop.x1, crop.y1})
+        h = hash_combine(h, static_cast<uint64_t>(v));
+    return h;
+}
+
+// Rank 0 reads the checkpoint, if there is one, refusing one of another render or one whose
+// boxes do not fit, and opens it to append to; the render then delivers the stored boxes in
+// their turn and keeps the others as they finish.
+void open_checkpoint(const RenderArgs& args, const Scene& scene, bool quiet, RenderOptions& options,
+                     CheckpointRun& ck) {
+    const PixelRect crop =
+        options.crop.value_or(PixelRect{0, 0, scene.camera.width, scene.camera.height});
+    const std::vector<PixelRect> boxes = BoxQueue::frame_boxes(
+        crop, scene.camera.width, scene.camera.height, item_buffer_box_size(scene.render));
+    const size_t channels = image_channels(args.aovs).size();
+    const uint64_t fingerprint = checkpoint_fingerprint(args, scene, crop);
+    ck.path = checkpoint_path(args.output);
+    ck.stored = read_checkpoint(ck.path, fingerprint, boxes.size(), channels);
+    if (ck.stored) {
+        for (const auto& [i, pixels] : ck.stored->boxes) {
+            const PixelRect& b = boxes[i];
+            const size_t kept = size_t(std::min(b.x1, crop.x1) - std::max(b.x0, crop.x0)) *
+                                size_t(std::min(b.y1, crop.y1) - std::max(b.y0, crop.y0)) *
+                                channels;
+            if (pixels.size() != kept) {
+                throw InputError(ck.path.string(), "box " + std::to_string(i),
+                                 "holds " + std::to_string(pixels.size()) + " values where " +
+                                     std::to_string(kept) +
+                                     " were expected: the checkpoint is damaged (remove it "
+                                     "to start again)");
+            }
+        }
+        if (!quiet) {
+            std::fprintf(stderr, "hcrt: resuming from %s: %zu of %zu boxes done%s%s\n",
+                         ck.path.string().c_str(), ck.stored->boxes.size(), boxes.size(),
+                         ck.stored->prepass ? ", the pre-pass solved" : "",
+                         ck.stored->dropped_tail ? "; its damaged last record was dropped" : "");
+        }
+    }
+    ck.writer = std::make_unique<CheckpointWriter>(ck.path, fingerprint, boxes.size(), channels,
+                                                   ck.stored ? &*ck.stored : nullptr);
+    if (ck.stored) {
+        const std::map<size_t, std::vector<float>>* stored = &ck.stored->boxes;
+        options.stored_box = [stored](size_t i) -> const float* {
+            const auto it = stored->find(i);
+            return it == stored->end() ? nullptr : it->second.data();
+        };
+    }
+    CheckpointWriter* w = ck.writer.get();
+    options.box_done = [w](size_t i, const float* pixels, size_t count) {
+        w->add_box(i, pixels, count);
+    };
+}
+
+// The pre-pass a checkpoint holds, given to every rank; or, where it holds none, the one
+// solved now kept in it.
+void restore_prepass(const Scene& scene, Distributed* job, RenderOptions& options,
+                     CheckpointRun& ck) {
+    if (scene.render.indirect != IndirectKind::radiosity) return;
+    if (ck.stored && ck.stored->prepass) ck.prepass = *ck.stored->prepass;
+    if (job) job->broadcast(ck.prepass);
+    if (!ck.prepass.empty()) {
+        options.prepass_restored = &ck.prepass;
+    } else if (ck.writer) {
+        CheckpointWriter* w = ck.writer.get();
+        options.prepass_save = [w](const std::vector<double>& values) { w->add_prepass(values); };
+    }
+}
+
 // Where the image goes as it is rendered: to its file (rank 0), tile by tile or band by band,
 // and --scanline's row gathered from the parts that hold it.
 struct ImageOutput {
@@ -336,7 +434,11 @@ RenderResult render_interruptibly(const RenderArgs& args, const Scene& scene,
         prepass.finish();
         progress.finish();
         out.file.reset();  // removes the partial file
-        if (root) std::fprintf(stderr, "hcrt: interrupted; no image written\n");
+        if (root) {
+            std::fprintf(
+                stderr, "hcrt: interrupted; no image written%s\n",
+                args.checkpoint ? " (run the same command to resume from the checkpoint)" : "");
+        }
         std::fflush(stderr);
         std::_Exit(1);
     }
@@ -364,9 +466,12 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     options.aovs = args.aovs;
     options.vsp = args.vsp == "embree" ? VspKind::embree : VspKind::raster;
     if (scanline) check_scanline(*scanline, options.crop, scene);
+    CheckpointRun checkpoint;
+    if (args.checkpoint && root) open_checkpoint(args, scene, quiet, options, checkpoint);
     if (job) {
         if (const auto status = join_job(*job, scene, threads, options, agreed)) return *status;
     }
+    if (args.checkpoint) restore_prepass(scene, job, options, checkpoint);
     ImageOutput out;
     open_output(args, scene, scanline, root, options, out);
     RenderResult result = render_interruptibly(args, scene, options, job, quiet, out);
@@ -376,6 +481,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
         if (!root) return 0;
     }
     out.file->finish();
+    if (checkpoint.writer) checkpoint.writer->remove();  // the image is whole
     if (scanline) write_scanline(*scanline, out.row, args.scene);
     if (!quiet) print_stats(result.stats, scene, args.output);
     return 0;

@@ -32,6 +32,7 @@ scenes=(--scene scenes/cornell-box.json --scene scenes/room.json --scene scenes/
         --scene scenes/rock.json)
 [ -f bench/scenes/stanford-bunny.obj ] && scenes+=(--scene bench/scenes/bunny.json)
 python3 bench/bounced.py --build "$build" --rounds 2 "${scenes[@]}" > "$tables/bounced.md"
+python3 bench/checkpoint.py --build "$build" --rounds 3 > "$tables/checkpoint.md"
 # Scale: memory at any resolution, crops and 2 ranks against 2 threads (needs mpirun), then
 # the model of many ranks.
 if command -v mpirun >/dev/null; then

@@ -401,7 +401,8 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
         ctx = make_render_context(
             scene, options.vsp,
             PrepassHooks{options.prepass_progress, options.cancel, options.prepass_part,
-                         options.prepass_parts, options.prepass_share});
+                         options.prepass_parts, options.prepass_share, options.prepass_restored,
+                         options.prepass_save});
     });
     const PixelRect crop = frame_crop(options, scene.camera.width, scene.camera.height);
     // Boxes on the image's fixed grid, so that a crop renders exactly the full image's pixels.
@@ -411,6 +412,8 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     BoxQueue queue(crop, scene.camera.width, scene.camera.height, b, image_channels(options.aovs),
                    delivery, bands_held(crop, b, threads + options.stream.threads_elsewhere),
                    options.stream.write);
+    if (options.box_done) queue.on_box(options.box_done);
+    if (options.stored_box) queue.restore_from(options.stored_box);
     BoxRun run(*ctx, options, crop, queue);
     run.run(arena, threads);
 
@@ -421,6 +424,7 @@ RenderResult render_image(const Scene& scene, const RenderOptions& options) {
     result.stats.threads = threads;
     if (ctx->radiosity) result.stats.radiosity = ctx->radiosity->stats();
     if (ctx->irradiance) result.stats.irradiance = ctx->irradiance->stats;
+    result.stats.prepass_restored = options.prepass_restored != nullptr;
     if (ctx->shafts) {
         result.stats.shaft_cubes = ctx->shafts->entries();
         result.stats.shaft_bytes = ctx->shafts->bytes();

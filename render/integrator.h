@@ -84,6 +84,15 @@ struct RenderOptions {
     // the queue to other processes and returns when the queue is done or stopped, with ""
     // or an error, which render_image then throws as std::runtime_error.
     std::function<std::string(BoxQueue&)> serve;
+    // A checkpoint (render/output/checkpoint.h). `stored_box(i)`: box i's kept pixels from
+    // before, delivered in its turn instead of rendered, or null. `box_done`: each box
+    // rendered, here or elsewhere, with its kept pixels (BoxQueue::on_box). The pre-passes'
+    // solution from before, used instead of solving them again, and where one just solved
+    // goes.
+    std::function<const float*(size_t)> stored_box;
+    std::function<void(size_t, const float*, size_t)> box_done;
+    const std::vector<double>* prepass_restored = nullptr;
+    std::function<void(const std::vector<double>&)> prepass_save;
 };
 
 struct RenderResult {

@@ -63,6 +63,10 @@ struct PrepassHooks {
     // The pre-pass split over the processes of an MPI job (RadiosityParams).
     int part = 0, parts = 1;
     std::function<void(std::vector<double>&, const std::vector<int>&)> share;
+    // A checkpoint's pre-pass (what `save` was given), used instead of solving it again; and
+    // where a pre-pass just solved is given (both may be empty).
+    const std::vector<double>* restored = nullptr;
+    std::function<void(const std::vector<double>&)> save;
 };
 
 std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind vsp,

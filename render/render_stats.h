@@ -43,6 +43,7 @@ struct RenderStats {
     uint64_t interpolated = 0;         // indirect light from the irradiance cache's records
     RadiosityStats radiosity;          // the pre-pass (render.indirect = radiosity)
     IrradianceCacheStats irradiance;   // the records' placement (render.irradiance_cache)
+    bool prepass_restored = false;     // both from a checkpoint, as they were when solved
     RasterStats raster;
 
     RenderStats& operator+=(const RenderStats& o);

@@ -2,6 +2,9 @@
 
 #include <tbb/enumerable_thread_specific.h>
 
+#include <span>
+#include <stdexcept>
+
 #include "core/random.h"
 #include "render/direct/exact_direct_light.h"
 
@@ -10,6 +13,34 @@ namespace {
 
 // With the irradiance cache, the share of the pre-pass's progress that is radiosity's.
 constexpr double kRadiosityShare = 0.7;
+
+// The pre-passes' solution as one list of numbers: the radiosity solution's count, its
+// numbers, then the irradiance cache's (none without the cache).
+std::vector<double> pack_prepass(const RenderContext& ctx) {
+    std::vector<double> radiosity = ctx.radiosity->pack();
+    std::vector<double> v{double(radiosity.size())};
+    v.insert(v.end(), radiosity.begin(), radiosity.end());
+    if (ctx.irradiance) {
+        const std::vector<double> cache = pack_irradiance_cache(*ctx.irradiance);
+        v.insert(v.end(), cache.begin(), cache.end());
+    }
+    return v;
+}
+
+void restore_prepass(RenderContext& ctx, const std::vector<double>& packed, double patch_size) {
+    const std::span<const double> all(packed);
+    const size_t radiosity = all.empty() ? 0 : static_cast<size_t>(std::max(0.0, all[0]));
+    if (all.empty() || !(all[0] < double(all.size())))
+        throw std::runtime_error("the checkpoint's pre-pass is damaged");
+    ctx.radiosity = std::make_unique<Radiosity>(
+        restore_radiosity(ctx.scene, ctx.emitters, patch_size, all.subspan(1, radiosity)));
+    const std::span<const double> cache = all.subspan(1 + radiosity);
+    if (ctx.scene.render.irradiance_cache) {
+        ctx.irradiance = std::make_unique<IrradianceCache>(restore_irradiance_cache(cache));
+    } else if (!cache.empty()) {
+        throw std::runtime_error("the checkpoint's pre-pass is damaged");
+    }
+}
 
 }  // namespace
 
@@ -85,14 +116,18 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
         const bool cache = scene.render.irradiance_cache;
         const double share = cache ? kRadiosityShare : 1.0;
         if (hooks.progress) params.progress = [&](double f) { hooks.progress(share * f); };
-        ctx->radiosity = std::make_unique<Radiosity>(
-            solve_radiosity(scene, *ctx->gather_vsp, ctx->emitters, params));
+        if (hooks.restored) {
+            restore_prepass(*ctx, *hooks.restored, params.patch_size);
+        } else {
+            ctx->radiosity = std::make_unique<Radiosity>(
+                solve_radiosity(scene, *ctx->gather_vsp, ctx->emitters, params));
+        }
         ctx->gather = ctx->hemicube;
         ctx->gather.n = scene.render.gather_hemicube;
         ctx->gather_dff =
             &shared_delta_form_factors(scene.render.gather_hemicube, scene.render.form_factors);
         ctx->gather_points = make_hemicube_points(scene.render.gather_hemicube);
-        if (cache) {
+        if (cache && !hooks.restored) {
             IrradianceCacheParams ic;
             ic.accuracy = scene.render.irradiance_accuracy;
             ic.min_spacing = scene.render.irradiance_min_spacing;
@@ -107,6 +142,7 @@ std::unique_ptr<RenderContext> make_render_context(const Scene& scene, VspKind v
             ctx->irradiance = std::make_unique<IrradianceCache>(place_irradiance_records(
                 scene, ctx->camera, ctx->caster, *ctx->radiosity, *ctx->gather_vsp, ic));
         }
+        if (hooks.save && !hooks.restored) hooks.save(pack_prepass(*ctx));
     }
     return ctx;
 }

@@ -39,6 +39,7 @@ target_compile_options(test_raster PRIVATE -ffp-contract=off -Wno-psabi)
 hcrt_add_test_program(test_render
   SOURCES
     render/test_box_queue.cpp
+    render/test_checkpoint.cpp
     render/test_delta_form_factors.cpp
     render/test_exact_direct_light.cpp
     render/test_hemicube.cpp

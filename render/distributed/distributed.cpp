@@ -183,6 +183,17 @@ void Distributed::all_gather(std::vector<double>& values, const std::vector<int>
     g_mpi->all_gather(values, counts);
 }
 
+void Distributed::broadcast(std::vector<double>& values) {
+    // Two gathers in which only rank 0 has a block: first its size, then the values.
+    std::vector<int> counts(static_cast<size_t>(m_size), 0);
+    counts[0] = 1;
+    std::vector<double> size{root() ? double(values.size()) : 0.0};
+    all_gather(size, counts);
+    counts[0] = static_cast<int>(size[0]);
+    values.resize(static_cast<size_t>(counts[0]));
+    all_gather(values, counts);
+}
+
 RenderStats Distributed::sum_to_root(const RenderStats& stats) {
     std::vector<double> v = flatten(stats);
     g_mpi->sum_to_root(v);
@@ -246,6 +257,7 @@ uint64_t scene_fingerprint(const Scene& scene) {
         add_vec(m.emission);
         add(m.frustum_angle);
         add(m.lobe_exponent);
+        add(double(m.frustum_resolution));
     }
     const Camera& c = scene.camera;
     add_vec(c.eye);

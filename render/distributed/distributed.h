@@ -50,6 +50,8 @@ class Distributed {
     int sum_to_root(int value);
     // Every rank's block of `values` to every rank (see RadiosityParams::share).
     void all_gather(std::vector<double>& values, const std::vector<int>& counts);
+    // Rank 0's `values` to every rank (the others' are replaced).
+    void broadcast(std::vector<double>& values);
     // Rank 0 gets every rank's statistics summed (wall time: the longest).
     RenderStats sum_to_root(const RenderStats& stats);
 

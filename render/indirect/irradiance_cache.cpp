@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <stdexcept>
 
 #include "core/cancelled.h"
 #include "core/check.h"
@@ -510,6 +511,48 @@ IrradianceCache place_irradiance_records(const Scene& scene, const CameraFrame& 
     stats.levels = levels;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     cache.stats = stats;
+    return cache;
+}
+
+namespace {
+
+// pack_irradiance_cache()'s layout: a tag, the accuracy, the statistics, the record count,
+// then each record as pack_record() writes it.
+constexpr double kPackTag = 2.0;
+constexpr size_t kPackHead = 7;
+
+}  // namespace
+
+std::vector<double> pack_irradiance_cache(const IrradianceCache& cache) {
+    const IrradianceCacheStats& s = cache.stats;
+    std::vector<double> v{kPackTag,
+                          cache.accuracy(),
+                          double(s.records),
+                          double(s.candidates),
+                          double(s.levels),
+                          s.seconds,
+                          double(cache.records().size())};
+    v.resize(kPackHead + kRecordWidth * cache.records().size());
+    for (size_t i = 0; i < cache.records().size(); ++i)
+        pack_record(cache.records()[i], true, v.data() + kPackHead + kRecordWidth * i);
+    return v;
+}
+
+IrradianceCache restore_irradiance_cache(std::span<const double> packed) {
+    const size_t count = (packed.size() - std::min(packed.size(), kPackHead)) / kRecordWidth;
+    if (packed.size() != kPackHead + kRecordWidth * count || packed[0] != kPackTag ||
+        packed[6] != double(count))
+        throw std::runtime_error("the irradiance records are damaged");
+    std::vector<IrradianceRecord> records(count);
+    for (size_t i = 0; i < records.size(); ++i) {
+        if (!unpack_record(packed.data() + kPackHead + kRecordWidth * i, records[i]))
+            throw std::runtime_error("the irradiance records are damaged");
+    }
+    IrradianceCache cache(packed[1], std::move(records));
+    cache.stats.records = static_cast<size_t>(packed[2]);
+    cache.stats.candidates = static_cast<size_t>(packed[3]);
+    cache.stats.levels = static_cast<int>(packed[4]);
+    cache.stats.seconds = packed[5];
     return cache;
 }
 

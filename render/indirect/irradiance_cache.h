@@ -38,6 +38,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "core/bvh.h"
@@ -170,5 +171,10 @@ IrradianceCache place_irradiance_records(const Scene& scene, const CameraFrame& 
                                          const RayCaster& caster, const Radiosity& radiosity,
                                          const VisibleSurfaceProcessor& vsp,
                                          const IrradianceCacheParams& params);
+
+// The cache as numbers (a render's checkpoint keeps them): its accuracy, statistics and
+// records; and the same cache again from them (std::runtime_error where they are not such).
+std::vector<double> pack_irradiance_cache(const IrradianceCache& cache);
+IrradianceCache restore_irradiance_cache(std::span<const double> packed);
 
 }  // namespace hcrt

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "core/cancelled.h"
@@ -303,10 +304,16 @@ void Radiosity::seen_values(const std::array<RasterTarget, kHemicubeFaces>& face
                         });
 }
 
+const FormFactorRows& Radiosity::rows() const {
+    if (m_rows.rows.empty() && m_grid.patch_count() > 0)
+        throw std::logic_error("a radiosity solution restored from a checkpoint has no rows");
+    return m_rows;
+}
+
 double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const {
     const size_t row = 2 * patch + side;
     double sum = 0.0;
-    for (const FormFactorEntry& e : m_rows.rows[row]) {
+    for (const FormFactorEntry& e : rows().rows[row]) {
         if (std::find(patches.begin(), patches.end(), e.col) != patches.end()) sum += e.value;
     }
     return sum;
@@ -315,15 +322,15 @@ double Radiosity::form_factor(size_t patch, int side, const std::vector<uint32_t
 Rgb Radiosity::incident(size_t patch, int side) const {
     const size_t row = 2 * patch + side;
     Rgb sum(0.0);
-    for (const FormFactorEntry& e : m_rows.rows[row])
+    for (const FormFactorEntry& e : rows().rows[row])
         sum += double(e.value) * (m_sides.b[e.col] - m_sides.e[e.col]);
-    return m_rows.direct[row] + sum;
+    return rows().direct[row] + sum;
 }
 
 double Radiosity::form_factor_total(size_t patch, int side) const {
     const size_t row = 2 * patch + side;
     double sum = 0.0;
-    for (const FormFactorEntry& e : m_rows.rows[row])
+    for (const FormFactorEntry& e : rows().rows[row])
         sum += e.value;
     return sum;
 }
@@ -736,6 +743,58 @@ Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp
     stats.form_factors = rows.entries;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return Radiosity(scene, std::move(grid), std::move(sides), std::move(rows), std::move(corners),
+                     stats);
+}
+
+namespace {
+
+// pack()'s layout: a tag, the statistics, the patch sides' B, the corners' values.
+constexpr double kPackTag = 1.0;
+constexpr size_t kPackHead = 6;
+
+}  // namespace
+
+std::vector<double> Radiosity::pack() const {
+    std::vector<double> v{kPackTag,
+                          double(m_stats.patches),
+                          double(m_stats.form_factors),
+                          double(m_stats.iterations),
+                          m_stats.residual,
+                          m_stats.seconds};
+    v.reserve(kPackHead + 3 * (m_sides.b.size() + m_corner_value.size()));
+    for (const std::vector<Rgb>* values : {&m_sides.b, &m_corner_value}) {
+        for (const Rgb& c : *values)
+            v.insert(v.end(), {c.r, c.g, c.b});
+    }
+    return v;
+}
+
+Radiosity restore_radiosity(const Scene& scene, const EmitterTable& emitters, double patch_size,
+                            std::span<const double> packed) {
+    PatchGrid grid = make_patch_grid(scene, patch_size);
+    PatchSides sides = make_patch_sides(scene, grid, emitters);
+    const size_t patch_sides = sides.e.size(), corner_sides = 2 * size_t{grid.corner_count};
+    if (packed.size() != kPackHead + 3 * (patch_sides + corner_sides) || packed[0] != kPackTag ||
+        packed[1] != double(grid.patch_count()))
+        throw std::runtime_error("the radiosity solution does not fit this scene's patches");
+    RadiosityStats stats;
+    stats.patches = grid.patch_count();
+    stats.form_factors = static_cast<size_t>(packed[2]);
+    stats.iterations = static_cast<int>(packed[3]);
+    stats.residual = packed[4];
+    stats.seconds = packed[5];
+    size_t at = kPackHead;
+    auto take = [&](size_t count) {
+        std::vector<Rgb> values(count);
+        for (Rgb& c : values) {
+            c = Rgb(packed[at], packed[at + 1], packed[at + 2]);
+            at += 3;
+        }
+        return values;
+    };
+    sides.b = take(patch_sides);
+    std::vector<Rgb> corners = take(corner_sides);
+    return Radiosity(scene, std::move(grid), std::move(sides), FormFactorRows{}, std::move(corners),
                      stats);
 }
 

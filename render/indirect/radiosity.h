@@ -25,6 +25,7 @@
 #include <array>
 #include <atomic>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "core/scene/scene.h"
@@ -152,7 +153,8 @@ class Radiosity {
     Rgb reflectance(size_t patch, int side) const { return m_sides.rho[2 * patch + side]; }
     // The light arriving, H = D + F (B - E) of the row (D: straight from the emitters):
     // B = E + rho H. This and the two below read the row, so in a split pre-pass they hold
-    // for the rows of this part only.
+    // for the rows of this part only, and a solution restored from a checkpoint, which keeps
+    // no rows, throws std::logic_error.
     Rgb incident(size_t patch, int side) const;
     // The sum of row F_i over the patch sides of `patches` (each as 2 patch + side).
     double form_factor(size_t patch, int side, const std::vector<uint32_t>& patches) const;
@@ -160,7 +162,13 @@ class Radiosity {
     double form_factor_total(size_t patch, int side) const;
     const RadiosityStats& stats() const { return m_stats; }
 
+    // The solution as numbers (a render's checkpoint keeps them): its statistics, every patch
+    // side's B and every corner's value.
+    std::vector<double> pack() const;
+
   private:
+    const FormFactorRows& rows() const;
+
     const Scene* m_scene = nullptr;
     PatchGrid m_grid;
     PatchSides m_sides;
@@ -178,6 +186,11 @@ class Radiosity {
 // `vsp` writes each scene triangle's own index as its ID (over make_triangle_raster_scene).
 Radiosity solve_radiosity(const Scene& scene, const VisibleSurfaceProcessor& vsp,
                           const EmitterTable& emitters, const RadiosityParams& params);
+
+// The solution pack() gave, for the same scene and patch size; throws std::runtime_error
+// when the numbers do not fit that scene's patches. It keeps no form-factor rows.
+Radiosity restore_radiosity(const Scene& scene, const EmitterTable& emitters, double patch_size,
+                            std::span<const double> packed);
 
 // The patch edge a scene's settings ask for (render.patch_size, or a twentieth of its
 // diagonal), the patches solve_radiosity() makes of it, and a bound on the bytes its

@@ -8,6 +8,20 @@
 
 namespace hcrt {
 
+std::vector<PixelRect> BoxQueue::frame_boxes(const PixelRect& crop, int width, int height,
+                                             int box_size) {
+    HCRT_CHECK_GE(box_size, 1);
+    const int b = box_size;
+    std::vector<PixelRect> boxes;
+    for (int by = crop.y0 / b; by * b < crop.y1; ++by) {
+        for (int bx = crop.x0 / b; bx * b < crop.x1; ++bx) {
+            boxes.push_back(PixelRect{bx * b, by * b, std::min(width, bx * b + b),
+                                      std::min(height, by * b + b)});
+        }
+    }
+    return boxes;
+}
+
 BoxQueue::BoxQueue(const PixelRect& crop, int width, int height, int box_size,
                    std::vector<std::string> channels, ImageDelivery delivery, int max_bands,
                    std::function<void(const Image&)> deliver)
@@ -18,15 +32,10 @@ BoxQueue::BoxQueue(const PixelRect& crop, int width, int height, int box_size,
       m_delivery(delivery),
       m_max_bands(std::max(1, max_bands)),
       m_deliver(std::move(deliver)) {
-    HCRT_CHECK_GE(box_size, 1);
-    const int b = box_size;
-    size_t bands = 0;
-    for (int by = crop.y0 / b; by * b < crop.y1; ++by, ++bands) {
-        for (int bx = crop.x0 / b; bx * b < crop.x1; ++bx) {
-            m_boxes.push_back(PixelRect{bx * b, by * b, std::min(width, bx * b + b),
-                                        std::min(height, by * b + b)});
-        }
-    }
+    m_boxes = frame_boxes(crop, width, height, box_size);
+    const size_t bands = m_boxes.empty() ? 0
+                                         : size_t(m_boxes.back().y0 / box_size) -
+                                               size_t(m_boxes.front().y0 / box_size) + 1;
     if (bands > 0) m_boxes_per_band = m_boxes.size() / bands;
     if (m_delivery == ImageDelivery::whole) {
         m_whole = make_image(crop.x1 - crop.x0, crop.y1 - crop.y0, m_channels);
@@ -70,29 +79,41 @@ bool BoxQueue::too_far_ahead() const {
     return false;
 }
 
-long BoxQueue::take() {
-    std::unique_lock<std::mutex> lock(m_mutex);
+long BoxQueue::take_next(bool wait, bool& must_wait) {
     for (;;) {
-        if (m_stopped || flagged() || m_next >= m_boxes.size()) return -1;
-        if (!too_far_ahead()) break;
-        // Woken when a band or tile is delivered, or by stop(); the flag is looked at now
-        // and then, as a signal handler cannot wake anyone.
-        m_delivered.wait_for(lock, std::chrono::milliseconds(20));
+        long i = -1;
+        {
+            std::unique_lock<std::mutex> lock(m_mutex);
+            must_wait = false;
+            for (;;) {
+                if (m_stopped || flagged() || m_next >= m_boxes.size()) return -1;
+                if (!too_far_ahead()) break;
+                if (!wait) {
+                    must_wait = true;
+                    return -1;
+                }
+                // Woken when a band or tile is delivered, or by stop(); the flag is looked at
+                // now and then, as a signal handler cannot wake anyone.
+                m_delivered.wait_for(lock, std::chrono::milliseconds(20));
+            }
+            if (m_delivery == ImageDelivery::bands) open_band(band_of(m_next));
+            i = static_cast<long>(m_next++);
+        }
+        // A box finished before is delivered in its turn, not handed out.
+        const float* stored = m_stored ? m_stored(static_cast<size_t>(i)) : nullptr;
+        if (!stored) return i;
+        Image scratch;
+        finish(static_cast<size_t>(i), place(static_cast<size_t>(i), stored, scratch), nullptr);
     }
-    if (m_delivery == ImageDelivery::bands) open_band(band_of(m_next));
-    return static_cast<long>(m_next++);
+}
+
+long BoxQueue::take() {
+    bool must_wait = false;
+    return take_next(true, must_wait);
 }
 
 long BoxQueue::try_take(bool& must_wait) {
-    const std::lock_guard<std::mutex> lock(m_mutex);
-    must_wait = false;
-    if (m_stopped || flagged() || m_next >= m_boxes.size()) return -1;
-    if (too_far_ahead()) {
-        must_wait = true;
-        return -1;
-    }
-    if (m_delivery == ImageDelivery::bands) open_band(band_of(m_next));
-    return static_cast<long>(m_next++);
+    return take_next(false, must_wait);
 }
 
 Image& BoxQueue::target(size_t i, Image& scratch) {
@@ -118,6 +139,19 @@ Image& BoxQueue::target(size_t i, Image& scratch) {
 }
 
 void BoxQueue::done(size_t i, const Image& target) {
+    std::vector<float> kept_pixels;
+    if (m_on_box) {
+        const PixelRect k = kept(i);
+        const size_t row = static_cast<size_t>(k.x1 - k.x0) * m_channels.size();
+        kept_pixels.resize(row * static_cast<size_t>(k.y1 - k.y0));
+        for (int y = k.y0; y < k.y1; ++y)
+            std::memcpy(kept_pixels.data() + (y - k.y0) * row,
+                        target.at(k.x0 - target.x, y - target.y), row * sizeof(float));
+    }
+    finish(i, target, m_on_box ? kept_pixels.data() : nullptr);
+}
+
+void BoxQueue::finish(size_t i, const Image& target, const float* kept_pixels) {
     bool wake = false;
     {
         std::unique_lock<std::mutex> lock(m_mutex);
@@ -136,6 +170,10 @@ void BoxQueue::done(size_t i, const Image& target) {
                 queue.m_delivered.notify_all();
             }
         } stop_on_throw{*this, lock};
+        if (m_on_box && kept_pixels)
+            m_on_box(i, kept_pixels,
+                     static_cast<size_t>(kept(i).x1 - kept(i).x0) * (kept(i).y1 - kept(i).y0) *
+                         m_channels.size());
         if (m_delivery == ImageDelivery::tiles) {
             // In order, so that the file's bytes do not depend on which box finished first.
             if (i != m_next_tile) {
@@ -168,8 +206,7 @@ void BoxQueue::done(size_t i, const Image& target) {
     if (wake) m_delivered.notify_all();
 }
 
-void BoxQueue::done_elsewhere(size_t i, const float* pixels) {
-    Image scratch;
+Image& BoxQueue::place(size_t i, const float* pixels, Image& scratch) {
     Image& image = target(i, scratch);
     const PixelRect k = kept(i);
     const size_t row = static_cast<size_t>(k.x1 - k.x0) * m_channels.size();
@@ -177,7 +214,12 @@ void BoxQueue::done_elsewhere(size_t i, const float* pixels) {
         std::memcpy(image.at(k.x0 - image.x, y - image.y), pixels + (y - k.y0) * row,
                     row * sizeof(float));
     }
-    done(i, image);
+    return image;
+}
+
+void BoxQueue::done_elsewhere(size_t i, const float* pixels) {
+    Image scratch;
+    finish(i, place(i, pixels, scratch), pixels);
 }
 
 void BoxQueue::stop() {

@@ -36,6 +36,10 @@ class BoxQueue {
              std::vector<std::string> channels, ImageDelivery delivery, int max_bands,
              std::function<void(const Image&)> deliver);
 
+    // The boxes of a queue made with these: row-major on the frame's grid, covering `crop`.
+    static std::vector<PixelRect> frame_boxes(const PixelRect& crop, int width, int height,
+                                              int box_size);
+
     size_t size() const { return m_boxes.size(); }
     size_t channel_count() const { return m_channels.size(); }
     const PixelRect& box(size_t i) const { return m_boxes[i]; }
@@ -59,6 +63,14 @@ class BoxQueue {
     // Called under the lock after each box is done, with the boxes done and their total;
     // returning false stops the queue.
     void on_done(std::function<bool(size_t, size_t)> f) { m_on_done = std::move(f); }
+    // Called under the lock as each box rendered here or elsewhere is done, before its pixels
+    // are delivered, with its index and its kept pixels (row by row, channels interleaved)
+    // and their count: a checkpoint keeps them. Not called for restore_from()'s boxes.
+    void on_box(std::function<void(size_t, const float*, size_t)> f) { m_on_box = std::move(f); }
+    // Boxes finished before (a checkpoint's): `stored(i)` gives box i's kept pixels, row by
+    // row, channels interleaved, or null. take() and try_take() never hand such a box out:
+    // they deliver its pixels in its turn instead, as done_elsewhere() does.
+    void restore_from(std::function<const float*(size_t)> stored) { m_stored = std::move(stored); }
 
     // A flag that, once true, stops the queue as stop() does (a signal handler may set it).
     void stop_on(const std::atomic<bool>* flag) { m_stop_flag = flag; }
@@ -75,6 +87,12 @@ class BoxQueue {
     void open_band(size_t band);  // under the lock
     bool too_far_ahead() const;   // under the lock
     bool flagged() const { return m_stop_flag && m_stop_flag->load(std::memory_order_relaxed); }
+    long take_next(bool wait, bool& must_wait);
+    // Box i's kept pixels put in its target; the target.
+    Image& place(size_t i, const float* pixels, Image& scratch);
+    // Box i is done in `target`: delivers what it completes. `kept_pixels` (its kept pixels,
+    // or null for a restored box) go to on_box().
+    void finish(size_t i, const Image& target, const float* kept_pixels);
 
     PixelRect m_crop;
     int m_width, m_height;
@@ -85,6 +103,8 @@ class BoxQueue {
     int m_max_bands;
     std::function<void(const Image&)> m_deliver;
     std::function<bool(size_t, size_t)> m_on_done;
+    std::function<void(size_t, const float*, size_t)> m_on_box;
+    std::function<const float*(size_t)> m_stored;
     const std::atomic<bool>* m_stop_flag = nullptr;
 
     mutable std::mutex m_mutex;

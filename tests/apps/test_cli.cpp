@@ -269,6 +269,88 @@ TEST_CASE("interrupts: exit status 1 and no file, while loading, rendering or tw
     }
 }
 
+TEST_CASE(
+    "--checkpoint: an interrupted render resumes to the same bytes, and another's is refused") {
+    const std::string scene = std::string(HCRT_SOURCE_DIR) + "/scenes/default.json";
+    const std::string size = " --resolution 1024x768 -q";
+    const fs::path dir = work_folder();
+    for (const char* f : {"whole.exr", "ck.exr", "ck.exr.checkpoint"})
+        fs::remove(dir / f);
+    REQUIRE(hcrt("render " + scene + " -o whole.exr" + size).status == 0);
+    // The same render, with its checkpoint, is whole too and leaves no checkpoint behind.
+    REQUIRE(hcrt("render " + scene + " -o ck.exr --checkpoint" + size).status == 0);
+    CHECK(slurp(dir / "ck.exr") == slurp(dir / "whole.exr"));
+    CHECK_FALSE(fs::exists(dir / "ck.exr.checkpoint"));
+    fs::remove(dir / "ck.exr");
+
+    // Interrupted once its checkpoint holds the pre-pass and some boxes (the pre-pass is about
+    // 3 MB, mostly irradiance records; each box 49 kB; the whole 12.4 MB), on one thread.
+    const pid_t pid = spawn_hcrt({"render", scene, "-o", "ck.exr", "--checkpoint", "--threads", "1",
+                                  "--resolution", "1024x768", "-q"});
+    REQUIRE(pid > 0);
+    wait_until_catching(pid);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    for (;;) {
+        std::error_code ec;
+        const uintmax_t bytes = fs::file_size(dir / "ck.exr.checkpoint", ec);
+        if (!ec && bytes > 4'000'000) break;
+        REQUIRE_MESSAGE(std::chrono::steady_clock::now() < deadline,
+                        "the checkpoint never grew past 4 MB");
+        int raw = 0;
+        REQUIRE_MESSAGE(::waitpid(pid, &raw, WNOHANG) == 0,
+                        "the render ended before its interrupt");
+        ::usleep(1000);
+    }
+    ::kill(pid, SIGINT);
+    CHECK(exit_status_of(pid) == 1);
+    CHECK_FALSE(fs::exists(dir / "ck.exr"));
+    REQUIRE(fs::exists(dir / "ck.exr.checkpoint"));
+    // A torn record at its end, as a process killed while writing leaves.
+    std::ofstream(dir / "ck.exr.checkpoint", std::ios::app | std::ios::binary)
+        << std::string("\x01\x00\x00", 3);
+    fs::copy_file(dir / "ck.exr.checkpoint", dir / "kept.checkpoint",
+                  fs::copy_options::overwrite_existing);
+
+    // Resumed on two threads: the stored boxes and pre-pass are used, the rest rendered.
+    const Run resumed = hcrt("render " + scene + " -o ck.exr --checkpoint --resolution 1024x768");
+    REQUIRE(resumed.status == 0);
+    CHECK(resumed.err.find("resuming from ck.exr.checkpoint: ") != std::string::npos);
+    CHECK(resumed.err.find("the pre-pass solved; its damaged last record was dropped") !=
+          std::string::npos);
+    const size_t at = resumed.err.find("checkpoint: ");
+    REQUIRE(at != std::string::npos);
+    const int done = std::atoi(resumed.err.c_str() + at + 12);
+    CHECK(done > 0);
+    CHECK(done < 192);
+    CHECK(slurp(dir / "ck.exr") == slurp(dir / "whole.exr"));
+    CHECK_FALSE(fs::exists(dir / "ck.exr.checkpoint"));
+
+    // The same checkpoint for another render (another size, another seed), or a file that is
+    // not one: one line naming it, exit 2, no image.
+    struct Case {
+        std::string args, checkpoint, message;
+    };
+    const Case cases[] = {
+        {"--resolution 1024x760", "kept.checkpoint",
+         "ck2.exr.checkpoint: the header: the checkpoint was made for another scene or other "
+         "settings"},
+        {"--resolution 1024x768 --seed 7", "kept.checkpoint", "made for another scene"},
+        {"--resolution 1024x768", "good.json", "ck2.exr.checkpoint: the header: not a checkpoint"},
+    };
+    write("good.json", kGood);
+    for (const Case& c : cases) {
+        CAPTURE(c.args);
+        fs::remove(dir / "ck2.exr");
+        fs::copy_file(dir / c.checkpoint, dir / "ck2.exr.checkpoint",
+                      fs::copy_options::overwrite_existing);
+        const Run r = hcrt("render " + scene + " -o ck2.exr --checkpoint " + c.args);
+        CHECK(r.status == 2);
+        CHECK(r.err.find(c.message) != std::string::npos);
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+        CHECK_FALSE(fs::exists(dir / "ck2.exr"));
+    }
+}
+
 TEST_CASE("compare: NaN and infinite pixels fail it, and a PFM header must match its length") {
     // 2 x 1 colour PFMs, little-endian: one finite, one with a NaN, one with an infinity.
     auto pfm = [](float second) {
