@@ -108,24 +108,13 @@ std::string render_svg(const Plot& plot) {
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
-    const std::filesystem::path p(path);
-    const std::filesystem::path tmp = temporary_output_path(p);
-    const WritingOutput writing(tmp);
+    PendingOutput file(path);
     {
-        std::ofstream out(tmp, std::ios::binary);
+        std::ofstream out(file.write_path(), std::ios::binary);
         out << text;
-        if (!out) {
-            std::error_code ec;
-            std::filesystem::remove(tmp, ec);
-            throw std::runtime_error("cannot write " + path);
-        }
+        if (!out) throw std::runtime_error("cannot write " + path);
     }
-    std::error_code ec;
-    std::filesystem::rename(tmp, p, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot write " + path);
-    }
+    file.commit();
 }
 
 }  // namespace hcrt::app

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <stdexcept>
 #include <system_error>
 
 #include "core/error.h"
@@ -173,6 +174,59 @@ void check_output_file(const std::filesystem::path& path, const std::string& wha
     }
     ::close(fd);
     ::unlink(tmp.c_str());
+}
+
+PendingOutput::PendingOutput(const std::filesystem::path& path) : m_path(path) {
+    std::filesystem::path folder = path.parent_path();
+    if (folder.empty()) folder = ".";
+#ifdef O_TMPFILE
+    m_fd = ::open(folder.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+    if (m_fd >= 0) {
+        // The libraries open the file by this name; without /proc they could not.
+        m_write_path = "/proc/self/fd/" + std::to_string(m_fd);
+        if (::access(m_write_path.c_str(), W_OK) != 0) {
+            ::close(m_fd);
+            m_fd = -1;
+        }
+    }
+#endif
+    if (m_fd >= 0) return;
+    m_write_path = temporary_output_path(path);
+    m_writing.emplace(m_write_path);
+}
+
+PendingOutput::~PendingOutput() {
+    if (m_fd >= 0) ::close(m_fd);  // unnamed and not committed: the file goes with it
+    if (!m_committed && !unnamed()) {
+        std::error_code ec;
+        std::filesystem::remove(m_write_path, ec);
+    }
+}
+
+void PendingOutput::commit() {
+    const std::string fail = "cannot move the finished file into place at " + m_path.string();
+    std::error_code ec;
+    if (unnamed()) {
+        // A name for it, then that name moved over the output: linkat() cannot replace a file.
+        // Only between the two does the file have a name of its own, which the signal
+        // handlers remove.
+        const std::filesystem::path named = temporary_output_path(m_path);
+        std::filesystem::remove(named, ec);
+        const WritingOutput writing(named);
+        if (::linkat(AT_FDCWD, m_write_path.c_str(), AT_FDCWD, named.c_str(), AT_SYMLINK_FOLLOW) !=
+            0)
+            throw std::runtime_error(fail + ": " + std::strerror(errno));
+        std::filesystem::rename(named, m_path, ec);
+        if (ec) {
+            std::filesystem::remove(named, ec);
+            throw std::runtime_error(fail);
+        }
+    } else {
+        std::filesystem::rename(m_write_path, m_path, ec);
+        if (ec) throw std::runtime_error(fail);
+        m_writing.reset();
+    }
+    m_committed = true;
 }
 
 }  // namespace hcrt

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace hcrt {
@@ -45,6 +46,35 @@ class WritingOutput {
     ~WritingOutput();
     WritingOutput(const WritingOutput&) = delete;
     WritingOutput& operator=(const WritingOutput&) = delete;
+};
+
+// An output file that a killed process does not leave behind. It is created without a name
+// (O_TMPFILE) in the output's folder, written through write_path() (/proc/self/fd/N, which
+// any library can open by name), and given its name only by commit(): a process killed at any
+// moment before, even by SIGKILL, leaves nothing, as the kernel frees a file no name holds.
+// Where the file system or /proc cannot do that, it is written under temporary_output_path()
+// instead, which the signal handlers remove (WritingOutput). `path` must have passed
+// check_output_file().
+class PendingOutput {
+  public:
+    // Throws std::runtime_error when no file can be created in the folder.
+    explicit PendingOutput(const std::filesystem::path& path);
+    ~PendingOutput();  // the file is removed unless committed
+    PendingOutput(const PendingOutput&) = delete;
+    PendingOutput& operator=(const PendingOutput&) = delete;
+
+    const std::filesystem::path& write_path() const { return m_write_path; }
+    // Whether the file has no name until commit() (false: the temporary name is used).
+    bool unnamed() const { return m_fd >= 0; }
+    // Gives the finished file its name, replacing any file of that name. Throws
+    // std::runtime_error when it cannot.
+    void commit();
+
+  private:
+    std::filesystem::path m_path, m_write_path;
+    int m_fd = -1;                           // the unnamed file
+    std::optional<WritingOutput> m_writing;  // the named fallback
+    bool m_committed = false;
 };
 
 // A path's extension in lower case (".exr", ".ply"): what picks a file's format.

@@ -28,15 +28,6 @@
 namespace hcrt {
 namespace {
 
-void move_into_place(const std::filesystem::path& tmp, const std::filesystem::path& path) {
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw std::runtime_error("cannot move the finished image into place at " + path.string());
-    }
-}
-
 // OpenImageIO's messages may run over several lines: one line, for a one-line error.
 std::string one_line(std::string s) {
     while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' '))
@@ -295,8 +286,8 @@ class PngFile final : public CoreStream {
 }  // namespace
 
 struct ImageFileStream::State {
-    std::filesystem::path path, tmp;
-    std::optional<WritingOutput> writing;
+    std::filesystem::path path;
+    std::optional<PendingOutput> pending;            // the file being written
     std::unique_ptr<CoreStream> own;                 // PFM, HDR and PNG
     const detail::ImageIoPlugin* library = nullptr;  // for formats core does not write itself
     void* stream = nullptr;                          // the library's stream
@@ -316,9 +307,7 @@ struct ImageFileStream::State {
             stream = nullptr;
         }
         own.reset();
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        writing.reset();
+        pending.reset();  // removes the file
     }
 };
 
@@ -328,19 +317,23 @@ ImageFileStream::ImageFileStream(const std::filesystem::path& path, const Image&
     HCRT_CHECK_GE(layout.channel_count(), 3);
     State& s = *m_state;
     s.path = path;
-    // A temporary name in the same folder, so that the final rename cannot cross file systems.
-    s.tmp = temporary_output_path(path);
-    s.writing.emplace(s.tmp);
-    if (format == ImageFormat::pfm) s.own = std::make_unique<PfmStream>(s.tmp, layout);
-    if (format == ImageFormat::hdr) s.own = std::make_unique<HdrStream>(s.tmp, layout);
-    if (format == ImageFormat::png) s.own = std::make_unique<PngFile>(s.tmp, layout);
+    // In the output's folder, unnamed until it is finished (PendingOutput).
+    try {
+        s.pending.emplace(path);
+    } catch (const std::runtime_error& e) {
+        s.fail(e.what());
+    }
+    const std::filesystem::path& file = s.pending->write_path();
+    if (format == ImageFormat::pfm) s.own = std::make_unique<PfmStream>(file, layout);
+    if (format == ImageFormat::hdr) s.own = std::make_unique<HdrStream>(file, layout);
+    if (format == ImageFormat::png) s.own = std::make_unique<PngFile>(file, layout);
     if (s.own) {
         if (!s.own->opened()) s.fail(s.own->error());
         return;
     }
     std::string error;
     s.library = &plugin(library_for(format));
-    s.stream = s.library->open(s.tmp.string(), layout, format, tile, error);
+    s.stream = s.library->open(file.string(), layout, format, tile, error);
     if (!s.stream) s.fail(error);
 }
 
@@ -372,9 +365,9 @@ void ImageFileStream::finish() {
         ok = s.library->close(stream, true, error);
     }
     if (!ok) s.fail(error);
-    move_into_place(s.tmp, s.path);
+    s.pending->commit();  // on failure the destructor removes the file
     s.finished = true;
-    s.writing.reset();
+    s.pending.reset();
 }
 
 bool tiled_for(ImageFormat format, const Image& layout, int box) {

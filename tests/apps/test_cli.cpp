@@ -269,6 +269,27 @@ TEST_CASE("interrupts: exit status 1 and no file, while loading, rendering or tw
     }
 }
 
+TEST_CASE("SIGKILL while rendering leaves no file: the output has no name until it is whole") {
+    // No handler runs on SIGKILL (mpirun sends it a second after SIGTERM), so nothing may
+    // depend on one: the image being written has no name in the folder.
+    const std::string scene = std::string(HCRT_SOURCE_DIR) + "/scenes/sierpinski-room.json";
+    for (const char* name : {"killed.png", "killed.exr"}) {
+        CAPTURE(name);
+        fs::remove(work_folder() / name);
+        const pid_t pid = spawn_hcrt({"render", scene, "-o", name, "--quiet"});
+        REQUIRE(pid > 0);
+        wait_until_catching(pid);
+        ::usleep(500000);
+        ::kill(pid, SIGKILL);
+        CHECK(exit_status_of(pid) == 128 + SIGKILL);
+        for (const auto& entry : fs::directory_iterator(work_folder())) {
+            const std::string file = entry.path().filename().string();
+            CHECK(file != name);
+            CHECK(file.rfind(".killed.tmp", 0) != 0);
+        }
+    }
+}
+
 TEST_CASE(
     "--checkpoint: an interrupted render resumes to the same bytes, and another's is refused") {
     const std::string scene = std::string(HCRT_SOURCE_DIR) + "/scenes/default.json";

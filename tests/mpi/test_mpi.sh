@@ -90,8 +90,9 @@ grep -q '^hcrt: the ranks of this job loaded different scenes' <<<"$out" ||
   fail "ranks with different seeds: no message: $out"
 [ -e "$work/bad.png" ] && fail "a refused job wrote its image"
 
-# 3. A render long enough to be stopped in the middle: once rank 0 has begun writing (its
-# temporary file exists), rank 1 is killed, or mpirun is interrupted as Ctrl-C does it (SIGINT
+# 3. A render long enough to be stopped in the middle: once rank 0 has begun writing (it holds
+# the image's unnamed file open, or, on a file system without O_TMPFILE, its temporary file
+# exists), rank 1 is killed, or mpirun is interrupted as Ctrl-C does it (SIGINT
 # to its process group; job control gives the background job a group of its own, and keeps
 # SIGINT from being ignored there).
 set -m
@@ -100,10 +101,16 @@ long_render() {
     --threads 1 >"$work/long.log" 2>&1 &
   job=$!
   for _ in $(seq 600); do
-    if compgen -G "$work/.long.tmp*" >/dev/null; then return 0; fi
+    if writing; then return 0; fi
     sleep 0.1
   done
   fail "the long render never began writing"
+}
+writing() {
+  compgen -G "$work/.long.tmp*" >/dev/null && return 0
+  local p
+  p=$(rank_pid 0)
+  [ -n "$p" ] && ls -l "/proc/$p/fd" 2>/dev/null | grep -q -- "-> $(realpath "$work")/#"
 }
 rank_pid() {  # the pid of rank $1 of mpirun $job
   for p in $(pgrep -P "$job"); do
