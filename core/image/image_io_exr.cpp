@@ -173,12 +173,72 @@ bool close_exr(void* handle, bool keep, std::string& error) {
     return !keep || error.empty();
 }
 
+// The bytes OpenEXR reads for a value of a fixed-size type whatever its attribute's size says
+// (0 for the types whose reader takes the size: strings, vectors, opaque values).
+int fixed_value_bytes(const std::string& type) {
+    static const std::pair<const char*, int> kFixed[] = {
+        {"box2i", 16},    {"box2f", 16},   {"v2i", 8},
+        {"v2f", 8},       {"v2d", 16},     {"v3i", 12},
+        {"v3f", 12},      {"v3d", 24},     {"float", 4},
+        {"double", 8},    {"int", 4},      {"compression", 1},
+        {"lineOrder", 1}, {"envmap", 1},   {"deepImageState", 1},
+        {"m33f", 36},     {"m33d", 72},    {"m44f", 64},
+        {"m44d", 128},    {"rational", 8}, {"chromaticities", 32},
+        {"keycode", 28},  {"timecode", 8}, {"tiledesc", 9},
+    };
+    for (const auto& [name, bytes] : kFixed) {
+        if (type == name) return bytes;
+    }
+    return 0;
+}
+
+// What one header says of the buffers OpenEXR allocates when it opens the file, before any
+// pixel is read: its data window, channels, compression and tiles.
+struct HeaderSizes {
+    long long width = 0, height = 0, channels = 0, tile_width = 0, tile_height = 0;
+    int compression = 0;
+
+    // Reads the value of attribute `name` at the file's position, where it is one of these.
+    void read(const std::string& name, const std::string& type, std::FILE* f) {
+        int32_t v[4] = {};
+        if (name == "dataWindow" && type == "box2i" && std::fread(v, 4, 4, f) == 4) {
+            width = std::max<long long>(0, (long long)v[2] - v[0] + 1);
+            height = std::max<long long>(0, (long long)v[3] - v[1] + 1);
+        } else if (name == "tiles" && type == "tiledesc" && std::fread(v, 4, 2, f) == 2) {
+            tile_width = uint32_t(v[0]);
+            tile_height = uint32_t(v[1]);
+        } else if (name == "compression" && type == "compression") {
+            compression = std::fgetc(f);
+        }
+    }
+    // Whether its buffers hold at most `max_values` values (or 2^24, which any machine
+    // holds): a compressor holds a block of rows (up to 256 for DWAB) of the data window's
+    // width, a tile its own size, whatever the image's height. (read_exr() then holds the
+    // image itself to `max_values`.)
+    bool fit(uint64_t max_values, std::string& error) const {
+        static const int kBlockRows[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
+        const long long block = compression >= 0 && compression < 10 ? kBlockRows[compression] : 1;
+        const double w = double(std::max(width, tile_width));
+        const double h = double(std::max({height, tile_height, block}));
+        const double c = double(std::max<long long>(channels, 1));
+        if (w * h * c <= std::max(double(max_values), double(1 << 24))) return true;
+        error =
+            detail::too_many_values(std::max(width, tile_width),
+                                    std::max({height, tile_height, block}), channels, max_values);
+        return false;
+    }
+};
+
 // OpenEXR allocates an attribute's value at the size the header claims before reading it, so
 // a header of a few bytes could ask for gigabytes: every attribute of every header must fit in
-// the file. (Walks the headers as the format lays them out: the magic number and version,
-// then per header attributes of a name, a type name, a size and the value, ended by an empty
-// name; a multi-part file's headers end with one more.) Other damage is left to OpenEXR.
-bool headers_fit(const std::string& path, std::string& error) {
+// the file. And OpenEXR reads some values by their own layout, not by the size the attribute
+// declares (a channel list up to its empty name, a preview's width x height pixels, a box's
+// 16 bytes): where the two differ, OpenEXR would read on from another place than this walk,
+// into bytes never checked, so each such value must take exactly its declared size. (Walks
+// the headers as the format lays them out: the magic number and version, then per header
+// attributes of a name, a type name, a size and the value, ended by an empty name; a
+// multi-part file's headers end with one more.) Other damage is left to OpenEXR.
+bool headers_fit(const std::string& path, uint64_t max_values, std::string& error) {
     std::FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) {
         error = std::strerror(errno);
@@ -193,6 +253,7 @@ bool headers_fit(const std::string& path, std::string& error) {
         head[3] != 0x01)
         return true;  // not an EXR: OpenEXR says so
     const bool multipart = (head[5] & 0x10) != 0;
+    HeaderSizes sizes;
     auto read_name = [&](std::string& out) {
         out.clear();
         for (int c; (c = std::fgetc(f)) != 0;) {
@@ -201,32 +262,84 @@ bool headers_fit(const std::string& path, std::string& error) {
         }
         return true;
     };
+    auto read_u32 = [&](uint32_t& v) {
+        unsigned char b[4];
+        if (std::fread(b, 1, 4, f) != 4) return false;
+        v = uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+        return true;
+    };
+    // The bytes OpenEXR reads for the value at the file's position, or -1 where it cannot
+    // tell (cut short: OpenEXR says so), leaving the position anywhere.
+    auto value_bytes = [&](const std::string& type, long long declared) -> long long {
+        if (const int fixed = fixed_value_bytes(type)) return fixed;
+        const long long at = ::ftello(f);
+        if (type == "chlist") {
+            // Channels of a name and 16 bytes each, up to an empty name.
+            for (std::string name;; ++sizes.channels) {
+                if (!read_name(name)) return -1;
+                if (name.empty()) return ::ftello(f) - at;
+                if (std::fseek(f, 16, SEEK_CUR) != 0) return -1;
+            }
+        }
+        if (type == "preview") {
+            uint32_t w = 0, h = 0;
+            if (!read_u32(w) || !read_u32(h)) return -1;
+            // Past the file's size is as wrong as any other size, and cannot overflow.
+            if (w != 0 && h > uint64_t(file_size) / w) return file_size + 1;
+            return 8 + 4 * (long long)w * h;
+        }
+        if (type == "stringvector") {
+            // Strings of a length and its bytes, read while the declared size lasts: each is
+            // allocated at its length, which must lie within it.
+            long long read = 0;
+            while (read < declared) {
+                uint32_t length = 0;
+                if (!read_u32(length)) return -1;
+                read += 4;
+                if (static_cast<int32_t>(length) < 0 || read + length > declared)
+                    return read + length;
+                if (std::fseek(f, length, SEEK_CUR) != 0) return -1;
+                read += length;
+            }
+            return read;
+        }
+        return declared;
+    };
     bool header_ended = false;
     for (std::string name, type;;) {
         if (!read_name(name)) return true;  // cut short or malformed: OpenEXR says so
         if (name.empty()) {
-            if (!multipart || header_ended) return true;
+            if (header_ended) return true;
+            if (!sizes.fit(max_values, error)) return false;
+            if (!multipart) return true;
+            sizes = HeaderSizes{};
             header_ended = true;
             continue;
         }
         header_ended = false;
-        unsigned char bytes[4];
-        if (!read_name(type) || std::fread(bytes, 1, 4, f) != 4) return true;
-        const int32_t size =
-            static_cast<int32_t>(uint32_t(bytes[0]) | uint32_t(bytes[1]) << 8 |
-                                 uint32_t(bytes[2]) << 16 | uint32_t(bytes[3]) << 24);
+        uint32_t raw = 0;
+        if (!read_name(type) || !read_u32(raw)) return true;
+        const int32_t size = static_cast<int32_t>(raw);
         const long long at = ::ftello(f);
         if (size < 0 || at + size > file_size) {
             error = "its header's attribute '" + name + "' claims " + std::to_string(size) +
                     " bytes, but the file has " + std::to_string(file_size - at) + " left";
             return false;
         }
-        if (std::fseek(f, size, SEEK_CUR) != 0) return true;
+        const long long takes = value_bytes(type, size);
+        if (takes >= 0 && takes != size) {
+            error = "its header's attribute '" + name + "' (" + type + ") declares " +
+                    std::to_string(size) + " bytes, but its value takes " + std::to_string(takes);
+            return false;
+        }
+        if (std::fseek(f, at, SEEK_SET) != 0) return true;
+        sizes.read(name, type, f);
+        if (std::fseek(f, at + size, SEEK_SET) != 0) return true;
     }
 }
 
 bool read_exr(const std::string& path, uint64_t max_values, Image& image, std::string& error) {
-    if (!headers_fit(path, error)) return false;
+    if (!headers_fit(path, max_values, error)) return false;
     try {
         Imf::InputFile file(path.c_str());
         const Imf::Header& header = file.header();

@@ -111,6 +111,47 @@ TEST_CASE("a cut EXR is refused with the file's name") {
                          doctest::Contains("cut.exr: cannot read the image: its header's attribute "
                                            "'zz' claims 1610612736 bytes"),
                          InputError);
+    // A channel list whose declared size runs 16 bytes past its end (a fuzzer's finding):
+    // OpenEXR reads the list up to its empty name, then the next attribute from there, where
+    // an unchecked size of 1.6 GB lay. And a preview of 60000 x 60000 pixels in 8 bytes.
+    const std::string chlist("channels\0chlist\0", 16);
+    const size_t at = bytes.find(chlist);
+    REQUIRE(at != std::string::npos);
+    std::string longer = bytes;
+    const size_t size_at = at + chlist.size();
+    uint32_t size = 0;
+    std::memcpy(&size, longer.data() + size_at, 4);
+    const uint32_t grown = size + 16;
+    std::memcpy(longer.data() + size_at, &grown, 4);
+    longer.insert(size_at + 4 + size, std::string(16, '\x7f'));
+    std::ofstream(cut, std::ios::binary) << longer;
+    const std::string expected = "its header's attribute 'channels' (chlist) declares " +
+                                 std::to_string(grown) + " bytes, but its value takes " +
+                                 std::to_string(size);
+    CHECK_THROWS_WITH_AS(read_image(cut), doctest::Contains(expected.c_str()), InputError);
+    const std::string preview = std::string("pv\0preview\0", 11) + std::string("\x08\0\0\0", 4) +
+                                std::string("\x60\xea\0\0\x60\xea\0\0", 8);
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, 8) + preview + bytes.substr(8);
+    CHECK_THROWS_WITH_AS(read_image(cut),
+                         doctest::Contains("'pv' (preview) declares 8 bytes, but its value takes"),
+                         InputError);
+    // One row 300,000 pixels wide, DWAB-compressed (a fuzzer's finding): OpenEXR's
+    // decompressor holds 256 rows of it, 384 million values, before it reads a pixel.
+    std::string wide = bytes;
+    const std::string window("dataWindow\0box2i\0", 17), method("compression\0compression\0", 24);
+    const size_t window_at = wide.find(window), method_at = wide.find(method);
+    REQUIRE(window_at != std::string::npos);
+    REQUIRE(method_at != std::string::npos);
+    int32_t box[4];
+    std::memcpy(box, wide.data() + window_at + window.size() + 4, sizeof box);
+    box[2] = box[0] + 299999;
+    box[3] = box[1];
+    std::memcpy(wide.data() + window_at + window.size() + 4, box, sizeof box);
+    wide[method_at + method.size() + 4] = 9;  // DWAB
+    std::ofstream(cut, std::ios::binary) << wide;
+    CHECK_THROWS_WITH_AS(read_image(cut, uint64_t{1} << 26),
+                         doctest::Contains("its header claims 300000 x 256 pixels of 5 channels"),
+                         InputError);
 }
 
 TEST_CASE("PNG is clipped and sRGB encoded") {

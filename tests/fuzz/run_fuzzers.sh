@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets with clang (build/fuzz) and runs each for SECONDS seconds (default
-# 12: about a minute for all six) on a seed corpus of the shipped scenes, test files and images.
+# 12: about a minute and a half for all seven) on a seed corpus of the shipped scenes, test
+# files and images.
 # A finding (crash, sanitizer report, leak, timeout) fails the script and leaves the input in
 # build/fuzz/findings/.
 #   tests/fuzz/run_fuzzers.sh [SECONDS]
@@ -12,22 +13,24 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHCRT_FUZZ=
 cmake --build build/fuzz -j2
 corpus=build/fuzz/corpus
 rm -rf "$corpus"
-mkdir -p "$corpus"/{scene,obj,ply,stl,gltf,png} build/fuzz/findings
+mkdir -p "$corpus"/{scene,obj,ply,stl,gltf,png,exr} build/fuzz/findings
 cp scenes/*.json "$corpus/scene/"
 cp tests/data/*.obj tests/data/mesh/*.obj "$corpus/obj/"
 cp tests/data/mesh/*.ply "$corpus/ply/"
 cp tests/data/mesh/*.stl "$corpus/stl/"
 cp tests/data/mesh/*.gltf tests/data/mesh/*.glb "$corpus/gltf/"
 cp docs/images/plate2/*.png tests/data/png/*.png "$corpus/png/"
-for t in scene obj ply stl gltf png; do
+build/fuzz/tests/fuzz/exr_seeds "$corpus/exr"
+for t in scene obj ply stl gltf png exr; do
   # Inputs up to the largest seed, so that no seed is cut short (the Sierpinski room's scene
   # is over 100 KB), and at least 64 KB.
   max_len=$(find "$corpus/$t" -type f -printf '%s\n' | sort -n | tail -1)
   max_len=$(( max_len > 65536 ? max_len : 65536 ))
+  # One allocation over 1 GB for an input of kilobytes is a finding too: a header believed.
   echo "fuzz_$t: ${seconds} s, inputs up to $max_len bytes"
   set +e
   build/fuzz/tests/fuzz/fuzz_$t "$corpus/$t" -max_total_time="$seconds" -timeout=10 \
-    -rss_limit_mb=2048 -max_len="$max_len" -artifact_prefix=build/fuzz/findings/ \
+    -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len="$max_len" -artifact_prefix=build/fuzz/findings/ \
     -print_final_stats=1 >"build/fuzz/$t.log" 2>&1
   status=$?
   set -e
