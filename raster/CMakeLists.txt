@@ -1,3 +1,6 @@
+# raster: the tile rasterizer that writes ID and depth buffers for item-buffer boxes,
+# hemi-cube faces and frusta (visible_surface_processor.h), with its SIMD kernels behind
+# simd.h and detail/. Includes only core.
 add_library(hcrt_raster STATIC
   embree_vsp.cpp
   raster_scene.cpp
