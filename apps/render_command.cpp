@@ -295,10 +295,8 @@ void open_checkpoint(const RenderArgs& args, const Scene& scene, bool quiet, Ren
     ck.stored = read_checkpoint(ck.path, fingerprint, boxes.size(), channels);
     if (ck.stored) {
         for (const auto& [i, pixels] : ck.stored->boxes) {
-            const PixelRect& b = boxes[i];
-            const size_t kept = size_t(std::min(b.x1, crop.x1) - std::max(b.x0, crop.x0)) *
-                                size_t(std::min(b.y1, crop.y1) - std::max(b.y0, crop.y0)) *
-                                channels;
+            const PixelRect k = BoxQueue::kept_part(boxes[i], crop);
+            const size_t kept = size_t(k.x1 - k.x0) * size_t(k.y1 - k.y0) * channels;
             if (pixels.size() != kept) {
                 throw InputError(ck.path.string(), "box " + std::to_string(i),
                                  "holds " + std::to_string(pixels.size()) + " values where " +
@@ -331,8 +329,8 @@ void open_checkpoint(const RenderArgs& args, const Scene& scene, bool quiet, Ren
 
 // The pre-pass a checkpoint holds, given to every rank; or, where it holds none, the one
 // solved now kept in it.
-void restore_prepass(const Scene& scene, Distributed* job, RenderOptions& options,
-                     CheckpointRun& ck) {
+void share_checkpoint_prepass(const Scene& scene, Distributed* job, RenderOptions& options,
+                              CheckpointRun& ck) {
     if (scene.render.indirect != IndirectKind::radiosity) return;
     if (ck.stored && ck.stored->prepass) ck.prepass = *ck.stored->prepass;
     if (job) job->broadcast(ck.prepass);
@@ -471,7 +469,7 @@ int render(const RenderArgs& args, Distributed* job, bool& agreed) {
     if (job) {
         if (const auto status = join_job(*job, scene, threads, options, agreed)) return *status;
     }
-    if (args.checkpoint) restore_prepass(scene, job, options, checkpoint);
+    if (args.checkpoint) share_checkpoint_prepass(scene, job, options, checkpoint);
     ImageOutput out;
     open_output(args, scene, scanline, root, options, out);
     RenderResult result = render_interruptibly(args, scene, options, job, quiet, out);

@@ -243,25 +243,15 @@ IrradianceCache::IrradianceCache(double accuracy, std::vector<IrradianceRecord> 
 
 template <typename Visit>
 void IrradianceCache::for_each_valid(const Vec3& p, const Vec3& n, Visit&& visit) const {
-    if (m_records.empty()) return;
+    // A record reaches p only where p lies in the box of its reach.
     const double a = m_accuracy;
-    walk_bvh(m_bvh, [&](const BvhNode& node) {
-        const Aabb& b = node.bounds;
-        if (p.x < b.lo.x || p.y < b.lo.y || p.z < b.lo.z || p.x > b.hi.x || p.y > b.hi.y ||
-            p.z > b.hi.z)
-            return BvhDescend::none();
-        if (!node.is_leaf()) return BvhDescend::both();
-        for (uint32_t o = node.first; o < node.first + node.count; ++o) {
-            const IrradianceRecord& r = m_records[m_bvh.order[o]];
-            const Vec3 d = p - r.p;
-            const double distance = glm::length(d);
-            const double eps =
-                distance / r.radius + std::sqrt(std::max(0.0, 1.0 - glm::dot(n, r.n)));
-            if (!(eps < a)) continue;
-            if (std::abs(glm::dot(d, r.n)) > kPlaneSlope * distance) continue;
-            visit(r, 1.0 - eps / a);
-        }
-        return BvhDescend::none();
+    for_each_near(p, 0.0, [&](const IrradianceRecord& r) {
+        const Vec3 d = p - r.p;
+        const double distance = glm::length(d);
+        const double eps = distance / r.radius + std::sqrt(std::max(0.0, 1.0 - glm::dot(n, r.n)));
+        if (!(eps < a)) return;
+        if (std::abs(glm::dot(d, r.n)) > kPlaneSlope * distance) return;
+        visit(r, 1.0 - eps / a);
     });
 }
 

@@ -49,10 +49,9 @@ BoxQueue::BoxQueue(const PixelRect& crop, int width, int height, int box_size,
     }
 }
 
-PixelRect BoxQueue::kept(size_t i) const {
-    const PixelRect& b = m_boxes[i];
-    return PixelRect{std::max(b.x0, m_crop.x0), std::max(b.y0, m_crop.y0),
-                     std::min(b.x1, m_crop.x1), std::min(b.y1, m_crop.y1)};
+PixelRect BoxQueue::kept_part(const PixelRect& b, const PixelRect& crop) {
+    return PixelRect{std::max(b.x0, crop.x0), std::max(b.y0, crop.y0), std::min(b.x1, crop.x1),
+                     std::min(b.y1, crop.y1)};
 }
 
 void BoxQueue::open_band(size_t band) {
@@ -170,10 +169,10 @@ void BoxQueue::finish(size_t i, const Image& target, const float* kept_pixels) {
                 queue.m_delivered.notify_all();
             }
         } stop_on_throw{*this, lock};
-        if (m_on_box && kept_pixels)
-            m_on_box(i, kept_pixels,
-                     static_cast<size_t>(kept(i).x1 - kept(i).x0) * (kept(i).y1 - kept(i).y0) *
-                         m_channels.size());
+        if (m_on_box && kept_pixels) {
+            const PixelRect k = kept(i);
+            m_on_box(i, kept_pixels, size_t(k.x1 - k.x0) * size_t(k.y1 - k.y0) * m_channels.size());
+        }
         if (m_delivery == ImageDelivery::tiles) {
             // In order, so that the file's bytes do not depend on which box finished first.
             if (i != m_next_tile) {

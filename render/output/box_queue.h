@@ -44,7 +44,9 @@ class BoxQueue {
     size_t channel_count() const { return m_channels.size(); }
     const PixelRect& box(size_t i) const { return m_boxes[i]; }
     // The part of box i inside the crop.
-    PixelRect kept(size_t i) const;
+    PixelRect kept(size_t i) const { return kept_part(m_boxes[i], m_crop); }
+    // The part of `box` inside `crop`.
+    static PixelRect kept_part(const PixelRect& box, const PixelRect& crop);
 
     // The next box, or -1 once every box is taken or the queue has stopped. With bands it
     // waits while the next box's band is too far ahead.

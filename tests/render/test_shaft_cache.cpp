@@ -314,8 +314,36 @@ TEST_CASE("outline tests agree with the sums at eyes on occluders, and near a li
     CHECK(settled > 300);
 }
 
-// Windows of about 2 x 2 pixels, the shafts' margins made for them.
-const char* const kStripRender = R"({"emitter_resolution": 2})";
+namespace {
+
+// A strip of light narrower than a window's pixel at K = 2 (about 0.11 of the scene across)
+// over a floor, with `occluder` beside it, the shafts' margins made for those pixels. Over
+// 4000 eyes on the floor at x in [x0, x1), z in [-0.3, 0.3), and normals up, REQUIREs that
+// every window through the shafts gives the whole scene's sum, bit for bit, and returns at how
+// many eyes with x below `counted_below` the occluder changes the sum.
+int strip_eyes_changed(const std::string& occluder, uint64_t seed, double x0, double x1,
+                       double counted_below) {
+    const char* const render = R"({"emitter_resolution": 2})";
+    const std::string floor_and_strip =
+        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
+        polygon_json("lamp", {{0.45, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {0.45, 2, 0.5}});
+    const Scene scene = scene_from_json(scene_json(floor_and_strip + ", " + occluder, render));
+    const Scene open = scene_from_json(scene_json(floor_and_strip, render));
+    WindowProbe probe(scene, 2), unoccluded(open, 2);
+    REQUIRE(probe.ctx->shafts != nullptr);
+    Rng rng(seed);
+    int changed = 0;
+    for (int i = 0; i < 4000; ++i) {
+        const Vec3 p(rng.uniform(x0, x1), 0.0, rng.uniform(-0.3, 0.3));
+        const double angle = rng.uniform(0.0, 2.0 * kPi);
+        const Rgb whole = probe(p, Vec3(0, 1, 0), angle, nullptr);
+        REQUIRE(probe(p, Vec3(0, 1, 0), angle, probe.ctx->shafts.get()) == whole);
+        if (p.x < counted_below && !(whole == unoccluded(p, Vec3(0, 1, 0), angle))) ++changed;
+    }
+    return changed;
+}
+
+}  // namespace
 
 TEST_CASE("an occluder just outside a light's outline is rasterized, not settled clear") {
     // A strip of light narrower than a window's pixel at K = 2 (about 0.11 of the scene
@@ -325,26 +353,10 @@ TEST_CASE("an occluder just outside a light's outline is rasterized, not settled
     // sqrt(2) / 2 of a pixel outside the outline can hide it: only one farther than the
     // hull's growth (0.75 of a pixel) may be settled clear. Every window must give the whole
     // scene's sum, bit for bit; and the quad must change some sums (else nothing is tested).
-    const std::string floor_and_strip =
-        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
-        polygon_json("lamp", {{0.45, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {0.45, 2, 0.5}});
-    const Scene scene = scene_from_json(
-        scene_json(floor_and_strip + ", " +
-                       polygon_json("grey", {{0.26, 1, -3}, {0.26, 1, 3}, {3, 1, 3}, {3, 1, -3}}),
-                   kStripRender));
-    const Scene open = scene_from_json(scene_json(floor_and_strip, kStripRender));
-    WindowProbe probe(scene, 2), unoccluded(open, 2);
-    REQUIRE(probe.ctx->shafts != nullptr);
-    Rng rng(31);
-    int changed = 0;
-    for (int i = 0; i < 4000; ++i) {
-        // The edge at x = 0.26 and height 1 projects from (x, 0) to 0.52 - x on the light.
-        const Vec3 p(rng.uniform(-0.15, 0.05), 0.0, rng.uniform(-0.3, 0.3));
-        const double angle = rng.uniform(0.0, 2.0 * kPi);
-        const Rgb whole = probe(p, Vec3(0, 1, 0), angle, nullptr);
-        REQUIRE(probe(p, Vec3(0, 1, 0), angle, probe.ctx->shafts.get()) == whole);
-        if (p.x < 0.02 && !(whole == unoccluded(p, Vec3(0, 1, 0), angle))) ++changed;
-    }
+    // The edge at x = 0.26 and height 1 projects from (x, 0) to 0.52 - x on the light.
+    const int changed = strip_eyes_changed(
+        polygon_json("grey", {{0.26, 1, -3}, {0.26, 1, 3}, {3, 1, 3}, {3, 1, -3}}), 31, -0.15, 0.05,
+        0.02);
     // Measured: 414 of the eyes with the edge outside the strip see a changed sum. (None of
     // these windows is settled clear; with the hull grown by 0.1 of a pixel instead, some
     // are, and their sums are wrong.)
@@ -356,27 +368,10 @@ TEST_CASE("a shaft holds an occluder beside its light, within the margin of its 
     // about a third to a half of a window's pixel outside the light's edge as the eyes see
     // it: outside the light's rectangle, but inside the rectangle grown by the shaft's margin
     // (0.75 of a pixel), and able to hide pixels that straddle the outline.
-    const std::string floor_and_strip =
-        polygon_json("grey", {{-4, 0, -4}, {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) + ", " +
-        polygon_json("lamp", {{0.45, 2, -0.5}, {0.5, 2, -0.5}, {0.5, 2, 0.5}, {0.45, 2, 0.5}});
-    const Scene scene = scene_from_json(scene_json(
-        floor_and_strip + ", " +
-            polygon_json(
-                "grey",
-                {{0.52, 1.95, -0.6}, {0.52, 1.95, 0.6}, {0.54, 1.95, 0.6}, {0.54, 1.95, -0.6}}),
-        kStripRender));
-    const Scene open = scene_from_json(scene_json(floor_and_strip, kStripRender));
-    WindowProbe probe(scene, 2), unoccluded(open, 2);
-    REQUIRE(probe.ctx->shafts != nullptr);
-    Rng rng(37);
-    int changed = 0;
-    for (int i = 0; i < 4000; ++i) {
-        const Vec3 p(rng.uniform(-0.3, 0.3), 0.0, rng.uniform(-0.3, 0.3));
-        const double angle = rng.uniform(0.0, 2.0 * kPi);
-        const Rgb whole = probe(p, Vec3(0, 1, 0), angle, nullptr);
-        REQUIRE(probe(p, Vec3(0, 1, 0), angle, probe.ctx->shafts.get()) == whole);
-        if (!(whole == unoccluded(p, Vec3(0, 1, 0), angle))) ++changed;
-    }
+    const int changed = strip_eyes_changed(
+        polygon_json(
+            "grey", {{0.52, 1.95, -0.6}, {0.52, 1.95, 0.6}, {0.54, 1.95, 0.6}, {0.54, 1.95, -0.6}}),
+        37, -0.3, 0.3, 1.0);
     // Measured: 1297 of the 4000 eyes see a changed sum.
     CHECK(changed > 100);
 }
